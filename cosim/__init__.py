@@ -1,0 +1,1 @@
+"""cosim: the `pupu3` command line, result files, plots, and (later) the fmpy master."""

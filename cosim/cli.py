@@ -1,0 +1,110 @@
+"""The ``pupu3`` command line.
+
+A user's mistake (unreachable trajectory, bad parameter file, malformed CSV, a file that cannot
+be written) ends with exit status 2 and one line on stderr saying what and where; nothing is
+written then. Anything else is a bug in pupu3 and shows its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from pupu3_model import (
+    EXAMPLES,
+    Pupu3Error,
+    RobotParameters,
+    Trajectory,
+    example,
+    inverse_dynamics,
+    read_csv,
+)
+
+EXIT_USER_ERROR = 2
+
+
+class UserError(Exception):
+    """A mistake in the command line or its inputs, reported in one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, not argparse's usage block
+        raise UserError(f"{message} (see '{self.prog} --help')")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _add_motion_arguments(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--example", choices=EXAMPLES, help="one of the paper's two 3 s motions")
+    source.add_argument("--trajectory", type=Path, metavar="FILE.csv",
+                        help="sampled motion of G: columns t,x,y,z [s, m] and optionally vx..az")
+    parser.add_argument("--params", type=Path, metavar="FILE.toml",
+                        help="robot parameters (keys are RobotParameters' field names; SI units)")
+
+
+def load_motion(args: argparse.Namespace, dt: float) -> tuple[RobotParameters, Trajectory]:
+    """Parameters and trajectory named on the command line."""
+    params = RobotParameters.from_toml(args.params) if args.params else RobotParameters()
+    trajectory = example(args.example, params, dt) if args.example else read_csv(args.trajectory)
+    return params, trajectory
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="pupu3", description="Actuator sizing for the 3-PUU translational parallel robot.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    dynamics = commands.add_parser(
+        "dynamics", help="actuator and joint forces along a trajectory (CSV, PNG plots)",
+        description="Inverse dynamics by the paper's recursive virtual-work equations: one CSV row per sample.")
+    _add_motion_arguments(dynamics)
+    dynamics.add_argument("--dt", type=_positive_float, default=0.01, metavar="SECONDS",
+                          help="sample spacing of a named example (default 0.01 s, both ends included)")
+    dynamics.add_argument("--out", type=Path, required=True, metavar="FILE.csv", help="result table")
+    dynamics.add_argument("--plots", type=Path, metavar="DIR", help="save one PNG per force family here")
+    dynamics.set_defaults(run=run_dynamics)
+    return parser
+
+
+def run_dynamics(args: argparse.Namespace) -> None:
+    from .io import write_csv
+
+    params, trajectory = load_motion(args, args.dt)
+    result = inverse_dynamics(params, trajectory)
+    if args.plots:
+        from .plots import plot_forces
+
+        plot_forces(result, args.plots)
+    write_csv(args.out, result.columns())
+    print(f"wrote {args.out} ({len(trajectory)} samples, {trajectory.duration:g} s)"
+          + (f" and plots in {args.plots}" if args.plots else ""))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``pupu3``; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        args.run(args)
+    except (UserError, Pupu3Error) as exc:
+        print(f"pupu3: error: {exc}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except OSError as exc:  # an output that cannot be written: a path the user chose
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"pupu3: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

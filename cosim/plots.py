@@ -1,0 +1,61 @@
+"""Figures of the dynamics: the paper's Figs. 4-13, one figure per force family."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display is needed (or present on a build server)
+import matplotlib.pyplot as plt
+
+from pupu3_model import FORCE_FAMILIES, LEGS, InverseDynamics
+
+from .io import atomic_path
+
+FAMILY_TITLES = {
+    "f10": "Input forces $f_{10}$ of the three actuators (along $z_1$)",
+    "f21": "Joint reaction forces $f_{21}$ (along $z_2$, U-joint 1)",
+    "f32": "Joint reaction forces $f_{32}$ (along $z_3$, U-joint 1)",
+    "f43": "Joint reaction forces $f_{43}$ (along $z_4$, U-joint 2)",
+    "f54": "Joint reaction forces $f_{54}$ (along $z_5$, U-joint 2)",
+}
+PAPER_FIGURES = {
+    "vertical": {"f10": 4, "f21": 5, "f32": 6, "f43": 7, "f54": 8},
+    "horizontal": {"f10": 9, "f21": 10, "f32": 11, "f43": 12, "f54": 13},
+}
+LEG_STYLES = {"A": ("tab:blue", "-"), "B": ("tab:orange", "--"), "C": ("tab:green", ":")}
+
+
+def save_figure(figure, path: Path) -> None:
+    """Save a figure as PNG atomically and close it."""
+    with atomic_path(path) as temporary:
+        figure.savefig(temporary, format="png", dpi=110)
+    plt.close(figure)
+
+
+def plot_forces(result: InverseDynamics, out_dir: str | Path) -> list[Path]:
+    """One PNG per force family (f10 .. f54), the three legs in each; returns the paths.
+
+    For the paper's examples the titles name the figure they reproduce.
+    """
+    out_dir = Path(out_dir)
+    name = result.trajectory.name
+    paths = []
+    for family in FORCE_FAMILIES:
+        figure, axes = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
+        values = getattr(result, family)
+        for j, leg in enumerate(LEGS):
+            color, style = LEG_STYLES[leg]
+            axes.plot(result.trajectory.time, values[:, j], color=color, linestyle=style, label=f"leg {leg}")
+        figure_no = PAPER_FIGURES.get(name, {}).get(family)
+        suffix = f" (cf. paper Fig. {figure_no})" if figure_no else ""
+        axes.set_title(f"{FAMILY_TITLES[family]}{suffix}\n{name}", fontsize=10)
+        axes.set_xlabel("time t [s]")
+        axes.set_ylabel(f"{family} [N]")
+        axes.grid(True, alpha=0.4)
+        axes.legend()
+        path = out_dir / f"{family}.png"
+        save_figure(figure, path)
+        paths.append(path)
+    return paths

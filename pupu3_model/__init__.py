@@ -1,0 +1,55 @@
+"""pupu3_model: kinematics and inverse dynamics of the 3-PUU translational parallel robot.
+
+Pure numpy, no FMI: the FMUs in ``fmu_src`` and the co-simulation in ``cosim`` only adapt it.
+Conventions (frames, signs, the paper's parameters) are those of ``shared/spec/mechanism.md``.
+"""
+
+from .dynamics import (
+    CSV_COLUMNS,
+    FORCE_FAMILIES,
+    OUTPUT_COLUMNS,
+    InverseDynamics,
+    InverseDynamicsModel,
+    SampleOutputs,
+    inverse_dynamics,
+)
+from .energy import mechanical_energy
+from .errors import ParameterError, Pupu3Error, SingularityError, TrajectoryError, WorkspaceError
+from .kinematics import BODIES, DEFAULT_MAX_CONDITION, Kinematics, kinematics
+from .newton_euler import JOINTS, JointReactions, newton_euler
+from .parameters import LEGS, RobotParameters
+from .trajectories import EXAMPLES, PROFILES, Trajectory, example, read_csv, straight_move
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BODIES",
+    "CSV_COLUMNS",
+    "DEFAULT_MAX_CONDITION",
+    "EXAMPLES",
+    "FORCE_FAMILIES",
+    "JOINTS",
+    "LEGS",
+    "OUTPUT_COLUMNS",
+    "PROFILES",
+    "InverseDynamics",
+    "InverseDynamicsModel",
+    "JointReactions",
+    "Kinematics",
+    "ParameterError",
+    "Pupu3Error",
+    "RobotParameters",
+    "SampleOutputs",
+    "SingularityError",
+    "Trajectory",
+    "TrajectoryError",
+    "WorkspaceError",
+    "__version__",
+    "example",
+    "inverse_dynamics",
+    "kinematics",
+    "mechanical_energy",
+    "newton_euler",
+    "read_csv",
+    "straight_move",
+]

@@ -1,0 +1,231 @@
+"""Platform trajectories: the paper's two examples, rest-to-rest moves, sampled CSV files.
+
+A :class:`Trajectory` holds the motion of the platform centre G in the base frame (z0 down):
+``time`` (N,) [s], ``position`` (N, 3) [m], ``velocity`` (N, 3) [m/s], ``acceleration``
+(N, 3) [m/s^2]. Time points are ``t0 + k dt`` from an integer k, never accumulated sums.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TrajectoryError
+from .parameters import RobotParameters
+
+PAPER_STROKE = (0.05, 0.05, 0.15)
+"""x*, y*, z* of eq. (4) [m]: the examples move by 2 x*, 2 y*, 2 z*."""
+PAPER_DURATION = 3.0
+"""Duration of each paper example [s]."""
+EXAMPLES = ("vertical", "horizontal")
+PROFILES = ("cosine", "quintic", "trapezoidal")
+CSV_POSITION_COLUMNS = ("t", "x", "y", "z")
+CSV_DERIVATIVE_COLUMNS = ("vx", "vy", "vz", "ax", "ay", "az")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Motion of the platform centre G, sampled at ``time``.
+
+    Parameters
+    ----------
+    time : (N,) array [s], strictly increasing.
+    position, velocity, acceleration : (N, 3) arrays [m, m/s, m/s^2], base frame, z0 down.
+    name : str
+        Where it came from (an example name, a file), used in messages and plot titles.
+    """
+
+    time: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    name: str = "trajectory"
+
+    def __post_init__(self) -> None:
+        time = np.ascontiguousarray(self.time, dtype=float)
+        if time.ndim != 1 or time.size == 0:
+            raise TrajectoryError(f"{self.name}: time must be a non-empty 1-D array, got shape {time.shape}")
+        object.__setattr__(self, "time", time)
+        for field_name in ("position", "velocity", "acceleration"):
+            array = np.ascontiguousarray(getattr(self, field_name), dtype=float)
+            if array.shape != (time.size, 3):
+                raise TrajectoryError(
+                    f"{self.name}: {field_name} must have shape ({time.size}, 3), got {array.shape}")
+            bad = ~np.isfinite(array).all(axis=1)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise TrajectoryError(f"{self.name}: {field_name} is not finite at t = {time[k]:.6g} s (sample {k})")
+            object.__setattr__(self, field_name, array)
+        if not np.isfinite(time).all():
+            k = int(np.argmax(~np.isfinite(time)))
+            raise TrajectoryError(f"{self.name}: time is not finite at sample {k}")
+        steps = np.diff(time)
+        if (steps <= 0.0).any():
+            k = int(np.argmax(steps <= 0.0)) + 1
+            raise TrajectoryError(
+                f"{self.name}: time must increase strictly, but t = {time[k]:.9g} s at sample {k} follows"
+                f" t = {time[k - 1]:.9g} s")
+
+    def __len__(self) -> int:
+        return self.time.size
+
+    @property
+    def duration(self) -> float:
+        """End time minus start time [s]."""
+        return float(self.time[-1] - self.time[0])
+
+
+def time_grid(duration: float, dt: float, t0: float = 0.0) -> np.ndarray:
+    """``t0 + k dt`` for k = 0..K with K dt = duration, both ends included [s].
+
+    Raises :class:`TrajectoryError` when dt is not positive or does not divide the duration.
+    """
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise TrajectoryError(f"dt must be a positive number of seconds, got {dt!r}")
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise TrajectoryError(f"duration must be a positive number of seconds, got {duration!r}")
+    steps = round(duration / dt)
+    if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
+        raise TrajectoryError(f"dt = {dt!r} s does not divide the duration {duration!r} s into whole steps")
+    return t0 + np.arange(steps + 1) * (duration / steps)
+
+
+def profile(kind: str, tau: np.ndarray, accel_fraction: float = 0.25) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Normalized rest-to-rest profile s(tau) from 0 to 1 and its first two derivatives.
+
+    ``tau`` is time divided by the duration, in [0, 1]; derivatives are with respect to tau.
+
+    - ``cosine``: the paper's eq. (4), s = (1 - cos(pi tau)) / 2.
+    - ``quintic``: minimum jerk, s = 10 tau^3 - 15 tau^4 + 6 tau^5 (zero velocity and
+      acceleration at both ends).
+    - ``trapezoidal``: constant acceleration for ``accel_fraction`` of the time, constant
+      velocity, constant deceleration for the same fraction (acceleration jumps).
+    """
+    tau = np.asarray(tau, dtype=float)
+    if kind == "cosine":
+        return (0.5 * (1.0 - np.cos(math.pi * tau)), 0.5 * math.pi * np.sin(math.pi * tau),
+                0.5 * math.pi**2 * np.cos(math.pi * tau))
+    if kind == "quintic":
+        return (tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2), 30.0 * tau**2 * (1.0 - tau) ** 2,
+                60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau))
+    if kind == "trapezoidal":
+        if not 0.0 < accel_fraction <= 0.5:
+            raise TrajectoryError(f"accel_fraction must lie in (0, 0.5], got {accel_fraction!r}")
+        ta = accel_fraction
+        peak = 1.0 / (1.0 - ta)  # cruise speed so that the area under the velocity is 1
+        acc = peak / ta
+        rising, falling = tau < ta, tau > 1.0 - ta
+        remaining = 1.0 - tau
+        s = np.where(rising, 0.5 * acc * tau**2,
+                     np.where(falling, 1.0 - 0.5 * acc * remaining**2, 0.5 * acc * ta**2 + peak * (tau - ta)))
+        s_dot = np.where(rising, acc * tau, np.where(falling, acc * remaining, peak))
+        s_ddot = np.where(rising, acc, np.where(falling, -acc, 0.0))
+        return s, s_dot, s_ddot
+    raise TrajectoryError(f"unknown profile {kind!r} (known: {', '.join(PROFILES)})")
+
+
+def straight_move(start: np.ndarray, end: np.ndarray, duration: float, dt: float = 0.01,
+                  kind: str = "cosine", accel_fraction: float = 0.25, name: str | None = None) -> Trajectory:
+    """Rest-to-rest straight move of G from ``start`` to ``end`` [m] in ``duration`` [s].
+
+    Sampled every ``dt`` [s], both ends included; ``kind`` is one of :data:`PROFILES`.
+    """
+    start = np.asarray(start, dtype=float).reshape(3)
+    end = np.asarray(end, dtype=float).reshape(3)
+    time = time_grid(duration, dt)
+    s, s_dot, s_ddot = profile(kind, (time - time[0]) / duration, accel_fraction)
+    stroke = end - start
+    return Trajectory(
+        time=time,
+        position=start + s[:, None] * stroke,
+        velocity=(s_dot / duration)[:, None] * stroke,
+        acceleration=(s_ddot / duration**2)[:, None] * stroke,
+        name=name or f"{kind} move",
+    )
+
+
+def example(name: str, params: RobotParameters | None = None, dt: float = 0.01) -> Trajectory:
+    """One of the paper's two examples (mechanism.md), 3 s, sampled every ``dt`` [s].
+
+    ``vertical``: G = (0, 0, h - z* s(t)) with s = 1 - cos(pi t / 3), from (0, 0, h) up to
+    (0, 0, h - 2 z*). ``horizontal``: G = (x* s, y* s, h - 2 z*), which starts where the
+    vertical example ends. ``h`` comes from ``params`` (the paper's 0.4 m by default).
+    """
+    params = params or RobotParameters()
+    x_star, y_star, z_star = PAPER_STROKE
+    if name == "vertical":
+        start, end = (0.0, 0.0, params.h), (0.0, 0.0, params.h - 2.0 * z_star)
+    elif name == "horizontal":
+        z = params.h - 2.0 * z_star
+        start, end = (0.0, 0.0, z), (2.0 * x_star, 2.0 * y_star, z)
+    else:
+        raise TrajectoryError(f"unknown example {name!r} (known: {', '.join(EXAMPLES)})")
+    return straight_move(start, end, PAPER_DURATION, dt=dt, kind="cosine", name=name)
+
+
+def read_csv(path: str | Path) -> Trajectory:
+    """Read a sampled trajectory with columns ``t,x,y,z`` and optionally ``vx..az``.
+
+    Units s, m, m/s, m/s^2, base frame (z0 down); any column order; other columns are ignored.
+    When the six derivative columns are absent, velocity and acceleration are those of a
+    not-a-knot cubic spline through the positions (scipy ``CubicSpline``): velocity is smooth,
+    acceleration continuous and piecewise linear. Give them explicitly for exact values.
+    Columns ``vx..az`` must be all present or all absent.
+    """
+    from scipy.interpolate import CubicSpline
+
+    path = Path(path)
+    try:
+        with path.open(newline="") as handle:
+            rows = list(csv.reader(handle))
+    except FileNotFoundError:
+        raise TrajectoryError(f"trajectory file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TrajectoryError(f"cannot read trajectory file {path}: {exc}") from None
+    rows = [row for row in rows if any(cell.strip() for cell in row)]
+    if not rows:
+        raise TrajectoryError(f"{path}: the file is empty (expected a header t,x,y,z)")
+    header = [cell.strip() for cell in rows[0]]
+    missing = [col for col in CSV_POSITION_COLUMNS if col not in header]
+    if missing:
+        raise TrajectoryError(f"{path}: missing column(s) {', '.join(missing)} in the header line {','.join(header)!r}")
+    present = [col for col in CSV_DERIVATIVE_COLUMNS if col in header]
+    if present and len(present) != len(CSV_DERIVATIVE_COLUMNS):
+        absent = [col for col in CSV_DERIVATIVE_COLUMNS if col not in header]
+        raise TrajectoryError(
+            f"{path}: derivative columns must be all present or all absent; missing {', '.join(absent)}")
+    wanted = CSV_POSITION_COLUMNS + (CSV_DERIVATIVE_COLUMNS if present else ())
+    index = {col: header.index(col) for col in wanted}
+    data = np.empty((len(rows) - 1, len(wanted)))
+    for line_no, row in enumerate(rows[1:], start=2):
+        for j, col in enumerate(wanted):
+            try:
+                data[line_no - 2, j] = float(row[index[col]])
+            except IndexError:
+                raise TrajectoryError(f"{path} line {line_no}: no value in column {col!r}") from None
+            except ValueError:
+                raise TrajectoryError(
+                    f"{path} line {line_no}, column {col!r}: {row[index[col]]!r} is not a number") from None
+    if data.shape[0] < 2:
+        raise TrajectoryError(f"{path}: at least two samples are needed, found {data.shape[0]}")
+    bad = ~np.isfinite(data)
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        raise TrajectoryError(f"{path} line {k + 2}, column {wanted[j]!r}: value is not finite")
+    time, position = data[:, 0], data[:, 1:4]
+    steps = np.diff(time)
+    if (steps <= 0.0).any():
+        k = int(np.argmax(steps <= 0.0)) + 1
+        raise TrajectoryError(f"{path} line {k + 2}: t = {time[k]:.9g} s does not increase past {time[k - 1]:.9g} s")
+    if present:
+        velocity, acceleration = data[:, 4:7], data[:, 7:10]
+    else:
+        if data.shape[0] < 4:
+            raise TrajectoryError(f"{path}: deriving velocities needs at least 4 samples, found {data.shape[0]}")
+        spline = CubicSpline(time, position, axis=0)
+        velocity, acceleration = spline(time, 1), spline(time, 2)
+    return Trajectory(time, position, velocity, acceleration, name=path.name)

@@ -1,0 +1,80 @@
+"""Shared helpers: analytic moves evaluated at arbitrary times, random robots and moves."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pupu3_model import ParameterError, RobotParameters, SingularityError, Trajectory, WorkspaceError, kinematics
+from pupu3_model.trajectories import profile
+
+
+def move_at(times: np.ndarray, start, end, duration: float, kind: str = "cosine") -> Trajectory:
+    """The rest-to-rest move of ``straight_move`` evaluated at any times (for finite differences).
+
+    The trajectory's own time axis is a dummy 0, 1, 2, ... so that shifted copies stay valid.
+    """
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    s, s_dot, s_ddot = profile(kind, np.asarray(times, float) / duration)
+    stroke = end - start
+    return Trajectory(np.arange(len(times), dtype=float), start + s[:, None] * stroke,
+                      (s_dot / duration)[:, None] * stroke, (s_ddot / duration**2)[:, None] * stroke)
+
+
+def random_tensor(rng: np.random.Generator, scale: float) -> tuple:
+    """A physically valid inertia tensor: random axes, principal moments obeying the triangle rule."""
+    moments = scale * rng.uniform(1.0, 2.0, size=3)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    tensor = q @ np.diag(moments) @ q.T
+    return tuple(map(tuple, 0.5 * (tensor + tensor.T)))
+
+
+def random_parameters(rng: np.random.Generator) -> RobotParameters:
+    """The paper's robot with every parameter perturbed by up to +-15 %, and random tensors.
+
+    Draws again when the perturbed geometry has no central configuration.
+    """
+    base = RobotParameters()
+    for _ in range(100):
+        changes = {name: getattr(base, name) * rng.uniform(0.85, 1.15)
+                   for name in ("r", "l0", "l2", "h", "theta", "nu", "m1", "m2", "m3", "m4", "mp")}
+        changes.update(J2=random_tensor(rng, 1e-4), J3=random_tensor(rng, 5e-3), J4=random_tensor(rng, 1e-4))
+        try:
+            return base.replace(**changes)
+        except ParameterError:
+            continue
+    raise AssertionError("no valid random robot found")
+
+
+def random_reachable_move(rng: np.random.Generator, params: RobotParameters, dt: float = 0.01):
+    """A rest-to-rest move between random points that the robot reaches all along."""
+    from pupu3_model import straight_move
+
+    for _ in range(200):
+        centre = np.array([0.0, 0.0, params.h])
+        start = centre + rng.uniform([-0.04, -0.04, -0.2], [0.04, 0.04, 0.0])
+        end = centre + rng.uniform([-0.04, -0.04, -0.2], [0.04, 0.04, 0.0])
+        duration = float(rng.choice([0.5, 1.0, 2.0]))
+        kind = str(rng.choice(["cosine", "quintic", "trapezoidal"]))
+        move = straight_move(start, end, duration, dt=dt, kind=kind)
+        try:
+            kinematics(params, move)
+        except (WorkspaceError, SingularityError):
+            continue
+        return move
+    raise AssertionError("no reachable move found")
+
+
+@pytest.fixture
+def paper() -> RobotParameters:
+    return RobotParameters()
+
+
+def relative_error(a: np.ndarray, b: np.ndarray) -> float:
+    scale = max(float(np.max(np.abs(b))), 1e-300)
+    return float(np.max(np.abs(a - b))) / scale
+
+
+assert math.isfinite(relative_error(np.ones(2), np.ones(2)))

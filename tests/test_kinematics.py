@@ -1,0 +1,83 @@
+"""Kinematics against finite differences of positions, and the inverse geometry's closure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import move_at, random_parameters, random_reachable_move, relative_error
+
+from pupu3_model import example, kinematics
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_rates_match_finite_differences(seed):
+    rng = np.random.default_rng(3000 + seed)
+    params = random_parameters(rng)
+    move = random_reachable_move(rng, params, dt=0.05)
+    start, end, duration, kind = move.position[0], move.position[-1], move.duration, move.name.split()[0]
+    times = move.time[1:-1]
+    h = 1e-4
+    at = {k: kinematics(params, move_at(times + k * h, start, end, duration, kind)) for k in (-2, -1, 0, 1, 2)}
+
+    def derivative(field):
+        f = {k: getattr(at[k], field) for k in at}
+        return (-f[2] + 8 * f[1] - 8 * f[-1] + f[-2]) / (12 * h)
+
+    now = at[0]
+    if kind == "trapezoidal":
+        keep = np.minimum.reduce([np.abs(times - c * duration) for c in (0.25, 0.75)]) > 3 * h
+    else:
+        keep = slice(None)
+    pairs = [("lambda_", "lambda_dot"), ("lambda_dot", "lambda_ddot"), ("phi21", "phi21_dot"),
+             ("phi32", "phi32_dot"), ("phi21_dot", "phi21_ddot"), ("phi32_dot", "phi32_ddot"),
+             ("com_position", "com_velocity"), ("com_velocity", "com_acceleration")]
+    for position, rate in pairs:
+        assert relative_error(getattr(now, rate)[keep], derivative(position)[keep]) < 1e-6, rate
+    # angular velocities: d/dt of a body-fixed axis equals omega x axis
+    dz3 = derivative("z3")
+    np.testing.assert_allclose(np.cross(now.angular_velocity[:, :, 2], now.z3)[keep], dz3[keep], atol=1e-7)
+    dw = derivative("w")
+    np.testing.assert_allclose(np.cross(now.angular_velocity[:, :, 2], now.w)[keep], dw[keep], atol=1e-7)
+    domega = derivative("angular_velocity")
+    np.testing.assert_allclose(now.angular_acceleration[keep], domega[keep], atol=1e-6)
+
+
+def test_geometry_closes(paper):
+    """Every leg has length l2, z3 is perpendicular to z2 and w, A5 sits on the platform."""
+    kin = kinematics(paper, example("horizontal", paper))
+    lengths = np.linalg.norm(kin.platform_point - kin.nut_point, axis=-1)
+    np.testing.assert_allclose(lengths, paper.l2, rtol=1e-13)
+    assert np.max(np.abs(np.sum(kin.z3 * kin.z2, axis=-1))) < 1e-13
+    assert np.max(np.abs(np.sum(kin.z3 * kin.w, axis=-1))) < 1e-13
+    offsets = kin.platform_point - kin.trajectory.position[:, None, :]
+    np.testing.assert_allclose(np.linalg.norm(offsets, axis=-1), paper.r, rtol=1e-13)
+    np.testing.assert_allclose(offsets[..., 2], 0.0, atol=1e-15)
+    # the nut moves along its rail: A1 - A0 is parallel to z1
+    rails = np.stack([leg.rail_start for leg in paper.geometry.legs])
+    along = kin.nut_point - rails[None]
+    np.testing.assert_allclose(np.linalg.norm(np.cross(along, kin.z1), axis=-1), 0.0, atol=1e-14)
+
+
+def test_central_configuration_is_zero(paper):
+    """lambda = phi21 = phi32 = 0 with G at (0, 0, h), and l1 is eq. (1)'s."""
+    kin = kinematics(paper, example("vertical", paper, dt=1.0))
+    assert np.max(np.abs(kin.lambda_[0])) < 1e-14
+    assert np.max(np.abs(kin.phi21[0])) < 1e-14 and np.max(np.abs(kin.phi32[0])) < 1e-14
+    g = paper.geometry
+    expected_l1 = (paper.h * np.sin(paper.theta) + (paper.l0 - paper.r * np.cos(paper.nu)) * np.cos(paper.theta)
+                   - paper.l2 * np.sin(g.beta) * np.cos(g.delta))
+    assert g.l1 == pytest.approx(expected_l1, rel=1e-14)
+    assert paper.l2 * np.sin(g.beta) * np.sin(g.delta) == pytest.approx(paper.r * np.sin(paper.nu), rel=1e-14)
+
+
+def test_vertical_lift_pushes_nuts_up_the_rails(paper):
+    kin = kinematics(paper, example("vertical", paper))
+    assert np.all(np.diff(kin.lambda_[:, 0]) > 0.0)  # G rises (z decreases), nuts climb
+    assert kin.lambda_[-1, 0] > 0.2
+
+
+def test_translation_conditions(paper):
+    """Cross 4 turns exactly like cross 2 (phi43 = phi32, phi54 = phi21): the platform does not."""
+    kin = kinematics(paper, example("horizontal", paper))
+    np.testing.assert_array_equal(kin.angular_velocity[:, :, 3], kin.angular_velocity[:, :, 1])
+    np.testing.assert_array_equal(kin.angular_velocity[:, :, 0], 0.0)
