@@ -73,7 +73,21 @@ def build_parser() -> argparse.ArgumentParser:
     dynamics.add_argument("--out", type=Path, required=True, metavar="FILE.csv", help="result table")
     dynamics.add_argument("--plots", type=Path, metavar="DIR", help="save one PNG per force family here")
     dynamics.set_defaults(run=run_dynamics)
+
+    build = commands.add_parser(
+        "build-fmu", help="build the project's FMUs (FMI 2.0 co-simulation, pythonfmu)",
+        description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model.")
+    build.add_argument("--out", type=Path, default=Path("build") / "fmu", metavar="DIR",
+                       help="where to write the .fmu files (default build/fmu/)")
+    build.set_defaults(run=run_build_fmu)
     return parser
+
+
+def run_build_fmu(args: argparse.Namespace) -> None:
+    from fmu_src.builder import build_all
+
+    for path in build_all(args.out):
+        print(f"built {path}")
 
 
 def run_dynamics(args: argparse.Namespace) -> None:

@@ -1,0 +1,198 @@
+"""Driving the project's FMUs through fmpy: one instance wrapper, one fixed-step loop.
+
+``Slave`` opens an FMU with fmpy's ``FMU2Slave``, addresses variables by their names (the
+project's one name per quantity), collects the FMU's log messages, and turns every non-OK FMI
+status into ``FmuError`` (with the messages the FMU logged), so that a caller never reads values
+from a failed call.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pupu3_model import OUTPUT_COLUMNS, Pupu3Error, Trajectory
+
+_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+@dataclass(frozen=True)
+class LogMessage:
+    """One message an FMU logged: instance, FMI status name, category, text."""
+
+    instance: str
+    status: str
+    category: str
+    message: str
+
+
+class FmuError(Pupu3Error, RuntimeError):
+    """An FMI call returned a non-OK status; ``messages`` holds what the FMU logged."""
+
+    def __init__(self, text: str, status: str, messages: Sequence[LogMessage]):
+        self.status = status
+        self.messages = list(messages)
+        details = "; ".join(m.message.strip() for m in messages if m.status != "ok")
+        super().__init__(f"{text} ({status})" + (f": {details}" if details else ""))
+
+
+class Slave:
+    """One instance of an FMI 2.0 co-simulation FMU, variables by name.
+
+    Parameters
+    ----------
+    path : the ``.fmu`` file.
+    instance_name : name given to the instance (appears in log messages).
+    parameters : values set before initialization, by variable name.
+    unzipped : an already extracted FMU folder to share between instances (optional).
+    """
+
+    def __init__(self, path: str | Path, instance_name: str = "instance",
+                 parameters: Mapping[str, float] | None = None, unzipped: str | Path | None = None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+        self.path = Path(path)
+        self.description = read_model_description(str(self.path))
+        self._own_folder = unzipped is None
+        self.folder = Path(extract(str(self.path))) if unzipped is None else Path(unzipped)
+        self.references = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.messages: list[LogMessage] = []
+
+        def on_log(environment, instance, status, category, message):
+            self.messages.append(LogMessage(
+                (instance or b"").decode(), _STATUS[status] if 0 <= status < len(_STATUS) else str(status),
+                (category or b"").decode(), (message or b"").decode()))
+
+        from fmpy import calloc, free
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(on_log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=str(self.folder),
+                             modelIdentifier=self.description.coSimulation.modelIdentifier,
+                             instanceName=instance_name)
+        self._call("fmi2Instantiate", self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self.parameters = dict(parameters or {})
+
+    # ------------------------------------------------------------------ FMI calls
+    def _call(self, what: str, function, *args, **kwargs):
+        from fmpy.fmi1 import FMICallException
+
+        before = len(self.messages)
+        try:
+            return function(*args, **kwargs)
+        except FMICallException as exc:
+            label = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
+            raise FmuError(f"{self.description.modelName}: {what} failed", label, self.messages[before:]) from None
+        except Exception as exc:  # fmpy raises a bare Exception when instantiation fails
+            raise FmuError(f"{self.description.modelName}: {what} failed: {exc}", "error",
+                           self.messages[before:]) from None
+
+    def refs(self, names: Iterable[str]) -> list[int]:
+        """Value references of ``names``; a name the FMU lacks raises KeyError naming it."""
+        refs = []
+        for name in names:
+            try:
+                refs.append(self.references[name])
+            except KeyError:
+                raise KeyError(f"{self.description.modelName} has no variable {name!r}") from None
+        return refs
+
+    def initialize(self, start_time: float = 0.0, inputs: Mapping[str, float] | None = None) -> None:
+        """Set up the experiment, set parameters and initial inputs, enter and exit initialization."""
+        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, startTime=start_time)
+        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        if self.parameters:
+            self.set(self.parameters)
+        if inputs:
+            self.set(inputs)
+        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+
+    def set(self, values: Mapping[str, float]) -> None:
+        """Set Real variables by name."""
+        self.set_refs(self.refs(values), list(values.values()))
+
+    def set_refs(self, refs: list[int], values: Sequence[float]) -> None:
+        self._call("fmi2SetReal", self.fmu.setReal, refs, [float(v) for v in values])
+
+    def get(self, names: Sequence[str]) -> dict[str, float]:
+        """Real variables by name."""
+        return dict(zip(names, self.get_refs(self.refs(names)), strict=True))
+
+    def get_refs(self, refs: list[int]) -> list[float]:
+        return self._call("fmi2GetReal", self.fmu.getReal, refs)
+
+    def step(self, time: float, step_size: float) -> None:
+        self._call(f"fmi2DoStep at t = {time:.6g} s", self.fmu.doStep, currentCommunicationPoint=time,
+                   communicationStepSize=step_size)
+
+    def reset(self) -> None:
+        self._call("fmi2Reset", self.fmu.reset)
+
+    def close(self) -> None:
+        """Terminate and free the instance, remove the extracted files we made."""
+        fmu, self.fmu = self.fmu, None
+        if fmu is None:
+            return
+        try:
+            fmu.terminate()
+        except Exception:
+            pass
+        fmu.fmi2FreeInstance(fmu.component)
+        if self._own_folder:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+    def __enter__(self) -> Slave:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+
+INPUT_NAMES = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+
+
+def trajectory_inputs(trajectory: Trajectory) -> np.ndarray:
+    """The inverse-dynamics FMU's inputs at every sample, (N, 9) in INPUT_NAMES order."""
+    return np.hstack([trajectory.position, trajectory.velocity, trajectory.acceleration])
+
+
+def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
+                             parameters: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """Run ``PUPU3InverseDynamics`` along a trajectory; outputs by name, each (N,).
+
+    At each sample time t_k the loop sets the inputs of t_k, reads the outputs (direct
+    feedthrough: they are those of t_k) and steps to t_{k+1}. The FMU's time grid is the
+    trajectory's own.
+    """
+    inputs = trajectory_inputs(trajectory)
+    times = trajectory.time
+    out = np.empty((len(times), len(OUTPUT_COLUMNS)))
+    with Slave(path, "inverse_dynamics", parameters) as slave:
+        slave.initialize(float(times[0]), dict(zip(INPUT_NAMES, inputs[0], strict=True)))
+        in_refs, out_refs = slave.refs(INPUT_NAMES), slave.refs(OUTPUT_COLUMNS)
+        for k in range(len(times)):
+            slave.set_refs(in_refs, inputs[k].tolist())
+            out[k] = slave.get_refs(out_refs)
+            if k + 1 < len(times):
+                slave.step(float(times[k]), float(times[k + 1] - times[k]))
+    return {name: out[:, j] for j, name in enumerate(OUTPUT_COLUMNS)}
+
+
+def built_fmu(name: str, folder: str | Path | None = None) -> Path:
+    """Path of FMU ``name`` in ``folder`` (default build/fmu), building the FMUs if missing."""
+    folder = Path(folder) if folder is not None else Path("build") / "fmu"
+    path = folder / f"{name}.fmu"
+    if not path.exists():
+        from fmu_src.builder import build_all
+
+        build_all(folder)
+    return path
+

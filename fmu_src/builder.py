@@ -1,0 +1,191 @@
+"""Build the project's FMUs with pythonfmu and complete what pythonfmu leaves out.
+
+pythonfmu writes a minimal modelDescription.xml. The build adds what an importing tool needs to
+trust the FMU: UnitDefinitions and a unit on every Real, ModelStructure with each output's
+dependencies (Outputs and InitialUnknowns), generation metadata, start values at full precision,
+and a ``documentation/`` folder stating what the importing machine needs. ``pupu3_model`` (and
+``motor_models`` where a slave uses it) is bundled in the FMU's resources, so the FMU runs where
+only Python and numpy are installed.
+"""
+
+from __future__ import annotations
+
+import html
+import importlib.util
+import platform
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import pupu3_model
+from pupu3_model.quantities import QUANTITIES
+
+HERE = Path(__file__).resolve().parent
+ROOT_PACKAGES = {"pupu3_model": Path(pupu3_model.__file__).resolve().parent}
+
+
+@dataclass(frozen=True)
+class FmuSource:
+    """One FMU: its slave script and the project packages it needs bundled."""
+
+    model_name: str
+    script: Path
+    packages: tuple[str, ...]
+    summary: str
+
+
+FMUS: tuple[FmuSource, ...] = (
+    FmuSource("PUPU3InverseDynamics", HERE / "pupu3_inverse_dynamics_fmu.py", ("pupu3_model",),
+              "Inverse dynamics of the 3-PUU robot: platform motion in, nut motion and actuator/joint forces out."),
+)
+
+# SI base-unit exponents of every unit the FMUs use
+_BASE_UNITS: dict[str, dict[str, int]] = {
+    "s": {"s": 1}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
+    "kg": {"kg": 1}, "N": {"kg": 1, "m": 1, "s": -2}, "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2}, "kg.m2": {"kg": 1, "m": 2},
+    "N.m": {"kg": 1, "m": 2, "s": -2}, "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "A": {"A": 1}, "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "H": {"kg": 1, "m": 2, "s": -2, "A": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "J": {"kg": 1, "m": 2, "s": -2},
+    "K": {"K": 1}, "K/W": {"K": 1, "kg": -1, "m": -2, "s": 3}, "1": {}, "1/K": {"K": -1},
+    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1}, "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
+}
+
+
+def _load_slave_class(script: Path, model_name: str):
+    spec = importlib.util.spec_from_file_location(f"_pupu3_build_{script.stem}", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return getattr(module, model_name)
+
+
+def _documentation(source: FmuSource, variables: list[tuple[str, str, str, str]], folder: Path) -> None:
+    python = f"{sys.version_info.major}.{sys.version_info.minor}"
+    rows = "\n".join(
+        f"<tr><td><code>{html.escape(name)}</code></td><td>{causality}</td><td>{html.escape(unit)}</td>"
+        f"<td>{html.escape(text)}</td></tr>" for name, causality, unit, text in variables)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "index.html").write_text(f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{source.model_name}</title></head>
+<body>
+<h1>{source.model_name}</h1>
+<p>{html.escape(source.summary)} Built by pupu3 {pupu3_model.__version__} with PythonFMU.</p>
+<h2>What the importing machine needs</h2>
+<ul>
+<li>CPython {python} (the version this FMU was built with; the slave is Python code run by the
+embedded interpreter) with <code>numpy</code> installed. pupu3's own code is bundled in
+<code>resources/</code>: the pupu3 project need not be installed.</li>
+<li>A Python host (fmpy, libcosimpy, a Python script) already has the interpreter. A non-Python
+host (a Modelica or Simulink tool) on Linux must make <code>libpython{python}.so</code> available to the
+FMU, for example by starting the tool with <code>LD_PRELOAD=/path/to/libpython{python}.so</code>; on
+Windows, <code>python{python.replace('.', '')}.dll</code> must be on the PATH.</li>
+<li>Binaries are included for linux64 and win64 ({platform.system()} built this one).</li>
+</ul>
+<h2>Behaviour</h2>
+<p>Outputs have direct feedthrough: after the inputs for time t are set, the outputs are those of
+time t, in initialization mode too. A bad input (a pose outside the workspace or near a
+singularity, a NaN or infinite value) or an invalid parameter set is logged at once with category
+<code>logStatusError</code>; outputs keep their last valid values (never NaN) and the next
+<code>fmi2DoStep</code> returns <code>fmi2Discard</code>. Valid inputs afterwards give valid outputs again.</p>
+<p>Frames and signs: base frame with z0 pointing down (gravity +g z0); legs A, B, C at 0, +120, -120 deg;
+forces f10 along +z1 (positive pushes the nut up its rail), f21..f54 the components along the joint axes of
+the force body k-1 exerts on body k.</p>
+<h2>Variables</h2>
+<table border="1" cellpadding="3">
+<tr><th>name</th><th>causality</th><th>unit</th><th>description</th></tr>
+{rows}
+</table>
+</body></html>
+""")
+
+
+def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource) -> tuple[bytes, list]:
+    """Units, dependencies, metadata and full-precision start values; returns XML and variables."""
+    root = ET.fromstring(xml_text)
+    root.set("generationTool", f"pupu3 {pupu3_model.__version__} build_fmu.py ({root.get('generationTool')})")
+    root.set("copyright", "pupu3 developers")
+    variables = root.find("ModelVariables").findall("ScalarVariable")
+    index = {v.get("name"): i + 1 for i, v in enumerate(variables)}
+    used_units = set()
+    listing = []
+    instance = slave_class(instance_name="build", resources=str(source.script.parent))
+    for variable in variables:
+        name = variable.get("name")
+        unit, text = QUANTITIES[name]
+        real = variable.find("Real")
+        real.set("unit", unit)
+        used_units.add(unit)
+        if not variable.get("description"):
+            variable.set("description", text)
+        if "start" in real.attrib:  # pythonfmu writes 16 digits; 17 round-trip every double
+            value = instance.get_real([int(variable.get("valueReference"))])[0]
+            real.set("start", repr(float(value)))
+        listing.append((name, variable.get("causality"), unit, variable.get("description")))
+
+    units = ET.Element("UnitDefinitions")
+    for unit in sorted(used_units):
+        element = ET.SubElement(units, "Unit", name=unit)
+        ET.SubElement(element, "BaseUnit", {k: str(v) for k, v in _BASE_UNITS[unit].items()})
+    root.insert(list(root).index(root.find("CoSimulation")) + 1, units)
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    parameters = [v.get("name") for v in variables if v.get("causality") == "parameter"]
+    outputs = ET.SubElement(structure, "Outputs")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for variable in variables:
+        if variable.get("causality") != "output":
+            continue
+        name = variable.get("name")
+        direct = sorted(index[d] for d in slave_class.dependencies[name])
+        ET.SubElement(outputs, "Unknown", index=str(index[name]), dependencies=" ".join(map(str, direct)),
+                      dependenciesKind=" ".join(["dependent"] * len(direct)))
+        # at initialization the parameters (initial="exact") count too
+        at_start = sorted(direct + [index[p] for p in parameters])
+        ET.SubElement(initial, "Unknown", index=str(index[name]), dependencies=" ".join(map(str, at_start)),
+                      dependenciesKind=" ".join(["dependent"] * len(at_start)))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True), listing
+
+
+def build_fmu(source: FmuSource, out_dir: Path) -> Path:
+    """Build one FMU into ``out_dir`` (replacing an older one atomically); returns its path."""
+    from pythonfmu import FmuBuilder
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    slave_class = _load_slave_class(source.script, source.model_name)
+    with tempfile.TemporaryDirectory(prefix="pupu3_fmu_") as scratch:
+        scratch = Path(scratch)
+        # stage the bundled packages without caches, so the FMU carries sources only
+        staged = []
+        for package in source.packages:
+            target = scratch / "packages" / package
+            shutil.copytree(ROOT_PACKAGES[package], target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+            staged.append(target)
+        raw = FmuBuilder.build_FMU(source.script, dest=scratch / "raw", project_files=staged,
+                                   documentation_folder=None)
+        with zipfile.ZipFile(raw) as archive:
+            xml_text, listing = _complete_model_description(archive.read("modelDescription.xml"), slave_class, source)
+            _documentation(source, listing, scratch / "documentation")
+            final = out_dir / f"{source.model_name}.fmu"
+            partial = out_dir / f".{source.model_name}.fmu.part"
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+                for item in archive.infolist():
+                    if item.filename != "modelDescription.xml":
+                        fmu.writestr(item, archive.read(item.filename))
+                fmu.writestr("modelDescription.xml", xml_text)
+                for document in sorted((scratch / "documentation").iterdir()):
+                    fmu.write(document, f"documentation/{document.name}")
+    partial.replace(final)
+    return final
+
+
+def build_all(out_dir: str | Path = Path("build") / "fmu") -> list[Path]:
+    """Build every FMU of the project into ``out_dir``; returns their paths."""
+    return [build_fmu(source, Path(out_dir)) for source in FMUS]

@@ -1,0 +1,114 @@
+"""FMU ``PUPU3InverseDynamics``: the 3-PUU inverse dynamics as an FMI 2.0 co-simulation slave.
+
+A thin adapter over ``pupu3_model`` (bundled in the FMU's resources): inputs are the motion of
+the platform centre G, outputs the nut motions and the actuator and joint forces, with the names,
+units and signs of the ``pupu3 dynamics`` CSV columns.
+
+Outputs have direct feedthrough: they are computed from the inputs as they are read, so after
+the inputs for time t are set the outputs are those of time t (initialization mode included),
+with no one-step lag. A bad input (a pose out of the workspace or near a singularity, a NaN or
+infinite value) or an invalid parameter set is logged at once with category logStatusError; the
+outputs keep their last valid values (never NaN) and the next fmi2DoStep returns fmi2Discard.
+The instance stays usable: valid inputs afterwards give valid outputs again.
+"""
+
+from typing import ClassVar
+
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from pupu3_model import OUTPUT_COLUMNS, InverseDynamicsModel, Pupu3Error, RobotParameters, __version__
+from pupu3_model.parameters import SCALAR_FIELDS
+from pupu3_model.quantities import description
+
+INPUTS = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+
+
+def _dependencies(output: str) -> tuple[str, ...]:
+    if output.startswith("lambda_dot"):
+        return INPUTS[:6]
+    if output.startswith("lambda_ddot") or output.startswith("f"):
+        return INPUTS
+    return INPUTS[:3]  # lambda: position only
+
+
+class PUPU3InverseDynamics(Fmi2Slave):
+    author = "pupu3 developers"
+    license = "MIT"
+    version = __version__
+    description = "Inverse dynamics of the translational 3-PUU parallel robot (recursive virtual work)"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
+    dependencies: ClassVar[dict[str, tuple[str, ...]]] = {name: _dependencies(name) for name in OUTPUT_COLUMNS}
+    """Output -> the inputs it depends on directly (read by the builder for ModelStructure)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        defaults = RobotParameters()
+        self._parameters = defaults.scalars()
+        self._inputs = [0.0, 0.0, defaults.h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self._values = (0.0,) * len(OUTPUT_COLUMNS)
+        self._model = None
+        self._stale = True
+        self._failure = None
+        self._time = 0.0
+        for name in SCALAR_FIELDS:
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                initial=Fmi2Initial.exact, description=description(name),
+                getter=lambda name=name: self._parameters[name],
+                setter=lambda value, name=name: self._set_parameter(name, value)))
+        for index, name in enumerate(INPUTS):
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                description=description(name), getter=lambda index=index: self._inputs[index],
+                setter=lambda value, index=index: self._set_input(index, value)))
+        for index, name in enumerate(OUTPUT_COLUMNS):
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                initial=Fmi2Initial.calculated, description=description(name),
+                getter=lambda index=index: self._output(index)))
+
+    def _set_parameter(self, name, value):
+        self._parameters[name] = float(value)
+        self._model = None
+        self._stale = True
+
+    def _set_input(self, index, value):
+        self._inputs[index] = value
+        self._stale = True
+
+    def _output(self, index):
+        if self._stale:
+            self._refresh()
+        return self._values[index]
+
+    def _refresh(self):
+        self._stale = False
+        try:
+            if self._model is None:
+                self._model = InverseDynamicsModel(RobotParameters(**self._parameters))
+            inputs = self._inputs
+            self._values = self._model.evaluate(inputs[0:3], inputs[3:6], inputs[6:9], self._time)
+            self._failure = None
+        except Pupu3Error as error:  # the user's input: say so, keep the last valid outputs
+            message = f"{type(error).__name__}: {error}"
+            if message != self._failure:
+                self.log(message, Fmi2Status.error, "logStatusError")
+            self._failure = message
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._time = start_time
+
+    def exit_initialization_mode(self):
+        if self._stale:
+            self._refresh()
+
+    def do_step(self, current_time, step_size):
+        self._time = current_time
+        if self._stale:
+            self._refresh()
+        if self._failure is not None:
+            return False  # fmi2Discard: the inputs of this step could not be evaluated
+        self._time = current_time + step_size
+        return True

@@ -1,0 +1,290 @@
+"""The inverse-dynamics FMU: valid, equal to pupu3 dynamics, self-contained, robust."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import xml.etree.ElementTree as ET
+import zipfile
+
+import numpy as np
+import pytest
+
+from cosim.fmu import INPUT_NAMES, FmuError, Slave, run_inverse_dynamics_fmu, trajectory_inputs
+from pupu3_model import OUTPUT_COLUMNS, RobotParameters, Trajectory, example, inverse_dynamics
+from pupu3_model.parameters import SCALAR_FIELDS
+
+MODEL = "PUPU3InverseDynamics"
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    from fmu_src.builder import build_all
+
+    folder = tmp_path_factory.mktemp("fmu")
+    build_all(folder)
+    return folder
+
+
+@pytest.fixture(scope="session")
+def fmu(fmu_dir):
+    return fmu_dir / f"{MODEL}.fmu"
+
+
+def _model_description(fmu):
+    with zipfile.ZipFile(fmu) as archive:
+        return ET.fromstring(archive.read("modelDescription.xml")), archive.namelist()
+
+
+def test_fmpy_validate_reports_no_problem(fmu_dir):
+    from fmpy.validation import validate_fmu
+
+    fmus = sorted(fmu_dir.glob("*.fmu"))
+    assert fmus
+    for path in fmus:
+        assert validate_fmu(str(path)) == [], path.name
+
+
+def test_model_description_is_complete(fmu):
+    root, names = _model_description(fmu)
+    assert root.get("author") and root.get("version") and root.get("license")
+    assert "pupu3" in root.get("generationTool")
+    units = {u.get("name") for u in root.find("UnitDefinitions")}
+    variables = root.find("ModelVariables").findall("ScalarVariable")
+    by_name = {v.get("name"): v for v in variables}
+    assert set(by_name) == set(SCALAR_FIELDS) | set(INPUT_NAMES) | set(OUTPUT_COLUMNS)
+    for variable in variables:
+        assert variable.get("description"), variable.get("name")
+        assert variable.find("Real").get("unit") in units, variable.get("name")
+    assert by_name["f10_A"].find("Real").get("unit") == "N"
+    assert by_name["az"].find("Real").get("unit") == "m/s2"
+    assert by_name["theta"].find("Real").get("unit") == "rad"
+    assert float(by_name["theta"].find("Real").get("start")) == RobotParameters().theta  # full precision
+    for name in SCALAR_FIELDS:
+        assert by_name[name].get("causality") == "parameter" and by_name[name].get("variability") == "fixed"
+    index = {v.get("name"): str(i + 1) for i, v in enumerate(variables)}
+    outputs = {u.get("index"): u.get("dependencies").split() for u in root.find("ModelStructure/Outputs")}
+    assert set(outputs) == {index[n] for n in OUTPUT_COLUMNS}
+    assert sorted(outputs[index["lambda_A"]]) == sorted(index[n] for n in ("x", "y", "z"))
+    assert sorted(outputs[index["f32_B"]]) == sorted(index[n] for n in INPUT_NAMES)
+    initial = {u.get("index") for u in root.find("ModelStructure/InitialUnknowns")}
+    assert initial == set(outputs)
+    experiment = root.find("DefaultExperiment")
+    assert float(experiment.get("startTime")) == 0.0 and float(experiment.get("stopTime")) == 3.0
+    assert "documentation/index.html" in names
+    assert "resources/pupu3_model/dynamics.py" in names
+    assert not [n for n in names if "__pycache__" in n]
+
+
+def test_documentation_states_requirements(fmu):
+    with zipfile.ZipFile(fmu) as archive:
+        text = archive.read("documentation/index.html").decode()
+    for word in ("numpy", "libpython", "LD_PRELOAD", "f54_C", "CPython"):
+        assert word in text
+
+
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_fmu_equals_pupu3_dynamics(fmu, paper, name):
+    motion = example(name, paper)
+    through_fmu = run_inverse_dynamics_fmu(fmu, motion)
+    direct = inverse_dynamics(paper, motion)
+    for column in OUTPUT_COLUMNS:
+        np.testing.assert_allclose(through_fmu[column], getattr(direct, column), rtol=0, atol=1e-12, err_msg=column)
+
+
+def test_outputs_follow_inputs_without_lag_in_initialization(fmu, paper):
+    """Direct feedthrough: the outputs read in initialization mode belong to the inputs just set."""
+    motion = example("horizontal", paper, dt=0.5)
+    expected = inverse_dynamics(paper, motion)
+    with Slave(fmu, "feedthrough") as slave:
+        slave.fmu.setupExperiment(startTime=0.0)
+        slave.fmu.enterInitializationMode()
+        for k in (3, 1):
+            slave.set(dict(zip(INPUT_NAMES, trajectory_inputs(motion)[k], strict=True)))
+            assert slave.get(["f10_A"])["f10_A"] == pytest.approx(expected.f10_A[k], abs=1e-12)
+        slave.fmu.exitInitializationMode()
+
+
+def test_two_instances_keep_their_parameters_and_reset_restores_defaults(fmu, paper):
+    motion = example("vertical", paper, dt=0.1)
+    heavy = paper.replace(mp=7.5, l2=0.32)
+    a = Slave(fmu, "a")
+    b = Slave(fmu, "b", {"mp": 7.5, "l2": 0.32}, unzipped=a.folder)
+    try:
+        for slave in (a, b):
+            slave.initialize(0.0, dict(zip(INPUT_NAMES, trajectory_inputs(motion)[0], strict=True)))
+        refs_in, refs_out = a.refs(INPUT_NAMES), a.refs(["f10_A", "f54_B"])
+        for k, row in enumerate(trajectory_inputs(motion)):
+            for slave in (a, b):
+                slave.set_refs(refs_in, row.tolist())
+            got_a, got_b = a.get_refs(refs_out), b.get_refs(refs_out)
+            assert got_a[0] == pytest.approx(inverse_dynamics(paper, motion).f10_A[k], abs=1e-12)
+            assert got_b[0] == pytest.approx(inverse_dynamics(heavy, motion).f10_A[k], abs=1e-12)
+            for slave in (a, b):
+                slave.step(float(motion.time[k]), 0.1)
+        b.reset()  # back to the instantiated state: the defaults, not b's parameters
+        b.fmu.setupExperiment(startTime=0.0)
+        b.fmu.enterInitializationMode()
+        b.set(dict(zip(INPUT_NAMES, trajectory_inputs(motion)[5], strict=True)))
+        b.fmu.exitInitializationMode()
+        assert b.get(["mp"])["mp"] == paper.mp
+        assert b.get(["f10_A"])["f10_A"] == pytest.approx(inverse_dynamics(paper, motion).f10_A[5], abs=1e-12)
+    finally:
+        b.close()
+        a.close()
+
+
+def _at_rest(position):
+    return dict(zip(INPUT_NAMES, [*position, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True))
+
+
+@pytest.mark.parametrize(("inputs", "parameters", "words"), [
+    (_at_rest((0.2, 0.2, 0.4)), {}, ["WorkspaceError", "leg A"]),
+    ({**_at_rest((0.0, 0.0, 0.4)), "vy": float("nan")}, {}, ["vy", "not finite"]),
+    ({**_at_rest((0.0, 0.0, 0.4)), "az": float("inf")}, {}, ["az", "not finite"]),
+    (_at_rest((0.0, 0.0, 0.4)), {"l2": -0.3}, ["ParameterError", "l2"]),
+    (_at_rest((0.0, 0.0, 0.4)), {"theta": 2.0}, ["ParameterError", "theta"]),
+])
+def test_bad_input_is_logged_and_discarded_never_nan(fmu, inputs, parameters, words):
+    with Slave(fmu, "bad", parameters) as slave:
+        slave.initialize(0.0)
+        slave.set(inputs)
+        values = slave.get(list(OUTPUT_COLUMNS))
+        assert all(np.isfinite(v) for v in values.values())
+        with pytest.raises(FmuError) as info:
+            slave.step(0.0, 0.001)
+        assert info.value.status == "discard"
+        errors = [m for m in slave.messages if m.status == "error"]
+        assert errors and errors[0].category == "logStatusError"
+        for word in words:
+            assert word in errors[0].message
+        if not parameters:  # the instance recovers once the inputs are valid again
+            slave.set(_at_rest((0.0, 0.0, 0.35)))
+            slave.step(0.0, 0.001)
+            assert slave.get(["f10_A"])["f10_A"] > 0.0
+    # and the host goes on: a new instance works normally
+    motion = example("vertical", dt=0.5)
+    out = run_inverse_dynamics_fmu(fmu, motion)
+    np.testing.assert_allclose(out["f10_B"], inverse_dynamics(RobotParameters(), motion).f10_B, atol=1e-12)
+
+
+def test_singular_pose_is_logged(fmu, paper):
+    from test_errors import _boundary_pose
+
+    pose = _boundary_pose(paper)
+    with Slave(fmu, "singular") as slave:
+        slave.initialize(0.0)
+        slave.set(_at_rest(pose))
+        slave.get(["f10_A"])
+        with pytest.raises(FmuError, match="discard"):
+            slave.step(0.0, 0.001)
+        assert any("SingularityError" in m.message and m.category == "logStatusError" for m in slave.messages)
+
+
+_BARE_SCRIPT = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    path, inputs = sys.argv[1], np.array(json.loads(sys.argv[2]))
+    md = read_model_description(path)
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    names_in = ["x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
+    names_out = [v.name for v in md.modelVariables if v.causality == "output"]
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="bare")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    rows = []
+    for k, row in enumerate(inputs):
+        fmu.setReal([refs[n] for n in names_in], list(row))
+        rows.append(dict(zip(names_out, fmu.getReal([refs[n] for n in names_out]))))
+        fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
+    fmu.terminate()
+    fmu.freeInstance()
+    print(json.dumps(rows))
+""")
+
+
+def test_fmu_runs_where_only_fmpy_and_numpy_are_installed(fmu, tmp_path, paper):
+    venv = tmp_path / "bare"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "fmpy", "numpy"], check=True,
+                   capture_output=True)
+    listed = subprocess.run([str(python), "-m", "pip", "list"], capture_output=True, text=True, check=True).stdout
+    assert "pupu3" not in listed and "pythonfmu" not in listed.lower() and "scipy" not in listed.lower()
+    motion = example("horizontal", paper, dt=0.1)
+    script = tmp_path / "bare_run.py"
+    script.write_text(_BARE_SCRIPT)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    done = subprocess.run([str(python), str(script), str(fmu), json.dumps(trajectory_inputs(motion).tolist())],
+                          capture_output=True, text=True, check=True, cwd=tmp_path, env=env)
+    rows = json.loads(done.stdout.strip().splitlines()[-1])
+    expected = inverse_dynamics(paper, motion)
+    for column in OUTPUT_COLUMNS:
+        np.testing.assert_allclose([r[column] for r in rows], getattr(expected, column), rtol=0, atol=1e-12)
+
+
+_LIBCOSIM_SCRIPT = textwrap.dedent("""
+    import json, sys
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    log_output_level(CosimLogLevel.ERROR)
+    path, inputs, mp = sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3])
+    execution = CosimExecution.from_step_size(step_size=int(0.1 * 1e9))
+    index = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=path, instance_name="osp"))
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    override = CosimManipulator.create_override()
+    execution.add_manipulator(manipulator=override)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer=observer)
+    execution.real_initial_value(index, refs["mp"], mp)
+    names_in = ["x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
+    names_out = [n for n in refs if n.startswith(("lambda", "f"))]
+    rows = []
+    for row in inputs:
+        override.slave_real_values(index, [refs[n] for n in names_in], row)
+        execution.step()  # inputs are applied, the step taken, the outputs observed
+        rows.append(dict(zip(names_out, observer.last_real_values(index, [refs[n] for n in names_out]))))
+    print(json.dumps(rows))
+""")
+
+
+def test_fmu_runs_in_libcosim(fmu, tmp_path, paper):
+    """A second importer on another FMI library (OSP's libcosim via libcosimpy), same outputs."""
+    params = paper.replace(mp=5.0)
+    motion = example("horizontal", params, dt=0.1)
+    script = tmp_path / "osp_run.py"
+    script.write_text(_LIBCOSIM_SCRIPT)
+    done = subprocess.run([sys.executable, str(script), str(fmu), json.dumps(trajectory_inputs(motion).tolist()),
+                           "5.0"], capture_output=True, text=True, check=True, cwd=tmp_path)
+    rows = json.loads(done.stdout.strip().splitlines()[-1])
+    expected = inverse_dynamics(params, motion)
+    assert set(rows[0]) == set(OUTPUT_COLUMNS)
+    for column in OUTPUT_COLUMNS:
+        np.testing.assert_allclose([r[column] for r in rows], getattr(expected, column), rtol=0, atol=1e-12)
+
+
+def test_build_command_writes_the_fmus(tmp_path):
+    from cosim.cli import main
+
+    assert main(["build-fmu", "--out", str(tmp_path / "out")]) == 0
+    assert (tmp_path / "out" / f"{MODEL}.fmu").exists()
+    assert not list((tmp_path / "out").glob(".*part"))
+
+
+def test_stationary_input_in_a_trajectory_object(fmu, paper):
+    """A one-sample run (no step) works and equals the library."""
+    still = Trajectory(np.zeros(1), np.array([[0.01, 0.0, 0.3]]), np.zeros((1, 3)), np.zeros((1, 3)))
+    out = run_inverse_dynamics_fmu(fmu, still)
+    assert out["f21_C"][0] == pytest.approx(inverse_dynamics(paper, still).f21_C[0], abs=1e-12)
