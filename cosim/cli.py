@@ -74,6 +74,22 @@ def build_parser() -> argparse.ArgumentParser:
     dynamics.add_argument("--plots", type=Path, metavar="DIR", help="save one PNG per force family here")
     dynamics.set_defaults(run=run_dynamics)
 
+    cosim = commands.add_parser(
+        "cosim", help="co-simulate the three lead-screw drives with their PID loops (fmpy, FMUs)",
+        description="Fixed-step co-simulation through the FMUs: inverse dynamics -> PID -> drives. Writes"
+                    " DIR/timeseries.csv, DIR/summary.json and PNG plots.")
+    _add_motion_arguments(cosim)
+    cosim.add_argument("--motor", default=None, metavar="ID", help="catalog motor (default RE30-48V)")
+    cosim.add_argument("--screw", default=None, metavar="ID", help="catalog screw (default R12-05)")
+    cosim.add_argument("--gear", type=_positive_float, default=1.0, metavar="RATIO",
+                       help="motor turns per screw turn (default 1: direct drive)")
+    cosim.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS",
+                       help="communication step and controller period (default 0.001 s)")
+    cosim.add_argument("--backend", choices=("fmu", "python"), default="fmu",
+                       help="through the FMUs (default) or the same models stepped without FMI")
+    cosim.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
+    cosim.set_defaults(run=run_cosim)
+
     build = commands.add_parser(
         "build-fmu", help="build the project's FMUs (FMI 2.0 co-simulation, pythonfmu)",
         description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model.")
@@ -81,6 +97,26 @@ def build_parser() -> argparse.ArgumentParser:
                        help="where to write the .fmu files (default build/fmu/)")
     build.set_defaults(run=run_build_fmu)
     return parser
+
+
+def run_cosim(args: argparse.Namespace) -> None:
+    from motor_models import Gear, load_motor, load_screw
+
+    from .io import write_csv, write_json
+    from .master import DEFAULT_MOTOR, DEFAULT_SCREW, CosimConfig, run_cosimulation
+    from .plots import plot_cosimulation
+
+    params, trajectory = load_motion(args, args.dt)
+    config = CosimConfig(motor=load_motor(args.motor or DEFAULT_MOTOR), screw=load_screw(args.screw or DEFAULT_SCREW),
+                         gear=Gear(ratio=args.gear), dt=args.dt)
+    result = run_cosimulation(params, trajectory, config, backend=args.backend)
+    plot_cosimulation(result.columns, result.summary, args.out)
+    write_json(args.out / "summary.json", result.summary)
+    write_csv(args.out / "timeseries.csv", result.columns)
+    worst = max(result.summary["legs"].values(), key=lambda leg: leg["max_abs_error_after_settling"] or 0.0)
+    print(f"wrote {args.out}/timeseries.csv, summary.json and plots: worst tracking error after"
+          f" {result.summary['settling_time'] * 1e3:g} ms {worst['max_abs_error_after_settling'] * 1e3:.4f} mm,"
+          f" peak current {max(leg['peak_current'] for leg in result.summary['legs'].values()):.3f} A")
 
 
 def run_build_fmu(args: argparse.Namespace) -> None:

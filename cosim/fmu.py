@@ -8,8 +8,10 @@ from a failed call.
 
 from __future__ import annotations
 
+import atexit
 import shutil
 from collections.abc import Iterable, Mapping, Sequence
+from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +20,13 @@ import numpy as np
 from pupu3_model import OUTPUT_COLUMNS, Pupu3Error, Trajectory
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_EXTRACTED: dict[tuple, Path] = {}  # FMU file (path, mtime) -> its one extracted folder in this process
+
+
+@atexit.register
+def _remove_extracted() -> None:
+    for folder in _EXTRACTED.values():
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 @dataclass(frozen=True)
@@ -43,6 +52,10 @@ class FmuError(Pupu3Error, RuntimeError):
 class Slave:
     """One instance of an FMI 2.0 co-simulation FMU, variables by name.
 
+    All instances of one FMU file in a process share one extracted copy, kept until the process
+    exits, so its binary is loaded once: several loaded copies of a pythonfmu binary can corrupt
+    the heap when the process exits.
+
     Parameters
     ----------
     path : the ``.fmu`` file.
@@ -58,10 +71,17 @@ class Slave:
 
         self.path = Path(path)
         self.description = read_model_description(str(self.path))
-        self._own_folder = unzipped is None
-        self.folder = Path(extract(str(self.path))) if unzipped is None else Path(unzipped)
+        self._shared_key = None
+        if unzipped is None:
+            key = (self.path.resolve(), self.path.stat().st_mtime_ns)
+            if key not in _EXTRACTED:
+                _EXTRACTED[key] = Path(extract(str(self.path)))
+            self._shared_key, self.folder = key, _EXTRACTED[key]
+        else:
+            self.folder = Path(unzipped)
         self.references = {v.name: v.valueReference for v in self.description.modelVariables}
         self.messages: list[LogMessage] = []
+        self._reported = 0
 
         def on_log(environment, instance, status, category, message):
             self.messages.append(LogMessage(
@@ -136,6 +156,63 @@ class Slave:
     def reset(self) -> None:
         self._call("fmi2Reset", self.fmu.reset)
 
+    # ------------------------------------------------------------------ the per-step fast path
+    # fmpy's wrappers build ctypes arrays and dispatch through a generic checker on every call,
+    # which costs more than the FMU's own work here; a time-stepping master calls the FMI
+    # functions of the library fmpy loaded directly, with buffers made once.
+    def _raw(self, name: str, argtypes):
+        function = getattr(self.fmu.dll, name)
+        function.argtypes, function.restype = argtypes, c_int
+        return function
+
+    def _raise(self, what: str, status: int):
+        """FmuError with the messages logged since the last failure reported (no per-call cost)."""
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        recent, self._reported = self.messages[self._reported:], len(self.messages)
+        raise FmuError(f"{self.description.modelName}: {what} failed", label, recent)
+
+    def real_setter(self, names: Sequence[str]):
+        """A function ``set(values)`` that sets the Real variables ``names`` in one FMI call."""
+        n = len(names)
+        refs, buffer = (c_uint * n)(*self.refs(names)), (c_double * n)()
+        function = self._raw("fmi2SetReal", [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)])
+        component = self.fmu.component
+
+        def set_values(values: Sequence[float]) -> None:
+            buffer[:] = values
+            status = function(component, refs, n, buffer)
+            if status > 1:
+                self._raise("fmi2SetReal", status)
+
+        return set_values
+
+    def real_getter(self, names: Sequence[str]):
+        """A function ``get() -> list`` that reads the Real variables ``names`` in one FMI call."""
+        n = len(names)
+        refs, buffer = (c_uint * n)(*self.refs(names)), (c_double * n)()
+        function = self._raw("fmi2GetReal", [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)])
+        component = self.fmu.component
+
+        def get_values() -> list[float]:
+            status = function(component, refs, n, buffer)
+            if status > 1:
+                self._raise("fmi2GetReal", status)
+            return buffer[:]
+
+        return get_values
+
+    def stepper(self):
+        """A function ``step(time, h)`` calling fmi2DoStep; non-OK raises FmuError."""
+        function = self._raw("fmi2DoStep", [c_void_p, c_double, c_double, c_int])
+        component = self.fmu.component
+
+        def step(time: float, step_size: float) -> None:
+            status = function(component, time, step_size, 1)
+            if status > 1:
+                self._raise(f"fmi2DoStep at t = {time:.6g} s", status)
+
+        return step
+
     def close(self) -> None:
         """Terminate and free the instance, remove the extracted files we made."""
         fmu, self.fmu = self.fmu, None
@@ -145,9 +222,7 @@ class Slave:
             fmu.terminate()
         except Exception:
             pass
-        fmu.fmi2FreeInstance(fmu.component)
-        if self._own_folder:
-            shutil.rmtree(self.folder, ignore_errors=True)
+        fmu.fmi2FreeInstance(fmu.component)  # the binary stays loaded for the next instance
 
     def __enter__(self) -> Slave:
         return self
@@ -177,12 +252,13 @@ def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
     out = np.empty((len(times), len(OUTPUT_COLUMNS)))
     with Slave(path, "inverse_dynamics", parameters) as slave:
         slave.initialize(float(times[0]), dict(zip(INPUT_NAMES, inputs[0], strict=True)))
-        in_refs, out_refs = slave.refs(INPUT_NAMES), slave.refs(OUTPUT_COLUMNS)
+        set_inputs, get_outputs = slave.real_setter(INPUT_NAMES), slave.real_getter(OUTPUT_COLUMNS)
+        step = slave.stepper()
         for k in range(len(times)):
-            slave.set_refs(in_refs, inputs[k].tolist())
-            out[k] = slave.get_refs(out_refs)
+            set_inputs(inputs[k].tolist())
+            out[k] = get_outputs()
             if k + 1 < len(times):
-                slave.step(float(times[k]), float(times[k + 1] - times[k]))
+                step(float(times[k]), float(times[k + 1] - times[k]))
     return {name: out[:, j] for j, name in enumerate(OUTPUT_COLUMNS)}
 
 

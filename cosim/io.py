@@ -12,7 +12,7 @@ import os
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 
@@ -47,3 +47,12 @@ def write_csv(path: str | Path, columns: Mapping[str, np.ndarray]) -> None:
     with atomic_open(path) as handle:
         handle.write(",".join(names) + "\n")
         np.savetxt(handle, table, delimiter=",", fmt="%.17g")
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    """Write ``data`` as indented JSON (NaN is not JSON: pass None for unknown values)."""
+    import json
+
+    with atomic_open(path) as handle:
+        json.dump(data, handle, indent=2, allow_nan=False)
+        handle.write("\n")

@@ -59,3 +59,40 @@ def plot_forces(result: InverseDynamics, out_dir: str | Path) -> list[Path]:
         save_figure(figure, path)
         paths.append(path)
     return paths
+
+
+def plot_cosimulation(columns, summary: dict, out_dir: str | Path) -> list[Path]:
+    """Figures of a co-simulation, one PNG each: currents, voltages, tracking errors, motor
+    speed and torque, winding temperatures. Returns the paths."""
+    out_dir = Path(out_dir)
+    t = columns["t"]
+    title = f"{summary['trajectory']}: motor {summary['motor']}, screw {summary['screw']}"
+    figures = [
+        ("currents.png", [("current", "motor current [A]", 1.0)], "Motor currents"),
+        ("voltages.png", [("u", "terminal voltage u [V]", 1.0)],
+         f"Terminal voltages (supply {summary['supply_voltage']:g} V)"),
+        ("tracking_error.png", [("error", "tracking error [mm]", 1e3)], "Nut tracking error lambda_ref - lambda"),
+        ("speed_torque.png", [("speed", "motor speed [rad/s]", 1.0), ("torque", "motor torque [N m]", 1.0)],
+         "Motor speed and torque"),
+        ("temperature.png", [("temperature_winding", "winding temperature [degC]", 1.0)], "Winding temperatures"),
+    ]
+    paths = []
+    for filename, panels, heading in figures:
+        figure, axes = plt.subplots(len(panels), 1, figsize=(7.0, 3.2 * len(panels)), layout="constrained",
+                                    squeeze=False)
+        for axis, (family, label, scale) in zip(axes[:, 0], panels, strict=True):
+            for leg in LEGS:
+                color, style = LEG_STYLES[leg]
+                axis.plot(t, scale * columns[f"{family}_{leg}"], color=color, linestyle=style, label=f"leg {leg}")
+            axis.set_ylabel(label)
+            axis.grid(True, alpha=0.4)
+            axis.legend()
+        if filename == "voltages.png":
+            for sign in (1, -1):
+                axes[0, 0].axhline(sign * summary["supply_voltage"], color="red", linewidth=0.8, linestyle="--")
+        axes[-1, 0].set_xlabel("time t [s]")
+        axes[0, 0].set_title(f"{heading}\n{title}", fontsize=10)
+        path = out_dir / filename
+        save_figure(figure, path)
+        paths.append(path)
+    return paths

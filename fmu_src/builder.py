@@ -10,6 +10,7 @@ only Python and numpy are installed.
 
 from __future__ import annotations
 
+import ast
 import html
 import importlib.util
 import platform
@@ -21,11 +22,14 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import motor_models
 import pupu3_model
-from pupu3_model.quantities import QUANTITIES
+from motor_models.quantities import QUANTITIES as DRIVE_QUANTITIES
+from pupu3_model.quantities import QUANTITIES as ROBOT_QUANTITIES
 
 HERE = Path(__file__).resolve().parent
-ROOT_PACKAGES = {"pupu3_model": Path(pupu3_model.__file__).resolve().parent}
+ROOT_PACKAGES = {"pupu3_model": Path(pupu3_model.__file__).resolve().parent,
+                 "motor_models": Path(motor_models.__file__).resolve().parent}
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,9 @@ class FmuSource:
 FMUS: tuple[FmuSource, ...] = (
     FmuSource("PUPU3InverseDynamics", HERE / "pupu3_inverse_dynamics_fmu.py", ("pupu3_model",),
               "Inverse dynamics of the 3-PUU robot: platform motion in, nut motion and actuator/joint forces out."),
+    FmuSource("LeadScrewDrive", HERE / "pupu3_lead_screw_drive_fmu.py", ("pupu3_model", "motor_models"),
+              "One actuator: DC motor, gear and lead screw; terminal voltage and nut force in, nut motion,"
+              " current, torque, speed, powers and winding temperature out."),
 )
 
 # SI base-unit exponents of every unit the FMUs use
@@ -53,6 +60,7 @@ _BASE_UNITS: dict[str, dict[str, int]] = {
     "H": {"kg": 1, "m": 2, "s": -2, "A": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "J": {"kg": 1, "m": 2, "s": -2},
     "K": {"K": 1}, "K/W": {"K": 1, "kg": -1, "m": -2, "s": 3}, "1": {}, "1/K": {"K": -1},
     "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1}, "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
+    "degC": {"K": 1, "offset": 273.15},
 }
 
 
@@ -63,7 +71,8 @@ def _load_slave_class(script: Path, model_name: str):
     return getattr(module, model_name)
 
 
-def _documentation(source: FmuSource, variables: list[tuple[str, str, str, str]], folder: Path) -> None:
+def _documentation(source: FmuSource, variables: list[tuple[str, str, str, str]],
+                   folder: Path) -> None:
     python = f"{sys.version_info.major}.{sys.version_info.minor}"
     rows = "\n".join(
         f"<tr><td><code>{html.escape(name)}</code></td><td>{causality}</td><td>{html.escape(unit)}</td>"
@@ -86,14 +95,10 @@ Windows, <code>python{python.replace('.', '')}.dll</code> must be on the PATH.</
 <li>Binaries are included for linux64 and win64 ({platform.system()} built this one).</li>
 </ul>
 <h2>Behaviour</h2>
-<p>Outputs have direct feedthrough: after the inputs for time t are set, the outputs are those of
-time t, in initialization mode too. A bad input (a pose outside the workspace or near a
-singularity, a NaN or infinite value) or an invalid parameter set is logged at once with category
-<code>logStatusError</code>; outputs keep their last valid values (never NaN) and the next
-<code>fmi2DoStep</code> returns <code>fmi2Discard</code>. Valid inputs afterwards give valid outputs again.</p>
+<pre>{html.escape(ast.get_docstring(ast.parse(source.script.read_text())) or "")}</pre>
 <p>Frames and signs: base frame with z0 pointing down (gravity +g z0); legs A, B, C at 0, +120, -120 deg;
-forces f10 along +z1 (positive pushes the nut up its rail), f21..f54 the components along the joint axes of
-the force body k-1 exerts on body k.</p>
+f10 and f_load along +z1 (positive pushes the nut up its rail), f21..f54 the components along the joint
+axes of the force body k-1 exerts on body k. Units are SI; temperatures in degC.</p>
 <h2>Variables</h2>
 <table border="1" cellpadding="3">
 <tr><th>name</th><th>causality</th><th>unit</th><th>description</th></tr>
@@ -105,6 +110,7 @@ the force body k-1 exerts on body k.</p>
 
 def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource) -> tuple[bytes, list]:
     """Units, dependencies, metadata and full-precision start values; returns XML and variables."""
+    quantities = {**ROBOT_QUANTITIES, **DRIVE_QUANTITIES} if "motor_models" in source.packages else ROBOT_QUANTITIES
     root = ET.fromstring(xml_text)
     root.set("generationTool", f"pupu3 {pupu3_model.__version__} build_fmu.py ({root.get('generationTool')})")
     root.set("copyright", "pupu3 developers")
@@ -115,7 +121,7 @@ def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource)
     instance = slave_class(instance_name="build", resources=str(source.script.parent))
     for variable in variables:
         name = variable.get("name")
-        unit, text = QUANTITIES[name]
+        unit, text = quantities[name]
         real = variable.find("Real")
         real.set("unit", unit)
         used_units.add(unit)
@@ -144,7 +150,7 @@ def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource)
         name = variable.get("name")
         direct = sorted(index[d] for d in slave_class.dependencies[name])
         ET.SubElement(outputs, "Unknown", index=str(index[name]), dependencies=" ".join(map(str, direct)),
-                      dependenciesKind=" ".join(["dependent"] * len(direct)))
+                      dependenciesKind=" ".join(["dependent"] * len(direct)))  # "" means: no input
         # at initialization the parameters (initial="exact") count too
         at_start = sorted(direct + [index[p] for p in parameters])
         ET.SubElement(initial, "Unknown", index=str(index[name]), dependencies=" ".join(map(str, at_start)),

@@ -12,6 +12,7 @@ outputs keep their last valid values (never NaN) and the next fmi2DoStep returns
 The instance stays usable: valid inputs afterwards give valid outputs again.
 """
 
+from operator import itemgetter
 from typing import ClassVar
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
@@ -69,6 +70,35 @@ class PUPU3InverseDynamics(Fmi2Slave):
                 initial=Fmi2Initial.calculated, description=description(name),
                 getter=lambda index=index: self._output(index)))
 
+        # get_real is called for every read: skip the generic per-variable dispatch
+        self._output_index = {v.value_reference: i for i, v in enumerate(
+            v for v in self.vars.values() if v.causality == Fmi2Causality.output)}
+        self._getters = {vr: v.getter for vr, v in self.vars.items()}
+        self._setters = {vr: v.setter for vr, v in self.vars.items() if v.setter is not None}
+        self._input_vrs = [v.value_reference for v in self.vars.values() if v.causality == Fmi2Causality.input]
+        self._last_request, self._last_pick = None, None
+
+    def set_real(self, vrs, values):
+        if vrs == self._input_vrs:  # all nine inputs at once: the master's usual call
+            self._inputs[:] = values
+            self._stale = True
+            return
+        setters = self._setters
+        for vr, value in zip(vrs, values, strict=True):
+            setters[vr](value)
+
+    def get_real(self, vrs):
+        if self._stale:
+            self._refresh()
+        if vrs != self._last_request:
+            index, getters = self._output_index, self._getters
+            if all(vr in index for vr in vrs):
+                self._last_request, self._last_pick = vrs, itemgetter(*(index[vr] for vr in vrs))
+            else:
+                return [float(getters[vr]()) for vr in vrs]
+        picked = self._last_pick(self._values)
+        return list(picked) if len(vrs) > 1 else [picked]
+
     def _set_parameter(self, name, value):
         self._parameters[name] = float(value)
         self._model = None
@@ -89,7 +119,7 @@ class PUPU3InverseDynamics(Fmi2Slave):
             if self._model is None:
                 self._model = InverseDynamicsModel(RobotParameters(**self._parameters))
             inputs = self._inputs
-            self._values = self._model.evaluate(inputs[0:3], inputs[3:6], inputs[6:9], self._time)
+            self._values = self._model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], self._time)
             self._failure = None
         except Pupu3Error as error:  # the user's input: say so, keep the last valid outputs
             message = f"{type(error).__name__}: {error}"

@@ -196,6 +196,10 @@ class InverseDynamicsModel:
         non-finite input, :class:`WorkspaceError` or :class:`SingularityError` as the
         vectorized path does.
         """
+        return SampleOutputs._make(self.evaluate_tuple(position, velocity, acceleration, time))
+
+    def evaluate_tuple(self, position, velocity, acceleration, time: float | None = None) -> tuple[float, ...]:
+        """:meth:`evaluate` as a plain tuple in :data:`OUTPUT_COLUMNS` order (a little faster)."""
         pos = (float(position[0]), float(position[1]), float(position[2]))
         vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
         acc = (float(acceleration[0]), float(acceleration[1]), float(acceleration[2]))
@@ -204,10 +208,33 @@ class InverseDynamicsModel:
                 if not math.isfinite(value):
                     raise TrajectoryError(f"input {name} is not finite ({value!r}) at {_where(time)}")
         s = self._setup
-        max_condition = self.max_condition
-        forces = []
-        lams = []
-        for leg, constants in zip(LEGS, s.legs, strict=True):
+        legs, masses, max_condition = s.legs, s.masses, self.max_condition
+        try:
+            ma = leg_motion(legs[0], pos, vel, acc, math.sqrt)
+            mb = leg_motion(legs[1], pos, vel, acc, math.sqrt)
+            mc = leg_motion(legs[2], pos, vel, acc, math.sqrt)
+        except (ValueError, ZeroDivisionError):
+            ma = mb = mc = None
+        # LegMotion field 1 is the condition number of Q_i
+        if ma is None or not (ma[1] <= max_condition and mb[1] <= max_condition and mc[1] <= max_condition):
+            self._raise_for_legs(pos, vel, acc, time)
+        az = acc[2]
+        try:
+            f10, f21, f32, f43, f54, cond_sq = platform_forces(
+                leg_forces(legs[0], masses, ma, az), leg_forces(legs[1], masses, mb, az),
+                leg_forces(legs[2], masses, mc, az), masses, acc)
+        except ZeroDivisionError:
+            raise singularity_error("", math.inf, _where(time), time, max_condition) from None
+        if not cond_sq <= max_condition * max_condition:
+            raise singularity_error("", math.sqrt(cond_sq), _where(time), time, max_condition)
+        l1 = s.l1
+        # LegMotion fields 2, 3, 4: s = lambda - l1, lam_dot, lam_ddot
+        return (l1 + ma[2], l1 + mb[2], l1 + mc[2], ma[3], mb[3], mc[3], ma[4], mb[4], mc[4],
+                *f10, *f21, *f32, *f43, *f54)
+
+    def _raise_for_legs(self, pos, vel, acc, time) -> None:
+        """Leg by leg, the error of the first leg out of reach or near a singularity."""
+        for leg, constants in zip(LEGS, self._setup.legs, strict=True):
             try:
                 motion = leg_motion(constants, pos, vel, acc, math.sqrt)
             except ValueError:
@@ -215,23 +242,9 @@ class InverseDynamicsModel:
                     f"pose outside the workspace at {_where(time)}: leg {leg} cannot reach the platform"
                     f" at G = ({pos[0]:.6g}, {pos[1]:.6g}, {pos[2]:.6g}) m", leg=leg, time=time) from None
             except ZeroDivisionError:
-                raise singularity_error(leg, math.inf, _where(time), time, max_condition) from None
-            if not motion[1] <= max_condition:  # LegMotion.cond
-                raise singularity_error(leg, motion[1], _where(time), time, max_condition)
-            lams.append(motion)
-            forces.append(leg_forces(constants, s.masses, motion, acc[2]))
-        try:
-            f10, f21, f32, f43, f54, cond_sq = platform_forces(*forces, s.masses, acc)
-        except ZeroDivisionError:
-            raise singularity_error("", math.inf, _where(time), time, max_condition) from None
-        if not cond_sq <= max_condition * max_condition:
-            raise singularity_error("", math.sqrt(cond_sq), _where(time), time, max_condition)
-        l1 = s.l1
-        ma, mb, mc = lams
-        # LegMotion fields 2, 3, 4: s = lambda - l1, lam_dot, lam_ddot
-        return SampleOutputs(
-            l1 + ma[2], l1 + mb[2], l1 + mc[2], ma[3], mb[3], mc[3], ma[4], mb[4], mc[4],
-            *f10, *f21, *f32, *f43, *f54)
+                raise singularity_error(leg, math.inf, _where(time), time, self.max_condition) from None
+            if not motion[1] <= self.max_condition:
+                raise singularity_error(leg, motion[1], _where(time), time, self.max_condition)
 
 
 def _where(time: float | None) -> str:

@@ -1,0 +1,86 @@
+"""Speed of the co-simulation: through the FMUs, stepped in pure Python, and bare FMI overhead.
+
+    python benchmarks/bench_cosim.py
+
+The paper's 3 s vertical example at 1 ms steps with the default drive (RE30-48V on R12-05).
+Prints the wall time of the loop through the FMUs (fmpy, pythonfmu), of the same system stepped
+without FMI, and of trivial FMUs (same variables, no work) called in the same pattern. Targets:
+the FMU co-simulation at least 5x faster than real time, and within 2x of pure Python.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from pythonfmu import FmuBuilder
+
+from cosim.fmu import INPUT_NAMES, Slave
+from cosim.master import REFERENCE_OUTPUTS, run_cosimulation
+from fmu_src.builder import build_all
+from motor_models import OUTPUTS
+from pupu3_model import RobotParameters, example
+
+HERE = Path(__file__).resolve().parent
+
+
+def best(function, repeats: int = 3) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def bare_loop(reference: Path, drive: Path, steps: int, h: float) -> None:
+    """The master's call pattern on FMUs that do nothing."""
+    ids = Slave(reference, "bare_reference")
+    ids.initialize(0.0)
+    drives = [Slave(drive, f"bare_drive_{i}") for i in range(3)]
+    for d in drives:
+        d.initialize(0.0)
+    set_in, get_out, step = ids.real_setter(INPUT_NAMES), ids.real_getter(REFERENCE_OUTPUTS), ids.stepper()
+    calls = [(d.real_setter(("u", "f_load")), d.real_getter(OUTPUTS), d.stepper()) for d in drives]
+    row = [0.0] * 9
+    for k in range(steps):
+        set_in(row)
+        get_out()
+        step(k * h, h)
+        for set_d, get_d, step_d in calls:
+            set_d((1.0, 2.0))
+            step_d(k * h, h)
+            get_d()
+    for s in (ids, *drives):
+        s.close()
+
+
+def main() -> None:
+    h = 1e-3
+    params = RobotParameters()
+    motion = example("vertical", params, dt=h)
+    with tempfile.TemporaryDirectory() as scratch:
+        scratch = Path(scratch)
+        build_all(scratch)
+        sys.path.insert(0, str(HERE))
+        trivial_reference = FmuBuilder.build_FMU(HERE / "trivial_fmu.py", dest=scratch)
+        trivial_drive = FmuBuilder.build_FMU(HERE / "trivial_drive_fmu.py", dest=scratch)
+        run_cosimulation(params, motion, backend="fmu", fmu_dir=scratch, progress=False)  # warm up
+        through_fmus = best(lambda: run_cosimulation(params, motion, backend="fmu", fmu_dir=scratch, progress=False))
+        in_python = best(lambda: run_cosimulation(params, motion, backend="python", progress=False))
+        bare = best(lambda: bare_loop(trivial_reference, trivial_drive, len(motion), h))
+    simulated = motion.duration
+    print(f"3 s vertical example, {len(motion)} steps of {h * 1e3:g} ms, RE30-48V on R12-05,"
+          " 3 drives + inverse dynamics")
+    print(f"{'run':<34} {'wall [s]':>9} {'x real time':>12}")
+    for name, seconds in (("through the FMUs (fmpy)", through_fmus), ("pure Python (no FMI)", in_python),
+                          ("bare FMI overhead (trivial FMUs)", bare)):
+        print(f"{name:<34} {seconds:>9.3f} {simulated / seconds:>12.1f}")
+    print(f"FMUs / pure Python: {through_fmus / in_python:.2f} (target <= 2); "
+          f"real-time factor {simulated / through_fmus:.1f} (target >= 5)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,323 @@
+"""The fixed-step co-simulation master: inverse dynamics -> PID loops -> three lead-screw drives.
+
+Coupling, at each communication point t_k = t0 + k h:
+
+1. the reference trajectory's sample at t_k goes into the inverse dynamics, which returns (direct
+   feedthrough, same instant) the reference nut motion lambda_ref, lambda_dot_ref,
+   lambda_ddot_ref and the force f10 each nut must receive;
+2. each leg's PID compares lambda_ref(t_k) with the drive's measured nut position at t_k (its
+   state, no delay), adds the feedforward voltage and returns u_k;
+3. each drive gets u_k and f_load = f10(t_k), and every component steps from t_k to t_{k+1}.
+
+The delays this implies: u and f_load are held over the step (zero-order hold: on average
+half a step late); the measurement is not delayed. A row of the time series at t holds the
+drives' state at t and the voltage applied just before t, so power_electrical = u current there;
+the first row (t0) has the drives at rest with no voltage applied yet.
+
+Two backends run the same loop: ``"fmu"`` through the FMUs and fmpy, ``"python"`` with the
+packages stepped directly (no FMI). They give the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from motor_models import OUTPUTS as DRIVE_OUTPUTS
+from motor_models import DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
+from motor_models.control_design import PidController, PidDesign, design_pid, feedforward_voltage
+from motor_models.quantities import GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS
+from pupu3_model import LEGS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
+from pupu3_model.trajectories import time_grid
+
+DEFAULT_MOTOR = "RE30-48V"
+DEFAULT_SCREW = "R12-05"
+REFERENCE_OUTPUTS = tuple(
+    f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10") for leg in LEGS)
+PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "u", "current", "torque", "speed", "power_electrical",
+                   "power_mechanical", "temperature_winding")
+SETTLING_TIME = 0.05  # s: tracking-error figures "after settling" start here
+
+
+@dataclass(frozen=True)
+class CosimConfig:
+    """What to simulate besides the robot and the trajectory.
+
+    ``dt`` [s] is the communication step and the controller period. ``crossover_hz`` None picks
+    the highest crossover the drive allows (see ``design_pid``). ``current_limit`` [A] or None.
+    """
+
+    motor: DCMotor = field(default_factory=lambda: load_motor(DEFAULT_MOTOR))
+    screw: LeadScrew = field(default_factory=lambda: load_screw(DEFAULT_SCREW))
+    gear: Gear = field(default_factory=Gear)
+    dt: float = 1e-3
+    crossover_hz: float | None = None
+    phase_margin_deg: float = 60.0
+    feedforward: bool = True
+    current_limit: float | None = None
+
+
+@dataclass
+class CosimResult:
+    """Time series (columns by name, each (N,)), per-leg summary, and the loop design."""
+
+    columns: dict[str, np.ndarray]
+    summary: dict
+    design: PidDesign
+    config: CosimConfig
+
+
+def drive_parameters(motor: DCMotor, screw: LeadScrew, gear: Gear, lambda0: float) -> dict[str, float]:
+    """The LeadScrewDrive FMU's parameter values for these components (unknown figures as 0)."""
+    values = {}
+    for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
+                                  ("gear", gear, GEAR_PARAMETERS)):
+        for name in names:
+            value = getattr(source, name)
+            values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
+    values["lambda0"] = float(lambda0)
+    return values
+
+
+# ---------------------------------------------------------------------- components
+class _PythonInverseDynamics:
+    def __init__(self, params: RobotParameters):
+        self.model = InverseDynamicsModel(params)
+
+    def evaluate(self, inputs, time):
+        out = self.model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], time)
+        return out[:12]  # lambda, lambda_dot, lambda_ddot, f10 of A, B, C: REFERENCE_OUTPUTS
+
+    def step(self, time, h):
+        pass
+
+    def close(self):
+        pass
+
+
+class _FmuInverseDynamics:
+    def __init__(self, path: Path, params: RobotParameters, first_inputs):
+        from .fmu import INPUT_NAMES, Slave
+
+        self.slave = Slave(path, "inverse_dynamics", params.scalars())
+        self.slave.initialize(0.0, dict(zip(INPUT_NAMES, first_inputs, strict=True)))
+        self._set, self._get = self.slave.real_setter(INPUT_NAMES), self.slave.real_getter(REFERENCE_OUTPUTS)
+        self.step = self.slave.stepper()
+
+    def evaluate(self, inputs, time):
+        self._set(inputs)
+        return self._get()
+
+    def close(self):
+        self.slave.close()
+
+
+class _PythonDrive:
+    def __init__(self, motor, screw, gear, lambda0):
+        self.drive = Drive(motor, screw, gear, lambda0)
+
+    def outputs(self):
+        return self.drive.outputs()
+
+    def step(self, u, f_load, time, h):
+        self.drive.step(u, f_load, h)
+
+    def close(self):
+        pass
+
+
+class _FmuDrive:
+    def __init__(self, path: Path, motor, screw, gear, lambda0, name: str):
+        from .fmu import Slave
+
+        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0))
+        self.slave.initialize(0.0)
+        self._set, self.outputs = self.slave.real_setter(("u", "f_load")), self.slave.real_getter(DRIVE_OUTPUTS)
+        self._step = self.slave.stepper()
+
+    def step(self, u, f_load, time, h):
+        self._set((u, f_load))
+        self._step(time, h)
+
+    def close(self):
+        self.slave.close()
+
+
+# ---------------------------------------------------------------------- the loop
+def on_grid(trajectory: Trajectory, dt: float) -> Trajectory:
+    """The trajectory at t0 + k dt (linear interpolation of position, velocity, acceleration)."""
+    grid = time_grid(trajectory.duration, dt, float(trajectory.time[0])) if trajectory.duration > 0 else None
+    if grid is None:
+        raise TrajectoryError(f"{trajectory.name}: a co-simulation needs a trajectory longer than one sample")
+    if len(grid) == len(trajectory) and np.allclose(grid, trajectory.time, rtol=0, atol=1e-12):
+        return trajectory
+
+    def resample(values):
+        return np.column_stack([np.interp(grid, trajectory.time, values[:, j]) for j in range(3)])
+
+    return Trajectory(grid, resample(trajectory.position), resample(trajectory.velocity),
+                      resample(trajectory.acceleration), name=trajectory.name)
+
+
+def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: CosimConfig | None = None,
+                     backend: str = "fmu", fmu_dir: str | Path | None = None,
+                     progress: bool | None = None) -> CosimResult:
+    """Co-simulate the robot's three actuators along ``trajectory``.
+
+    ``backend`` is ``"fmu"`` (the FMUs through fmpy; built into a temporary folder unless
+    ``fmu_dir`` holds them) or ``"python"`` (the same models without FMI). ``progress`` shows a
+    progress bar (default: when stderr is a terminal).
+    """
+    config = config or CosimConfig()
+    motion = on_grid(trajectory, config.dt)
+    inputs = np.hstack([motion.position, motion.velocity, motion.acceleration]).tolist()
+    times = motion.time
+    h = config.dt
+    if backend not in ("fmu", "python"):
+        raise ValueError(f"backend must be 'fmu' or 'python', got {backend!r}")
+
+    first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
+    lambda0 = first[0:3]
+    design_drive = Drive(config.motor, config.screw, config.gear)
+    design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h)
+    motor = config.motor
+    controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
+                                 motor.torque_constant) for _ in LEGS]
+
+    scratch = None
+    components = []
+    try:
+        if backend == "fmu":
+            from .fmu import built_fmu
+
+            if fmu_dir is None:
+                scratch = tempfile.TemporaryDirectory(prefix="pupu3_fmus_")
+                fmu_dir = scratch.name
+            reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), params, inputs[0])
+            components.append(reference)
+            drive_path = built_fmu("LeadScrewDrive", fmu_dir)
+            drives = []
+            for j, leg in enumerate(LEGS):
+                drives.append(_FmuDrive(drive_path, config.motor, config.screw, config.gear, lambda0[j],
+                                        f"drive_{leg}"))
+                components.append(drives[-1])
+        else:
+            reference = _PythonInverseDynamics(params)
+            drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j]) for j in range(3)]
+        table = _loop(times, inputs, h, reference, drives, controllers, config, progress)
+    finally:
+        for component in reversed(components):
+            component.close()
+        if scratch is not None:
+            scratch.cleanup()
+
+    columns = {"t": times, "x": motion.position[:, 0], "y": motion.position[:, 1], "z": motion.position[:, 2]}
+    for name in PER_LEG_COLUMNS:
+        for j, leg in enumerate(LEGS):
+            columns[f"{name}_{leg}"] = table[name][:, j]
+    summary = summarize(columns, config, design, motion.name)
+    return CosimResult(columns=columns, summary=summary, design=design, config=config)
+
+
+def _loop(times, inputs, h, reference, drives, controllers, config, progress):
+    n = len(times)
+    rows = []  # one tuple per step: the 11 per-leg columns of A, then B, then C
+    feedforward = config.feedforward
+    model_drive = Drive(config.motor, config.screw, config.gear)  # the controller's inverse model
+    states = [d.outputs() for d in drives]
+    applied = [0.0, 0.0, 0.0]
+    updates = [c.update for c in controllers]
+    bar = _progress(n, progress)
+    for k in range(n):
+        t = float(times[k])
+        ref = reference.evaluate(inputs[k], t)
+        commands = []
+        row = []
+        for j in range(3):
+            state = states[j]
+            lam_ref, f10 = ref[j], ref[9 + j]
+            ff = feedforward_voltage(model_drive, f10, ref[3 + j], ref[6 + j]) if feedforward else 0.0
+            commands.append(updates[j](lam_ref, state[0], ff, state[4]))
+            row.extend((lam_ref, state[0], lam_ref - state[0], f10, applied[j], *state[2:8]))
+        rows.append(row)
+        if k + 1 == n:
+            break
+        reference.step(t, h)
+        for j in range(3):
+            drive = drives[j]
+            drive.step(commands[j], ref[9 + j], t, h)
+            states[j] = drive.outputs()
+        applied = commands
+        if bar is not None and k % 100 == 0:
+            bar.update(min(100, n - 1 - bar.n))
+    if bar is not None:
+        bar.update(n - bar.n)
+        bar.close()
+    table = np.array(rows).reshape(n, 3, len(PER_LEG_COLUMNS))
+    return {name: table[:, :, m] for m, name in enumerate(PER_LEG_COLUMNS)}
+
+
+def _progress(total: int, wanted: bool | None):
+    if wanted is None:
+        wanted = sys.stderr.isatty()
+    if not wanted:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="co-simulation", leave=False)
+
+
+# ---------------------------------------------------------------------- figures of merit
+def summarize(columns: Mapping[str, np.ndarray], config: CosimConfig, design: PidDesign, name: str) -> dict:
+    """Per-leg figures of a co-simulation: errors, peak and RMS current and torque, speed, voltage,
+    electrical energy (the zero-order-held voltage times the trapezoid of the current)."""
+    t = np.asarray(columns["t"])
+    h = np.diff(t)
+    settled = t >= t[0] + SETTLING_TIME
+    legs = {}
+    for leg in LEGS:
+        error = np.abs(columns[f"error_{leg}"])
+        current, torque = columns[f"current_{leg}"], columns[f"torque_{leg}"]
+        u = columns[f"u_{leg}"]
+        energy = float(np.sum(u[1:] * 0.5 * (current[1:] + current[:-1]) * h))
+        legs[leg] = {
+            "max_abs_error": float(error.max()),
+            "max_abs_error_after_settling": float(error[settled].max()) if settled.any() else None,
+            "peak_current": float(np.abs(current).max()),
+            "rms_current": _rms(current, t),
+            "peak_torque": float(np.abs(torque).max()),
+            "rms_torque": _rms(torque, t),
+            "peak_speed": float(np.abs(columns[f"speed_{leg}"]).max()),
+            "peak_voltage": float(np.abs(u).max()),
+            "energy_electrical": energy,
+            "final_temperature_winding": float(columns[f"temperature_winding_{leg}"][-1]),
+            "saturated_fraction": float(np.mean(np.abs(u) >= config.motor.supply_voltage * (1 - 1e-12))),
+        }
+    return {
+        "trajectory": name,
+        "motor": config.motor.name,
+        "screw": config.screw.name,
+        "gear_ratio": config.gear.ratio,
+        "dt": config.dt,
+        "supply_voltage": config.motor.supply_voltage,
+        "settling_time": SETTLING_TIME,
+        "controller": {"kp": design.kp, "ki": design.ki, "kd": design.kd, "tf": design.tf,
+                       "crossover_hz_target": design.crossover / (2 * math.pi),
+                       "phase_margin_deg_target": design.phase_margin,
+                       "crossover_hz": design.margins["crossover"] / (2 * math.pi),
+                       "phase_margin_deg": design.margins["phase_margin"],
+                       "gain_margin": design.margins["gain_margin"], "feedforward": config.feedforward,
+                       "current_limit": config.current_limit},
+        "legs": legs,
+    }
+
+
+def _rms(values: np.ndarray, t: np.ndarray) -> float:
+    """RMS over time by the trapezoid rule."""
+    return float(np.sqrt(np.trapezoid(np.asarray(values) ** 2, t) / (t[-1] - t[0])))

@@ -1,0 +1,140 @@
+"""FMU ``LeadScrewDrive``: one DC motor + gear + lead screw actuator, an FMI 2.0 co-simulation slave.
+
+A thin adapter over ``motor_models.Drive`` (bundled in the FMU's resources). Inputs: terminal
+voltage ``u`` [V] and ``f_load`` [N], the force the nut must receive (the inverse dynamics'
+``f10``). Outputs: nut position and velocity, motor current, torque and speed, electrical and
+mechanical power, winding temperature. Every motor, screw and gear figure is a parameter
+(``motor.resistance``, ``screw.lead``, ``gear.ratio``, ...); 0 marks an unknown optional figure.
+
+Each fmi2DoStep advances the drive exactly over the step with ``u`` and ``f_load`` held. The
+state outputs have no direct feedthrough; ``power_electrical`` (u i) and ``power_mechanical``
+(f_load lambda_dot) follow the inputs as set. A NaN or infinite input, or an invalid parameter
+set, is logged with category logStatusError and the step returns fmi2Discard without moving.
+"""
+
+import math
+from typing import ClassVar
+
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from motor_models import OUTPUTS, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
+from motor_models.quantities import GEAR_PARAMETERS, MOTOR_PARAMETERS, QUANTITIES, SCREW_PARAMETERS
+from pupu3_model import Pupu3Error, __version__
+
+DEFAULT_MOTOR, DEFAULT_SCREW = "RE30-48V", "R12-05"
+_OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing",
+             "max_winding_temperature"}
+
+
+class LeadScrewDrive(Fmi2Slave):
+    author = "pupu3 developers"
+    license = "MIT"
+    version = __version__
+    description = "Brushed DC motor turning a lead screw through a gear: voltage and nut force in, nut motion out"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
+    dependencies: ClassVar[dict[str, tuple[str, ...]]] = {
+        **{name: () for name in OUTPUTS}, "power_electrical": ("u",), "power_mechanical": ("f_load",)}
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        motor, screw = load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW)
+        self._values = {}
+        for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
+                                      ("gear", Gear(), GEAR_PARAMETERS)):
+            for name in names:
+                value = getattr(source, name)
+                self._values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
+        self._values["lambda0"] = 0.0
+        self._inputs = [0.0, 0.0]
+        self._drive = None
+        self._failure = None
+        for name in self._values:
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                initial=Fmi2Initial.exact, description=QUANTITIES[name][1],
+                getter=lambda name=name: self._values[name],
+                setter=lambda value, name=name: self._set_parameter(name, value)), nested=False)
+        for index, name in enumerate(("u", "f_load")):
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                description=QUANTITIES[name][1], getter=lambda index=index: self._inputs[index],
+                setter=lambda value, index=index: self._inputs.__setitem__(index, value)))
+        for index, name in enumerate(OUTPUTS):
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                initial=Fmi2Initial.calculated, description=QUANTITIES[name][1],
+                getter=lambda index=index: self._output(index)))
+
+        # get_real is called for every read: compute the outputs once per call, not once per variable
+        self._output_index = {v.value_reference: i for i, v in enumerate(
+            v for v in self.vars.values() if v.causality == Fmi2Causality.output)}
+        self._getters = {vr: v.getter for vr, v in self.vars.items()}
+        self._setters = {vr: v.setter for vr, v in self.vars.items() if v.setter is not None}
+        self._input_vrs = [v.value_reference for v in self.vars.values() if v.causality == Fmi2Causality.input]
+        self._output_vrs = [v.value_reference for v in self.vars.values() if v.causality == Fmi2Causality.output]
+
+    def set_real(self, vrs, values):
+        if vrs == self._input_vrs:  # u and f_load at once: the master's usual call
+            self._inputs[:] = values
+            return
+        setters = self._setters
+        for vr, value in zip(vrs, values, strict=True):
+            setters[vr](value)
+
+    def get_real(self, vrs):
+        if vrs == self._output_vrs:  # every output in order: the master's usual call
+            return list(self._outputs())
+        index, getters = self._output_index, self._getters
+        outputs = self._outputs() if any(vr in index for vr in vrs) else None
+        return [outputs[index[vr]] if vr in index else float(getters[vr]()) for vr in vrs]
+
+    def _outputs(self):
+        drive = self._build()
+        if drive is None:
+            return (0.0,) * len(OUTPUTS)
+        return drive.outputs(self._inputs[0], self._inputs[1])
+
+    def _set_parameter(self, name, value):
+        self._values[name] = float(value)
+        self._drive = None
+
+    def _build(self):
+        if self._drive is not None or self._failure is not None:
+            return self._drive
+        v = self._values
+        try:
+            motor = DCMotor(name="motor", **{
+                n: (None if n in _OPTIONAL and v[f"motor.{n}"] == 0.0 else v[f"motor.{n}"]) for n in MOTOR_PARAMETERS})
+            screw = LeadScrew(name="screw", **{n: v[f"screw.{n}"] for n in SCREW_PARAMETERS})
+            gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
+            self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"])
+        except Pupu3Error as error:
+            self._fail(f"{type(error).__name__}: {error}")
+        return self._drive
+
+    def _fail(self, message):
+        if message != self._failure:
+            self.log(message, Fmi2Status.error, "logStatusError")
+        self._failure = message
+
+    def _output(self, index):
+        return self._outputs()[index]
+
+    def exit_initialization_mode(self):
+        self._build()
+
+    def do_step(self, current_time, step_size):
+        drive = self._build()
+        if drive is None:
+            return False
+        u, f_load = self._inputs
+        if not (math.isfinite(u) and math.isfinite(f_load)):
+            bad = "u" if not math.isfinite(u) else "f_load"
+            self._fail(f"input {bad} is not finite ({self._inputs[0 if bad == 'u' else 1]!r})"
+                       f" at t = {current_time:.6g} s: the drive does not move")
+            return False
+        self._failure = None
+        drive.step(u, f_load, step_size)
+        return True

@@ -1,0 +1,14 @@
+"""motor_models: DC motors, lead screws, drive dynamics, PID design with python-control, catalogs.
+
+Plain Python and numpy; the ``LeadScrewDrive`` FMU in ``fmu_src`` only adapts :class:`Drive`.
+"""
+
+from .catalog import load_motor, load_screw, motor_ids, screw_ids
+from .drive import OUTPUTS, Drive, Energy
+from .motor import DCMotor
+from .screw import END_FIXITY, Gear, LeadScrew
+
+__all__ = [
+    "END_FIXITY", "OUTPUTS", "DCMotor", "Drive", "Energy", "Gear", "LeadScrew", "load_motor", "load_screw",
+    "motor_ids", "screw_ids",
+]

@@ -1,0 +1,234 @@
+"""PID position loops for the drives, designed with python-control.
+
+The design works on the drive's linear plant from terminal voltage to nut position
+(``Drive.linear_model``): it places the loop's gain crossover at a target frequency with a
+target phase margin, counting the zero-order hold's half-period delay, reports the margins of
+the sampled loop (``control.stability_margins`` on ``control.sample_system`` of plant and
+controller), and gives the discrete controller that runs at the controller period.
+
+The controller is a PID with a filtered derivative, in series form for the design,
+
+    C(s) = K (1 + 1 / (Ti s)) (1 + Td s) / (1 + Td s / N),
+
+and parallel form to run: ``Kp e + Ki integral(e) + Kd s/(Tf s + 1) e`` with Tf = Td / N. Each
+part is discretized by ``control.sample_system`` (Tustin). On top: feedforward of the voltage the
+drive needs along the reference (from the inverse dynamics' force and the reference nut motion),
+saturation at the supply voltage with anti-windup (the integrator holds while the output is
+saturated in the direction the error pushes), and an optional current limit.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pupu3_model.errors import ParameterError
+
+from .drive import COULOMB_SPEED, Drive
+
+
+class DesignError(ParameterError):
+    """The requested crossover and phase margin cannot be met by a PID on this plant."""
+
+
+@dataclass(frozen=True)
+class PidDesign:
+    """A designed PID position loop.
+
+    Gains are parallel-form: ``kp`` [V/m], ``ki`` [V/(m s)], ``kd`` [V s/m], ``tf`` [s] the
+    derivative filter's time constant. ``crossover`` [rad/s] and ``phase_margin`` [deg] are the
+    targets; ``margins`` holds what ``control.stability_margins`` finds on the sampled loop:
+    ``gain_margin`` (ratio), ``phase_margin`` [deg], ``crossover`` [rad/s] (gain crossover),
+    ``phase_crossover`` [rad/s]. ``plant``, ``controller`` are continuous python-control transfer
+    functions; ``loop`` the sampled open loop; ``integral`` and ``derivative`` the sampled parts
+    the controller runs.
+    """
+
+    kp: float
+    ki: float
+    kd: float
+    tf: float
+    period: float
+    crossover: float
+    phase_margin: float
+    margins: dict = field(compare=False)
+    plant: object = field(compare=False, repr=False)
+    controller: object = field(compare=False, repr=False)
+    loop: object = field(compare=False, repr=False)
+    integral: tuple = field(compare=False, repr=False)
+    derivative: tuple = field(compare=False, repr=False)
+
+
+def position_plant(drive: Drive):
+    """Transfer function from terminal voltage [V] to nut position [m] (ideal efficiencies)."""
+    import control
+
+    return control.ss2tf(drive.linear_model()[0, 0])
+
+
+AUTO_CROSSOVERS_HZ = (25.0, 20.0, 16.0, 12.5, 10.0, 8.0, 6.3, 5.0, 4.0, 3.2, 2.5)
+"""Crossovers tried, highest first, when none is asked for."""
+
+
+def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg: float = 60.0,
+               period: float = 1e-3, derivative_filter: float = 10.0, integral_ratio: float = 0.2) -> PidDesign:
+    """Design the position PID of ``drive`` for a gain crossover and phase margin.
+
+    Parameters
+    ----------
+    crossover_hz : target gain crossover frequency [Hz]; None takes the highest of
+        :data:`AUTO_CROSSOVERS_HZ` that the drive and the controller period allow.
+    phase_margin_deg : target phase margin [deg].
+    period : controller period [s] (the co-simulation's communication step).
+    derivative_filter : N, the derivative's filter ratio (Tf = Td / N).
+    integral_ratio : 1 / (crossover Ti): the integral's zero sits this fraction below crossover.
+
+    Raises
+    ------
+    DesignError
+        When a PID cannot give that phase at that crossover (lower one of them), or when the
+        crossover is too close to the controller's Nyquist frequency.
+    """
+    if crossover_hz is None:
+        last = None
+        for candidate in AUTO_CROSSOVERS_HZ:
+            try:
+                return design_pid(drive, candidate, phase_margin_deg, period, derivative_filter, integral_ratio)
+            except DesignError as error:
+                last = error
+        raise last
+    import control
+
+    w_c = 2.0 * math.pi * crossover_hz
+    if not (math.isfinite(w_c) and w_c > 0):
+        raise DesignError(f"crossover_hz must be positive, got {crossover_hz!r}")
+    if w_c * period > 0.5 * math.pi:
+        raise DesignError(f"crossover {crossover_hz:g} Hz is too close to the Nyquist frequency of the "
+                          f"{period * 1e3:g} ms controller period (keep it below {0.25 / period:g} Hz)")
+    plant = position_plant(drive)
+    response = complex(plant(1j * w_c))
+    phase_plant = math.atan2(response.imag, response.real)
+    if phase_plant > 0:  # unwrap: the position plant lags by 90 deg or more
+        phase_plant -= 2.0 * math.pi
+    phase_plant -= w_c * period / 2.0  # the zero-order hold's half-period delay
+    needed = -math.pi + math.radians(phase_margin_deg) - phase_plant
+    n = derivative_filter
+    if needed <= -math.atan(integral_ratio):  # a PI suffices
+        ti = 1.0 / (w_c * math.tan(-needed)) if needed < 0 else math.inf
+        td = 0.0
+    else:
+        ti = 1.0 / (integral_ratio * w_c)
+        lead = needed + math.atan(integral_ratio)
+        most = math.asin((n - 1.0) / (n + 1.0))
+        if lead >= most:
+            reachable = math.degrees(most - math.atan(integral_ratio) + phase_plant + math.pi)
+            raise DesignError(
+                f"phase margin {phase_margin_deg:g} deg at {crossover_hz:g} Hz is out of reach of a PID with"
+                f" derivative filter {n:g} on this drive (at most {reachable:.1f} deg):"
+                " lower the crossover or the margin")
+        t = math.tan(lead)  # solve atan(x) - atan(x / N) = lead for x = w_c Td, smaller root
+        x = ((1.0 - 1.0 / n) - math.sqrt((1.0 - 1.0 / n) ** 2 - 4.0 * t * t / n)) / (2.0 * t / n)
+        td = x / w_c
+    s = control.tf("s")
+    shape = (1 + 1 / (ti * s)) if math.isfinite(ti) else control.tf(1, 1)
+    if td > 0:
+        shape = shape * (1 + td * s) / (1 + td / n * s)
+    gain = 1.0 / abs(complex(shape(1j * w_c)) * response)
+    tf_ = td / n
+    ki = gain / ti if math.isfinite(ti) else 0.0
+    kp = gain * (1.0 + td / ti) - ki * tf_ if math.isfinite(ti) else gain
+    kd = gain * td - kp * tf_
+    controller = gain * shape
+
+    integral_c = control.tf([ki], [1.0, 0.0])
+    integral = control.sample_system(integral_c, period, method="tustin")
+    if kd > 0:
+        derivative = control.sample_system(control.tf([kd, 0.0], [tf_, 1.0]), period, method="tustin")
+    else:
+        derivative = control.tf([0.0], [1.0], period)
+    controller_d = control.tf([kp], [1.0], period) + integral + derivative
+    loop = controller_d * control.sample_system(plant, period, method="zoh")
+    with warnings.catch_warnings():  # it may say that it falls back to the frequency-response method
+        warnings.simplefilter("ignore", UserWarning)
+        gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop)
+    margins = {"gain_margin": float(gm), "phase_margin": float(pm), "crossover": float(w_gc),
+               "phase_crossover": float(w_pc)}
+    return PidDesign(kp=kp, ki=ki, kd=kd, tf=tf_, period=period, crossover=w_c, phase_margin=phase_margin_deg,
+                     margins=margins, plant=plant, controller=controller, loop=loop,
+                     integral=_first_order(integral), derivative=_first_order(derivative))
+
+
+def _first_order(system) -> tuple[float, float, float]:
+    """(b0, b1, a1) of a discrete first-order y_k = b0 e_k + b1 e_{k-1} - a1 y_{k-1}."""
+    num = np.atleast_1d(np.squeeze(system.num[0][0]))
+    den = np.atleast_1d(np.squeeze(system.den[0][0]))
+    num = np.concatenate([np.zeros(2 - len(num)), num]) if len(num) < 2 else num
+    den = np.concatenate([np.zeros(2 - len(den)), den]) if len(den) < 2 else den
+    if den[0] == 0.0:  # a static gain written as 0 z + c over 0 z + 1
+        return (float(num[-1] / den[-1]), 0.0, 0.0)
+    return (float(num[0] / den[0]), float(num[1] / den[0]), float(den[1] / den[0]))
+
+
+def feedforward_voltage(drive: Drive, f_load: float, lambda_dot: float, lambda_ddot: float) -> float:
+    """The voltage [V] the drive needs to follow a nut motion against ``f_load`` (inverse model).
+
+    Steady-state electrical side (the inductance's L di/dt is left out: a fraction of a
+    millisecond) with the mechanical side's full torque: load (by power flow), rotating inertia,
+    viscous and Coulomb friction, at the winding's 25 degC resistance.
+    """
+    motor = drive.motor
+    c = drive.travel_per_radian
+    speed, acceleration = lambda_dot / c, lambda_ddot / c
+    holding = f_load * drive.travel_per_radian / (drive.screw.efficiency * drive.gear.efficiency)
+    torque = (drive.load_torque(f_load, speed, holding) + drive.inertia * acceleration
+              + motor.viscous_friction * speed + motor.coulomb_friction * math.tanh(speed / COULOMB_SPEED))
+    return motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed
+
+
+class PidController:
+    """The discrete position loop of one drive, run once per controller period.
+
+    ``update`` takes the reference and measured nut positions [m], the feedforward voltage [V]
+    and the measured motor speed [rad/s] (for the current limit), and returns the terminal
+    voltage [V] within the supply.
+    """
+
+    def __init__(self, design: PidDesign, supply_voltage: float, current_limit: float | None = None,
+                 resistance: float | None = None, torque_constant: float | None = None):
+        self.design = design
+        self.supply = supply_voltage
+        self.current_limit = current_limit
+        if current_limit is not None and (resistance is None or torque_constant is None):
+            raise ParameterError("a current limit needs the motor's resistance and torque constant")
+        self.resistance, self.torque_constant = resistance, torque_constant
+        self.reset()
+
+    def reset(self) -> None:
+        self.integral = 0.0
+        self.derivative = 0.0
+        self.previous_error = 0.0
+        self.saturated = False
+
+    def update(self, reference: float, measured: float, feedforward: float = 0.0, speed: float = 0.0) -> float:
+        d = self.design
+        error = reference - measured
+        b0, b1, a1 = d.integral
+        integral = b0 * error + b1 * self.previous_error - a1 * self.integral
+        c0, c1, e1 = d.derivative
+        derivative = c0 * error + c1 * self.previous_error - e1 * self.derivative
+        wanted = feedforward + d.kp * error + integral + derivative
+        low, high = -self.supply, self.supply
+        if self.current_limit is not None:  # |u - k w| <= R I_max keeps the steady current within the limit
+            back_emf = self.torque_constant * speed
+            band = self.resistance * self.current_limit
+            low, high = max(low, back_emf - band), min(high, back_emf + band)
+        u = min(max(wanted, low), high)
+        self.saturated = u != wanted
+        if not self.saturated or (wanted > high and error < 0) or (wanted < low and error > 0):
+            self.integral = integral  # anti-windup: hold the integrator while it would wind further
+        self.derivative = derivative
+        self.previous_error = error
+        return u

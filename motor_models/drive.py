@@ -1,0 +1,227 @@
+"""One actuator: a DC motor turning a lead screw (through a gear) that drives the nut on its rail.
+
+Inputs: the terminal voltage ``u`` [V] and ``f_load`` [N], the axial force the nut must receive
+(the inverse dynamics' ``f10``, along +z1; the nut's own mass is already in it, so only rotating
+inertia belongs here). Positive voltage turns the motor forward, which moves the nut along +z1.
+
+Model, per communication step of length h with ``u`` and ``f_load`` held (zero-order hold):
+
+    L di/dt = u - R(T_w) i - k w
+    J dw/dt = k i - b w - T_coulomb - T_load
+
+with J = J_rotor + J_gear + J_screw / N^2, the nut's travel per motor radian c = lead / (2 pi N),
+and the load torque chosen by the power flow at the start of the step (motor driving the load
+when f_load and the speed have the same sign, the load driving the motor otherwise, blended
+over +-2 rad/s of motor speed so that the switch does not depend on the step size; at rest,
+the screw holds while the motor torque lies between the two values below):
+
+    T_load = f_load c / (eta eta_gear)          motor drives the load
+    T_load = f_load c eta_back eta_gear         load drives the motor (0 if self-locking)
+
+The linear part is integrated exactly (matrix exponential, closed form for 2 x 2), so the step
+is accurate and stable for any h, from 0.1 ms to 10 ms and beyond, although the electrical time
+constant is a fraction of a millisecond. Coulomb friction ``T_c tanh(w / w_s)`` (w_s =
+0.5 rad/s, so that it does not chatter at rest) and the load torque are held over the step.
+The energies are the exact integrals over each step, so the account closes to rounding:
+
+    electrical input = copper loss + friction loss + screw (and gear) loss + mechanical output
+                       + change of kinetic and magnetic energy.
+
+The two-node thermal model (winding-housing, housing-ambient) is stepped exactly too, driven by
+the step's mean copper loss; the winding's resistance follows its temperature.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .linear2 import expm2, step_affine, step_integrals
+from .motor import REFERENCE_TEMPERATURE, DCMotor
+from .screw import Gear, LeadScrew
+
+COULOMB_SPEED = 0.5
+"""[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
+POWER_FLOW_SPEED = 2.0
+"""[rad/s] the motor speed over which the screw's forward and back-driving torques blend (tanh)."""
+
+OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
+           "temperature_winding")
+"""The drive's outputs, in the order of :meth:`Drive.outputs` and of the FMU's outputs."""
+
+
+@dataclass
+class Energy:
+    """Energies accumulated since the start [J]."""
+
+    electrical: float = 0.0
+    copper: float = 0.0
+    friction: float = 0.0
+    screw: float = 0.0
+    mechanical: float = 0.0
+
+    def balance(self, stored_change: float) -> float:
+        """Electrical input minus everything it went to: zero to rounding."""
+        return self.electrical - (self.copper + self.friction + self.screw + self.mechanical + stored_change)
+
+
+class Drive:
+    """Motor + gear + lead screw as one dynamic model, stepped in plain floats.
+
+    Parameters
+    ----------
+    motor, screw, gear : the components.
+    lambda0 : initial nut position [m] (the nut starts at rest there).
+    """
+
+    def __init__(self, motor: DCMotor, screw: LeadScrew, gear: Gear | None = None, lambda0: float = 0.0):
+        self.motor = motor
+        self.screw = screw
+        self.gear = gear or Gear()
+        g = self.gear
+        self.travel_per_radian = screw.lead / (2.0 * math.pi * g.ratio)
+        """c [m/rad]: nut travel per motor radian."""
+        self.inertia = motor.rotor_inertia + g.inertia + screw.inertia / g.ratio**2
+        """J [kg m^2]: rotating inertia at the motor shaft."""
+        self._forward = self.travel_per_radian / (screw.efficiency * g.efficiency)
+        self._backward = self.travel_per_radian * screw.back_efficiency * g.efficiency
+        # thermal model d(rise)/dt = A rise + (P / C_w, 0), winding and housing above ambient
+        self._thermal = None
+        if motor.thermal_known:
+            r1, r2 = motor.r_th_winding_housing, motor.r_th_housing_ambient
+            c_w, c_h = motor.tau_winding / r1, motor.tau_housing / r2
+            self._thermal = (-1.0 / (r1 * c_w), 1.0 / (r1 * c_w), 1.0 / (r1 * c_h), -(1.0 / r1 + 1.0 / r2) / c_h, c_w)
+        self._thermal_h = None
+        self.reset(lambda0)
+
+    def reset(self, lambda0: float = 0.0) -> None:
+        """Back to rest at nut position ``lambda0`` [m], at ambient temperature."""
+        self.lambda0 = float(lambda0)
+        self.current = 0.0
+        self.speed = 0.0
+        self.angle = 0.0
+        self.winding_rise = 0.0  # K above ambient
+        self.housing_rise = 0.0
+        self.voltage = 0.0
+        self.f_load = 0.0
+        self.energy = Energy()
+        self._stored0 = self.stored_energy()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def position(self) -> float:
+        """Nut position lambda [m]."""
+        return self.lambda0 + self.travel_per_radian * self.angle
+
+    @property
+    def temperature_winding(self) -> float:
+        """[degC]."""
+        return self.motor.ambient_temperature + self.winding_rise
+
+    def stored_energy(self) -> float:
+        """Magnetic plus kinetic energy of the rotating parts [J]."""
+        return 0.5 * self.motor.inductance * self.current**2 + 0.5 * self.inertia * self.speed**2
+
+    def energy_balance(self) -> float:
+        """Residual of the energy account since the start [J] (zero to rounding)."""
+        return self.energy.balance(self.stored_energy() - self._stored0)
+
+    def load_torque(self, f_load: float, speed: float, torque: float) -> float:
+        """Torque the screw asks of the motor shaft [N m], by the direction of power flow.
+
+        Moving: the forward formula when the motor drives the load (f_load and speed of one
+        sign), the back-driving one otherwise. At rest the screw's friction holds the nut while
+        the motor's ``torque`` lies between the two: the load torque then balances it (a
+        self-locking screw holds any load without current; a ball screw is back-driven as soon
+        as the motor gives less than f_load c eta_back).
+        """
+        if speed != 0.0:
+            return f_load * self._load_factor(f_load, speed)
+        forward, backward = f_load * self._forward, f_load * self._backward
+        low, high = (backward, forward) if f_load >= 0.0 else (forward, backward)
+        return min(max(torque, low), high)
+
+    def _load_factor(self, f_load: float, speed: float) -> float:
+        """Load torque per newton: forward or back-driving, blended over a small speed band.
+
+        A hard switch at zero speed would move by a whole step when the step changes; blending
+        over +-POWER_FLOW_SPEED (motor speed) keeps the currents independent of the step size.
+        """
+        weight = 0.5 * (1.0 + math.tanh(speed / POWER_FLOW_SPEED if f_load > 0.0 else -speed / POWER_FLOW_SPEED))
+        return weight * self._forward + (1.0 - weight) * self._backward
+
+    # ------------------------------------------------------------------ step
+    def step(self, u: float, f_load: float, h: float) -> None:
+        """Advance by ``h`` [s] with terminal voltage ``u`` [V] and nut force ``f_load`` [N] held."""
+        motor = self.motor
+        k = motor.torque_constant
+        current, speed = self.current, self.speed
+        resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
+                                         * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
+        if speed != 0.0:
+            t_load = f_load * self._load_factor(f_load, speed)
+        else:
+            t_load = self.load_torque(f_load, speed, k * current)
+        t_coulomb = motor.coulomb_friction * math.tanh(speed / COULOMB_SPEED)
+        inductance, inertia, viscous = motor.inductance, self.inertia, motor.viscous_friction
+        a, b, c, d = -resistance / inductance, -k / inductance, k / inertia, -viscous / inertia
+        phi = expm2(a, b, c, d, h)
+        drive = (u / inductance, -(t_load + t_coulomb) / inertia)
+        (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed), drive)
+        (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, h, equilibrium, y0, y1)
+
+        e = self.energy
+        copper = resistance * int_ii
+        mechanical = f_load * self.travel_per_radian * int_w
+        e.electrical += u * int_i
+        e.copper += copper
+        e.friction += viscous * int_ww + t_coulomb * int_w
+        e.mechanical += mechanical
+        e.screw += t_load * int_w - mechanical
+
+        self.current, self.speed = i1, w1
+        self.angle += int_w
+        self.voltage, self.f_load = u, f_load
+        if self._thermal is not None:
+            self._thermal_step(copper / h, h)
+
+    def _thermal_step(self, power: float, h: float) -> None:
+        if self._thermal_h != h:
+            a, b, c, d, _ = self._thermal
+            self._thermal_phi, self._thermal_h = expm2(a, b, c, d, h), h
+        a, b, c, d, c_w = self._thermal
+        (self.winding_rise, self.housing_rise), *_ = step_affine(
+            a, b, c, d, self._thermal_phi, (self.winding_rise, self.housing_rise), (power / c_w, 0.0))
+
+    def outputs(self, u: float | None = None, f_load: float | None = None) -> tuple[float, ...]:
+        """Values of :data:`OUTPUTS`: nut position [m] and speed [m/s], current [A], motor torque
+        k i [N m], motor speed [rad/s], electrical power u i [W], mechanical power to the nut
+        f_load lambda_dot [W], winding temperature [degC].
+
+        The powers use the inputs of the last step, or ``u`` and ``f_load`` when given.
+        """
+        u = self.voltage if u is None else u
+        f_load = self.f_load if f_load is None else f_load
+        lambda_dot = self.travel_per_radian * self.speed
+        return (self.position, lambda_dot, self.current, self.motor.torque_constant * self.current, self.speed,
+                u * self.current, f_load * lambda_dot, self.temperature_winding)
+
+    # ------------------------------------------------------------------ linear model
+    def linear_model(self):
+        """The drive's linear part as a python-control state-space system.
+
+        States (i [A], w [rad/s], lambda [m]); inputs (u [V], f_load [N]); outputs (lambda,
+        i, w). Coulomb friction and the efficiencies are ideal (dropped, eta = 1), viscous
+        friction and the winding at 25 degC are kept.
+        """
+        import control
+
+        m = self.motor
+        k, inductance, inertia, c = m.torque_constant, m.inductance, self.inertia, self.travel_per_radian
+        a = [[-m.resistance / inductance, -k / inductance, 0.0],
+             [k / inertia, -m.viscous_friction / inertia, 0.0],
+             [0.0, c, 0.0]]
+        b = [[1.0 / inductance, 0.0], [0.0, -c / inertia], [0.0, 0.0]]
+        cm = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+        return control.ss(a, b, cm, [[0.0, 0.0]] * 3, inputs=["u", "f_load"], outputs=["lambda", "current", "speed"],
+                          states=["current", "speed", "lambda"])

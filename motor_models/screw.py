@@ -1,0 +1,129 @@
+"""Lead screw (ball or trapezoidal) and the gear between motor and screw, SI units."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from pupu3_model.errors import ParameterError
+
+STEEL_DENSITY = 7800.0  # kg/m^3
+# end fixity -> (buckling factor f_k, critical-speed factor f_n), HIWIN catalogue
+END_FIXITY = {
+    "fixed-fixed": (1.0, 1.0),
+    "fixed-supported": (0.5, 0.692),
+    "supported-supported": (0.25, 0.446),
+    "fixed-free": (0.0625, 0.147),
+}
+CRITICAL_SPEED_USE = 0.8  # use at most 0.8 of the critical speed
+BUCKLING_USE = 0.5  # and at most half of the buckling load
+DN_LIMIT = 70000.0  # rolled screws: d [mm] * n [rpm] <= 70000
+
+
+@dataclass(frozen=True)
+class LeadScrew:
+    """A lead screw driving the nut along its rail.
+
+    Parameters
+    ----------
+    lead : nut travel per screw turn [m].
+    efficiency : forward efficiency, motor driving the load (0, 1].
+    back_efficiency : back-driving efficiency, load driving the motor [0, 1); 0 is self-locking.
+    diameter : nominal diameter [m]; core_diameter : root diameter [m] (critical speed, buckling).
+    length : unsupported length [m] (default 0.4 m: the rails' stroke with margin).
+    end_fixity : one of :data:`END_FIXITY` (default fixed-supported).
+    inertia : rotating inertia [kg m^2]; default ``pi rho d^4 L / 32`` of a steel shaft.
+    dynamic_load, static_load : load ratings [N] (ball screws), None when unknown.
+    """
+
+    name: str
+    lead: float
+    efficiency: float
+    back_efficiency: float
+    diameter: float
+    core_diameter: float
+    length: float = 0.4
+    end_fixity: str = "fixed-supported"
+    inertia: float | None = None
+    dynamic_load: float | None = None
+    static_load: float | None = None
+    rolled: bool = True
+    notes: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        problems = []
+        for name in ("lead", "diameter", "core_diameter", "length"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                problems.append(f"screw {self.name}: {name} must be a positive length [m], got {value!r}")
+        if not 0.0 < self.efficiency <= 1.0:
+            problems.append(f"screw {self.name}: efficiency must lie in (0, 1], got {self.efficiency!r}")
+        if not 0.0 <= self.back_efficiency <= 1.0:
+            problems.append(f"screw {self.name}: back_efficiency must lie in [0, 1], got {self.back_efficiency!r}")
+        if self.end_fixity not in END_FIXITY:
+            problems.append(f"screw {self.name}: end_fixity must be one of {', '.join(END_FIXITY)},"
+                            f" got {self.end_fixity!r}")
+        if self.inertia is not None and not self.inertia >= 0:
+            problems.append(f"screw {self.name}: inertia must be >= 0, got {self.inertia!r}")
+        if problems:
+            raise ParameterError(problems)
+        if self.inertia is None:
+            object.__setattr__(self, "inertia", math.pi * STEEL_DENSITY * self.diameter**4 * self.length / 32.0)
+
+    @property
+    def self_locking(self) -> bool:
+        """True when the load cannot drive the motor (back_efficiency 0)."""
+        return self.back_efficiency == 0.0
+
+    @property
+    def critical_speed(self) -> float:
+        """Critical (whirling) speed [rad/s], HIWIN: n_k = 2.71e8 f_n d_k / l^2 rpm (mm)."""
+        f_n = END_FIXITY[self.end_fixity][1]
+        rpm = 2.71e8 * f_n * (self.core_diameter * 1e3) / (self.length * 1e3) ** 2
+        return rpm * 2.0 * math.pi / 60.0
+
+    @property
+    def permissible_speed(self) -> float:
+        """The lower of 0.8 x critical speed and, for rolled screws, the DN limit [rad/s]."""
+        speed = CRITICAL_SPEED_USE * self.critical_speed
+        if self.rolled:
+            speed = min(speed, DN_LIMIT / (self.diameter * 1e3) * 2.0 * math.pi / 60.0)
+        return speed
+
+    @property
+    def buckling_load(self) -> float:
+        """Euler buckling load [N], HIWIN: F_k = 4.072e5 f_k d_k^4 / l^2 (mm)."""
+        f_k = END_FIXITY[self.end_fixity][0]
+        return 4.072e5 * f_k * (self.core_diameter * 1e3) ** 4 / (self.length * 1e3) ** 2
+
+    @property
+    def permissible_axial_load(self) -> float:
+        """Half the buckling load [N]."""
+        return BUCKLING_USE * self.buckling_load
+
+    def replace(self, **changes) -> LeadScrew:
+        if "inertia" not in changes and ("diameter" in changes or "length" in changes):
+            changes["inertia"] = None
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Gear:
+    """Gear between motor and screw: ``ratio`` motor turns per screw turn, its efficiency, and
+    its inertia [kg m^2] seen at the motor shaft. The default is a direct coupling."""
+
+    ratio: float = 1.0
+    efficiency: float = 1.0
+    inertia: float = 0.0
+
+    def __post_init__(self) -> None:
+        problems = []
+        if not (math.isfinite(self.ratio) and self.ratio > 0):
+            problems.append(f"gear ratio must be positive, got {self.ratio!r}")
+        if not 0.0 < self.efficiency <= 1.0:
+            problems.append(f"gear efficiency must lie in (0, 1], got {self.efficiency!r}")
+        if not self.inertia >= 0:
+            problems.append(f"gear inertia must be >= 0, got {self.inertia!r}")
+        if problems:
+            raise ParameterError(problems)

@@ -1,0 +1,162 @@
+"""The co-simulation: tracking, FMU against pure Python, step-size independence, energy, CLI."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cosim.master import PER_LEG_COLUMNS, CosimConfig, run_cosimulation
+from motor_models import Drive, load_motor, load_screw
+from pupu3_model import LEGS, RobotParameters, example
+
+
+@pytest.fixture(scope="module")
+def fmu_dir(tmp_path_factory):
+    from fmu_src.builder import build_all
+
+    folder = tmp_path_factory.mktemp("cosim_fmus")
+    build_all(folder)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def runs(fmu_dir):
+    params = RobotParameters()
+    out = {}
+    for name in ("vertical", "horizontal"):
+        motion = example(name, params, dt=1e-3)
+        out[name] = {backend: run_cosimulation(params, motion, backend=backend, fmu_dir=fmu_dir, progress=False)
+                     for backend in ("fmu", "python")}
+    return out
+
+
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_default_pair_tracks_within_a_tenth_of_a_millimetre(runs, name):
+    result = runs[name]["fmu"]
+    t = result.columns["t"]
+    settled = t >= 0.05
+    for leg in LEGS:
+        assert np.max(np.abs(result.columns[f"error_{leg}"][settled])) < 1e-4
+        assert result.summary["legs"][leg]["saturated_fraction"] == 0.0
+
+
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_fmus_equal_pure_python_stepping(runs, name):
+    through_fmus, direct = runs[name]["fmu"].columns, runs[name]["python"].columns
+    assert list(through_fmus) == list(direct)
+    for column, values in direct.items():
+        scale = max(1.0, float(np.max(np.abs(values))))
+        assert np.max(np.abs(through_fmus[column] - values)) <= 1e-9 * scale, column
+
+
+def test_timeseries_columns_and_consistency(runs):
+    columns = runs["horizontal"]["python"].columns
+    expected = ["t", "x", "y", "z"] + [f"{name}_{leg}" for name in PER_LEG_COLUMNS for leg in LEGS]
+    assert list(columns) == expected
+    for leg in LEGS:
+        np.testing.assert_allclose(columns[f"error_{leg}"], columns[f"lambda_ref_{leg}"] - columns[f"lambda_{leg}"])
+        np.testing.assert_allclose(columns[f"power_electrical_{leg}"], columns[f"u_{leg}"] * columns[f"current_{leg}"],
+                                   rtol=1e-12, atol=1e-12)
+        assert np.all(np.isfinite(columns[f"temperature_winding_{leg}"]))
+
+
+def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(runs):
+    """Feed one leg's recorded voltage and load to a fresh drive: same current; energy balances."""
+    result = runs["vertical"]["python"]
+    columns, config = result.columns, result.config
+    drive = Drive(config.motor, config.screw, config.gear, lambda0=columns["lambda_A"][0])
+    h = config.dt
+    currents = [drive.current]
+    for k in range(len(columns["t"]) - 1):
+        drive.step(columns["u_A"][k + 1], columns["f10_A"][k], h)  # row k+1 holds the voltage applied before it
+        currents.append(drive.current)
+    np.testing.assert_allclose(currents, columns["current_A"], rtol=0, atol=1e-12)
+    assert abs(drive.energy_balance()) <= 1e-6 * drive.energy.electrical
+    assert drive.energy.electrical == pytest.approx(result.summary["legs"]["A"]["energy_electrical"], rel=1e-3)
+
+
+def test_halving_the_step_changes_currents_by_under_one_percent():
+    params = RobotParameters()
+    coarse = run_cosimulation(params, example("horizontal", params, dt=1e-3), CosimConfig(dt=1e-3),
+                              backend="python", progress=False)
+    fine = run_cosimulation(params, example("horizontal", params, dt=5e-4), CosimConfig(dt=5e-4),
+                            backend="python", progress=False)
+    for leg in LEGS:
+        a = coarse.columns[f"current_{leg}"]
+        b = fine.columns[f"current_{leg}"][::2]
+        after_start = coarse.columns["t"] >= 0.01
+        assert np.max(np.abs(a - b)[after_start]) < 0.01 * np.max(np.abs(a))
+
+
+def test_a_motor_too_weak_saturates_and_loses_track_without_crashing():
+    params = RobotParameters(mp=10.0)  # a 6 kg payload on the platform
+    weak = CosimConfig(motor=load_motor("RE25-118743-12V"), screw=load_screw("R16-10"))
+    result = run_cosimulation(params, example("vertical", params), weak, backend="python", progress=False)
+    legs = result.summary["legs"]
+    for leg in LEGS:
+        assert legs[leg]["saturated_fraction"] > 0.1
+        assert legs[leg]["peak_voltage"] == pytest.approx(12.0)
+        assert legs[leg]["max_abs_error_after_settling"] > 1e-3
+    assert all(np.all(np.isfinite(v)) for v in result.columns.values())
+
+
+def test_pupu3_cosim_writes_timeseries_summary_and_plots(tmp_path):
+    out = tmp_path / "run"
+    done = subprocess.run([sys.executable, "-m", "cosim.cli", "cosim", "--example", "horizontal", "--dt", "0.002",
+                           "--out", str(out)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["motor"] == "RE30-48V" and summary["screw"] == "R12-05" and summary["dt"] == 0.002
+    for leg in LEGS:
+        figures = summary["legs"][leg]
+        for key in ("max_abs_error", "peak_current", "rms_current", "peak_torque", "rms_torque", "peak_speed",
+                    "peak_voltage", "energy_electrical"):
+            assert np.isfinite(figures[key]), key
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t", "x", "y", "z"] and "temperature_winding_C" in header
+    assert {p.name for p in out.glob("*.png")} >= {"currents.png", "voltages.png", "tracking_error.png"}
+
+
+def test_pupu3_cosim_user_mistakes(tmp_path):
+    for arguments, words in ((["--motor", "RE99"], "unknown motor"), (["--screw", "M8"], "unknown screw")):
+        done = subprocess.run([sys.executable, "-m", "cosim.cli", "cosim", "--example", "vertical", *arguments,
+                               "--out", str(tmp_path / "x")], capture_output=True, text=True, check=False)
+        assert done.returncode == 2 and words in done.stderr and "Traceback" not in done.stderr
+        assert not (tmp_path / "x").exists()
+
+
+def test_drive_fmu_refuses_bad_input(fmu_dir):
+    from cosim.fmu import FmuError, Slave
+    from cosim.master import drive_parameters
+    from motor_models import Gear
+
+    parameters = drive_parameters(load_motor("RE30-48V"), load_screw("R12-05"), Gear(), 0.1)
+    with Slave(fmu_dir / "LeadScrewDrive.fmu", "drive", parameters) as slave:
+        slave.initialize(0.0)
+        slave.set({"u": float("nan"), "f_load": 10.0})
+        with pytest.raises(FmuError, match="discard"):
+            slave.step(0.0, 1e-3)
+        assert any("not finite" in m.message and m.category == "logStatusError" for m in slave.messages)
+        assert slave.get(["lambda"])["lambda"] == pytest.approx(0.1)  # it did not move
+        slave.set({"u": 5.0})
+        slave.step(0.0, 1e-3)
+        assert slave.get(["lambda"])["lambda"] > 0.1
+    with Slave(fmu_dir / "LeadScrewDrive.fmu", "bad", {**parameters, "screw.efficiency": 1.5}) as slave:
+        slave.initialize(0.0)
+        with pytest.raises(FmuError, match="discard"):
+            slave.step(0.0, 1e-3)
+        assert any("efficiency" in m.message and m.status == "error" for m in slave.messages)
+
+
+def test_the_example_script_runs(tmp_path):
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "cosim_vertical.py"
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "phase margin" in done.stdout
+    assert (tmp_path / "vertical_currents.png").read_bytes()[:4] == b"\x89PNG"

@@ -1,0 +1,182 @@
+"""The drive model against its analytic limits, python-control, and its own energy account."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from motor_models import Drive, Gear, load_motor, load_screw, motor_ids, screw_ids
+from motor_models.control_design import DesignError, PidController, design_pid, feedforward_voltage
+from pupu3_model import ParameterError
+
+
+@pytest.fixture
+def motor():
+    return load_motor("RE25-118743-12V", copper_temperature_coefficient=0.0)
+
+
+@pytest.fixture
+def screw():
+    return load_screw("R12-05")
+
+
+def test_no_load_speed_is_analytic(motor, screw):
+    drive = Drive(motor, screw)
+    for _ in range(3000):
+        drive.step(motor.supply_voltage, 0.0, 1e-3)
+    expected = (motor.supply_voltage - motor.resistance * motor.no_load_current) / motor.torque_constant
+    assert drive.speed == pytest.approx(expected, rel=1e-9)
+    assert drive.current == pytest.approx(motor.no_load_current, rel=1e-6)
+    # and it is the data sheet's 4860 rpm, to the sheet's rounding
+    assert drive.speed * 30 / math.pi == pytest.approx(4860, rel=0.005)
+
+
+def test_stall_current_is_u_over_r(motor, screw):
+    locked = Drive(motor.replace(rotor_inertia=1e6), screw)  # a rotor that cannot turn in the time
+    for _ in range(50):
+        locked.step(motor.supply_voltage, 0.0, 1e-4)
+    assert locked.current == pytest.approx(motor.supply_voltage / motor.resistance, rel=1e-6)
+    assert motor.torque_constant * locked.current == pytest.approx(0.129, rel=0.02)  # sheet: 129 mNm
+
+
+@pytest.mark.parametrize("h", [1e-4, 1e-3, 1e-2])
+def test_voltage_step_matches_control_forced_response(screw, h):
+    """Ideal friction and efficiencies: the drive is linear, and its step is exact for any h."""
+    import control
+
+    motor = load_motor("RE30-48V", coulomb_friction=0.0, copper_temperature_coefficient=0.0)
+    ideal = screw.replace(efficiency=1.0, back_efficiency=1.0)
+    drive = Drive(motor, ideal, Gear(ratio=2.0, efficiency=1.0, inertia=2e-6), lambda0=0.0)
+    force = 15.0
+    times = np.arange(0, round(0.05 / h) + 1) * h
+    response = control.forced_response(drive.linear_model(), times, np.vstack([np.full_like(times, 24.0),
+                                                                            np.full_like(times, force)]))
+    lam, current, speed = response.outputs
+    simulated = [(drive.position, drive.current, drive.speed)]
+    for _ in times[1:]:
+        drive.step(24.0, force, h)
+        simulated.append((drive.position, drive.current, drive.speed))
+    simulated = np.array(simulated)
+    for column, expected in enumerate((lam, current, speed)):
+        scale = np.max(np.abs(expected))
+        assert np.max(np.abs(simulated[:, column] - expected)) <= 1e-6 * scale
+
+
+def test_energy_account_closes_on_a_rough_drive(screw):
+    """Friction, efficiencies, back-driving, heating: electrical in = losses + work + stored."""
+    motor = load_motor("RE40-48V")
+    drive = Drive(motor, screw, Gear(ratio=1.5, efficiency=0.95, inertia=1e-6), lambda0=0.1)
+    rng = np.random.default_rng(3)
+    for k in range(4000):
+        u = 30.0 * math.sin(2 * math.pi * k / 800) + rng.normal(0, 2)
+        drive.step(u, 60.0 * math.cos(2 * math.pi * k / 1300), 1e-3)
+    e = drive.energy
+    assert e.screw > 0 and e.copper > 0 and e.friction > 0 and e.mechanical != 0
+    assert abs(drive.energy_balance()) <= 1e-9 * e.electrical
+
+
+def test_self_locking_screw_holds_a_ball_screw_back_drives(motor):
+    ball, trapezoidal = load_screw("R12-05"), load_screw("Tr12x3")
+    assert not ball.self_locking and trapezoidal.self_locking
+    for screw, moves in ((ball, True), (trapezoidal, False)):
+        drive = Drive(motor, screw, lambda0=0.2)
+        for _ in range(200):
+            drive.step(0.0, 80.0, 1e-3)  # no voltage, a load pushing the nut back
+        assert (drive.position < 0.2 - 1e-4) == moves, screw.name
+    held = Drive(motor, trapezoidal, lambda0=0.2)
+    held.step(0.0, 80.0, 1e-3)
+    assert held.current == 0.0 and held.speed == 0.0
+
+
+def test_thermal_model_reaches_its_steady_state(screw):
+    """A constant load torque fixes the current; the winding settles at T_a + P (R_th1 + R_th2)."""
+    motor = load_motor("RE25-118743-12V")
+    drive = Drive(motor, screw)
+    for _ in range(6000):
+        drive.step(6.0, 20.0, 5.0)  # 30000 s: many housing time constants
+    power = drive.current**2 * motor.resistance_at(drive.temperature_winding)
+    expected = motor.ambient_temperature + power * (motor.r_th_winding_housing + motor.r_th_housing_ambient)
+    assert drive.temperature_winding == pytest.approx(expected, rel=1e-6)
+    assert drive.temperature_winding > motor.ambient_temperature + 5.0
+
+
+def test_catalog_loads_and_agrees_with_the_sheets():
+    assert set(motor_ids()) >= {"RE25-118743-12V", "RE30-48V", "RE35-30V", "RE40-148867-24V", "RE40-48V"}
+    assert set(screw_ids()) >= {"R12-05", "R12-10", "R16-05", "R16-10", "R20-05", "R25-10", "Tr12x3"}
+    sheets = {"RE25-118743-12V": (4860, 0.129), "RE30-48V": (8490, 1.050), "RE40-148867-24V": (7580, 2.420),
+              "RE40-48V": (7590, 2.560)}
+    for motor_id, (rpm, stall) in sheets.items():
+        motor = load_motor(motor_id)
+        assert motor.no_load_speed * 30 / math.pi == pytest.approx(rpm, rel=0.01), motor_id
+        assert motor.stall_torque == pytest.approx(stall, rel=0.02), motor_id
+    for screw_id in screw_ids():
+        screw = load_screw(screw_id)
+        assert screw.permissible_speed > 0 and screw.permissible_axial_load > 0
+    # steel shaft inertia per metre, from the sheet: d 12 mm 1.59e-5, 16 mm 5.02e-5, 20 mm 1.23e-4 kg m2
+    for screw_id, per_metre in (("R12-05", 1.59e-5), ("R16-05", 5.02e-5), ("R20-05", 1.23e-4)):
+        screw = load_screw(screw_id)
+        assert screw.inertia / screw.length == pytest.approx(per_metre, rel=0.01)
+    long = load_screw("R12-05", length=0.8)
+    assert long.critical_speed == pytest.approx(load_screw("R12-05").critical_speed / 4, rel=1e-12)
+    assert long.buckling_load == pytest.approx(load_screw("R12-05").buckling_load / 4, rel=1e-12)
+
+
+def test_catalog_errors():
+    with pytest.raises(ParameterError, match="unknown motor 'RE99'"):
+        load_motor("RE99")
+    with pytest.raises(ParameterError, match="resistance"):
+        load_motor("RE30-48V", resistance=-1.0)
+    with pytest.raises(ParameterError, match="back_efficiency"):
+        load_screw("R12-05", back_efficiency=1.5)
+
+
+@pytest.mark.parametrize("motor_id", ["RE30-48V", "RE40-48V", "RE40-148867-24V"])
+@pytest.mark.parametrize("period", [1e-3, 5e-4])
+def test_designed_loop_meets_crossover_and_phase_margin(screw, motor_id, period):
+    design = design_pid(Drive(load_motor(motor_id), screw), 20.0, 55.0, period)
+    assert design.margins["crossover"] == pytest.approx(2 * math.pi * 20.0, rel=0.02)
+    assert design.margins["phase_margin"] == pytest.approx(55.0, abs=1.5)
+    assert design.margins["gain_margin"] > 2.0
+    # the sampled closed loop is stable
+    import control
+
+    closed = control.feedback(design.loop, 1)
+    assert np.all(np.abs(control.poles(closed)) < 1.0)
+
+
+def test_unreachable_design_is_refused_and_auto_lowers(screw):
+    drive = Drive(load_motor("RE25-118743-12V"), load_screw("R16-10"))
+    with pytest.raises(DesignError, match="lower the crossover"):
+        design_pid(drive, 25.0, 60.0, 1e-3)
+    auto = design_pid(drive, None, 60.0, 1e-3)
+    assert auto.crossover < 2 * math.pi * 25.0
+    assert auto.margins["phase_margin"] == pytest.approx(60.0, abs=1.5)
+
+
+def test_pid_saturates_with_anti_windup(screw):
+    motor = load_motor("RE30-48V")
+    design = design_pid(Drive(motor, screw), 20.0, 60.0, 1e-3)
+    pid = PidController(design, motor.supply_voltage)
+    for _ in range(100):
+        u = pid.update(1.0, 0.0)  # an impossible 1 m error
+    assert u == motor.supply_voltage and pid.saturated
+    wound = pid.integral
+    for _ in range(100):
+        pid.update(1.0, 0.0)
+    assert pid.integral == wound  # held, not wound up
+    limited = PidController(design, motor.supply_voltage, current_limit=1.0, resistance=motor.resistance,
+                            torque_constant=motor.torque_constant)
+    assert limited.update(1.0, 0.0, speed=100.0) == pytest.approx(motor.torque_constant * 100 + motor.resistance)
+
+
+def test_feedforward_is_the_drive_inverse(screw):
+    """Steady motion: the feedforward voltage keeps the drive at the reference speed."""
+    motor = load_motor("RE30-48V", copper_temperature_coefficient=0.0)
+    drive = Drive(motor, screw)
+    speed = 0.05  # m/s
+    u = feedforward_voltage(drive, 30.0, speed, 0.0)
+    for _ in range(2000):
+        drive.step(u, 30.0, 1e-3)
+    assert drive.travel_per_radian * drive.speed == pytest.approx(speed, rel=1e-3)
