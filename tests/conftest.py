@@ -67,6 +67,16 @@ def random_reachable_move(rng: np.random.Generator, params: RobotParameters, dt:
     raise AssertionError("no reachable move found")
 
 
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    """The project's FMUs, built once for the whole test session."""
+    from fmu_src.builder import build_all
+
+    folder = tmp_path_factory.mktemp("fmu")
+    build_all(folder)
+    return folder
+
+
 @pytest.fixture
 def paper() -> RobotParameters:
     return RobotParameters()

@@ -15,15 +15,6 @@ from pupu3_model import LEGS, RobotParameters, example
 
 
 @pytest.fixture(scope="module")
-def fmu_dir(tmp_path_factory):
-    from fmu_src.builder import build_all
-
-    folder = tmp_path_factory.mktemp("cosim_fmus")
-    build_all(folder)
-    return folder
-
-
-@pytest.fixture(scope="module")
 def runs(fmu_dir):
     params = RobotParameters()
     out = {}

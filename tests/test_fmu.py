@@ -21,15 +21,6 @@ MODEL = "PUPU3InverseDynamics"
 
 
 @pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory):
-    from fmu_src.builder import build_all
-
-    folder = tmp_path_factory.mktemp("fmu")
-    build_all(folder)
-    return folder
-
-
-@pytest.fixture(scope="session")
 def fmu(fmu_dir):
     return fmu_dir / f"{MODEL}.fmu"
 
