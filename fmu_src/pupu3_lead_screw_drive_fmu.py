@@ -3,8 +3,10 @@
 A thin adapter over ``motor_models.Drive`` (bundled in the FMU's resources). Inputs: terminal
 voltage ``u`` [V] and ``f_load`` [N], the force the nut must receive (the inverse dynamics'
 ``f10``). Outputs: nut position and velocity, motor current, torque and speed, electrical and
-mechanical power, winding temperature. Every motor, screw and gear figure is a parameter
+mechanical power, winding temperature. Every numeric motor, screw and gear figure is a parameter
 (``motor.resistance``, ``screw.lead``, ``gear.ratio``, ...); 0 marks an unknown optional figure.
+The screw's end fixity and rolled/ground kind only enter the sizing checks, not the dynamics,
+and are not parameters here.
 
 Each fmi2DoStep advances the drive exactly over the step with ``u`` and ``f_load`` held. The
 state outputs have no direct feedthrough; ``power_electrical`` (u i) and ``power_mechanical``
@@ -25,7 +27,7 @@ from pupu3_model import Pupu3Error, __version__
 
 DEFAULT_MOTOR, DEFAULT_SCREW = "RE30-48V", "R12-05"
 _OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing",
-             "max_winding_temperature"}
+             "max_winding_temperature", "dynamic_load", "static_load"}  # 0 in the FMU means unknown (None)
 
 
 class LeadScrewDrive(Fmi2Slave):
@@ -107,7 +109,8 @@ class LeadScrewDrive(Fmi2Slave):
         try:
             motor = DCMotor(name="motor", **{
                 n: (None if n in _OPTIONAL and v[f"motor.{n}"] == 0.0 else v[f"motor.{n}"]) for n in MOTOR_PARAMETERS})
-            screw = LeadScrew(name="screw", **{n: v[f"screw.{n}"] for n in SCREW_PARAMETERS})
+            screw = LeadScrew(name="screw", **{
+                n: (None if n in _OPTIONAL and v[f"screw.{n}"] == 0.0 else v[f"screw.{n}"]) for n in SCREW_PARAMETERS})
             gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
             self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"])
         except Pupu3Error as error:

@@ -34,6 +34,8 @@ SCREW_PARAMETERS = {
     "core_diameter": ("m", "core (root) diameter"),
     "length": ("m", "unsupported length"),
     "inertia": ("kg.m2", "rotating inertia of the screw"),
+    "dynamic_load": ("N", "dynamic load rating (0: unknown)"),
+    "static_load": ("N", "static load rating (0: unknown)"),
 }
 GEAR_PARAMETERS = {
     "ratio": ("1", "motor turns per screw turn"),
