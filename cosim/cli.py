@@ -44,6 +44,17 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _id_list(text: str) -> list[str]:
+    ids = [part.strip() for part in text.split(",") if part.strip()]
+    if not ids:
+        raise argparse.ArgumentTypeError("give at least one id")
+    return ids
+
+
+def _ratio_list(text: str) -> list[float]:
+    return [_positive_float(part) for part in text.split(",") if part.strip()]
+
+
 def _add_motion_arguments(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--example", choices=EXAMPLES, help="one of the paper's two 3 s motions")
@@ -90,6 +101,22 @@ def build_parser() -> argparse.ArgumentParser:
     cosim.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
     cosim.set_defaults(run=run_cosim)
 
+    size = commands.add_parser(
+        "size", help="pick the motor and screw: screen the catalog, confirm by co-simulation, report",
+        description="Screen every (motor, screw, gear) of the catalog or the given subset from the force profile,"
+                    " confirm the best by co-simulation, write DIR/report.html, summary.json, candidates.csv.")
+    _add_motion_arguments(size)
+    size.add_argument("--motors", type=_id_list, metavar="IDS", help="comma-separated motor ids (default: all)")
+    size.add_argument("--screws", type=_id_list, metavar="IDS", help="comma-separated screw ids (default: all)")
+    size.add_argument("--gears", type=_ratio_list, default=[1.0], metavar="RATIOS",
+                      help="comma-separated gear ratios, motor turns per screw turn (default 1)")
+    size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
+    size.add_argument("--dwell", type=float, default=0.0, metavar="SECONDS",
+                      help="holding time at the end pose between repeated cycles (RMS and temperature)")
+    size.add_argument("--confirm", type=int, default=3, metavar="N", help="co-simulate at least N finalists")
+    size.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
+    size.set_defaults(run=run_size)
+
     build = commands.add_parser(
         "build-fmu", help="build the project's FMUs (FMI 2.0 co-simulation, pythonfmu)",
         description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model.")
@@ -117,6 +144,26 @@ def run_cosim(args: argparse.Namespace) -> None:
     print(f"wrote {args.out}/timeseries.csv, summary.json and plots: worst tracking error after"
           f" {result.summary['settling_time'] * 1e3:g} ms {worst['max_abs_error_after_settling'] * 1e3:.4f} mm,"
           f" peak current {max(leg['peak_current'] for leg in result.summary['legs'].values()):.3f} A")
+
+
+def run_size(args: argparse.Namespace) -> None:
+    from motor_models import Gear, load_motor, load_screw, motor_ids, screw_ids
+
+    from .selection import select, write_selection
+    from .sizing import Candidate, Thresholds
+
+    if args.dwell < 0:
+        raise UserError(f"--dwell must be >= 0 s, got {args.dwell}")
+    params, trajectory = load_motion(args, args.dt)
+    motors = [load_motor(i) for i in (args.motors or motor_ids())]
+    screws = [load_screw(i) for i in (args.screws or screw_ids())]
+    candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
+    selection = select(params, trajectory, candidates, Thresholds(dwell=args.dwell), dt=args.dt,
+                       confirm=max(1, args.confirm))
+    write_selection(selection, args.out)
+    picked = selection.recommended.candidate.label if selection.recommended else "none passes every check"
+    print(f"screened {len(candidates)} candidates, co-simulated {len(selection.confirmed)}; recommended: {picked};"
+          f" wrote {args.out}/report.html, summary.json, candidates.csv")
 
 
 def run_build_fmu(args: argparse.Namespace) -> None:

@@ -69,7 +69,7 @@ def position_plant(drive: Drive):
     return control.ss2tf(drive.linear_model()[0, 0])
 
 
-AUTO_CROSSOVERS_HZ = (25.0, 20.0, 16.0, 12.5, 10.0, 8.0, 6.3, 5.0, 4.0, 3.2, 2.5)
+AUTO_CROSSOVERS_HZ = (25.0, 20.0, 16.0, 12.5, 10.0, 8.0, 6.3, 5.0, 4.0, 3.2, 2.5, 2.0, 1.6, 1.25, 1.0, 0.8, 0.63, 0.5)
 """Crossovers tried, highest first, when none is asked for."""
 
 

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from .linear2 import expm2, step_affine, step_integrals
 from .motor import REFERENCE_TEMPERATURE, DCMotor
 from .screw import Gear, LeadScrew
+from .thermal import thermal_matrix
 
 COULOMB_SPEED = 0.5
 """[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
@@ -86,11 +87,7 @@ class Drive:
         self._forward = self.travel_per_radian / (screw.efficiency * g.efficiency)
         self._backward = self.travel_per_radian * screw.back_efficiency * g.efficiency
         # thermal model d(rise)/dt = A rise + (P / C_w, 0), winding and housing above ambient
-        self._thermal = None
-        if motor.thermal_known:
-            r1, r2 = motor.r_th_winding_housing, motor.r_th_housing_ambient
-            c_w, c_h = motor.tau_winding / r1, motor.tau_housing / r2
-            self._thermal = (-1.0 / (r1 * c_w), 1.0 / (r1 * c_w), 1.0 / (r1 * c_h), -(1.0 / r1 + 1.0 / r2) / c_h, c_w)
+        self._thermal = thermal_matrix(motor) if motor.thermal_known else None
         self._thermal_h = None
         self.reset(lambda0)
 

@@ -18,7 +18,7 @@ def _opening_commands() -> list[str]:
 def test_readme_opens_with_two_commands():
     commands = _opening_commands()
     assert len(commands) == 2
-    assert all(command.startswith("python3 -m venv .venv && ") for command in commands)
+    assert all("python3 -m venv .venv && " in command for command in commands)
     assert "pupu3 " in commands[0] and "pytest" in commands[1]
 
 

@@ -1,0 +1,157 @@
+"""Sizing and selection: figures against independent computations, screening against co-simulation."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.io import write_csv
+from cosim.master import CosimConfig, run_cosimulation
+from cosim.selection import select, write_selection
+from cosim.sizing import Candidate, Thresholds, screen, screw_torque, size_from_cosimulation
+from motor_models import Drive, load_motor, load_screw, motor_ids, screw_ids
+from motor_models.drive import POWER_FLOW_SPEED
+from motor_models.thermal import periodic_winding_temperature
+from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
+
+ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
+CATALOG = [Candidate(load_motor(m), load_screw(s)) for m in motor_ids() for s in screw_ids()]
+
+
+@pytest.fixture(scope="module")
+def cosims():
+    """Every catalog pair co-simulated on both paper examples (pure Python: the same numbers)."""
+    params = RobotParameters()
+    out = {}
+    for name in ("vertical", "horizontal"):
+        motion = example(name, params, dt=1e-3)
+        for candidate in CATALOG:
+            config = CosimConfig(motor=candidate.motor, screw=candidate.screw)
+            out[name, candidate.label] = run_cosimulation(params, motion, config, backend="python", progress=False)
+    return out
+
+
+def test_figures_equal_independent_computations_from_the_timeseries_file(cosims, tmp_path, paper):
+    candidate = Candidate(load_motor("RE30-48V"), load_screw("R12-05"))
+    result = cosims["horizontal", candidate.label]
+    path = tmp_path / "timeseries.csv"
+    write_csv(path, result.columns)
+    header = path.read_text().splitlines()[0].split(",")
+    table = np.loadtxt(path, delimiter=",", skiprows=1)
+    column = {name: table[:, i] for i, name in enumerate(header)}
+    dwell = 0.5
+    sizing = size_from_cosimulation(candidate, paper, result.columns, Thresholds(dwell=dwell))
+    t = column["t"]
+    screw = candidate.screw
+    for leg in LEGS:
+        figures = sizing.legs[leg]
+        torque, f10 = column[f"torque_{leg}"], column[f"f10_{leg}"]
+        # RMS over the cycle and the dwell, the dwell holding against the last force without back-driving
+        hold = abs(f10[-1]) * screw.lead / (2 * math.pi) * screw.back_efficiency
+        squared = np.sum(0.5 * (torque[1:] ** 2 + torque[:-1] ** 2) * np.diff(t)) + dwell * hold**2
+        assert figures["rms_torque"] == pytest.approx(math.sqrt(squared / (t[-1] - t[0] + dwell)), rel=1e-9)
+        assert figures["peak_current"] == pytest.approx(np.max(np.abs(column[f"current_{leg}"])), rel=1e-12)
+        assert figures["peak_voltage"] == pytest.approx(np.max(np.abs(column[f"u_{leg}"])), rel=1e-12)
+        # screw torque from f10, the lead and the efficiency of the power flow's direction, wherever the
+        # motor turns clearly faster than the band over which the drive blends the two directions
+        speed = column[f"speed_{leg}"]
+        moving = np.abs(speed) > 5 * POWER_FLOW_SPEED
+        driving = f10 * speed > 0
+        expected = np.where(driving, f10 * screw.lead / (2 * math.pi * screw.efficiency),
+                            f10 * screw.lead * screw.back_efficiency / (2 * math.pi))
+        at_screw = screw_torque(candidate, f10, speed)
+        np.testing.assert_allclose(at_screw[moving], expected[moving], rtol=1e-3)
+        assert moving.mean() > 0.3  # a good part of the move is compared (leg B turns back slowly)
+        assert figures["peak_screw_torque"] == np.max(np.abs(at_screw))
+    worst = sizing.legs["worst"]
+    assert worst["rms_torque"] == max(sizing.legs[leg]["rms_torque"] for leg in LEGS)
+
+
+def test_periodic_temperature_equals_repeating_the_cycle():
+    motor = load_motor("RE25-118743-12V")
+    t = np.linspace(0.0, 3.0, 31)
+    current = 1.0 + 0.5 * np.sin(2 * np.pi * t / 3)
+    expected = periodic_winding_temperature(motor, t, current, dwell=1.0, dwell_current=0.3)
+    drive = Drive(motor, load_screw("R12-05"))
+    for _ in range(3000):  # 12000 s: many housing time constants
+        peak = 0.0
+        for k in range(30):
+            drive._thermal_step(motor.resistance_at(drive.temperature_winding) * current[k] ** 2, t[k + 1] - t[k])
+            peak = max(peak, drive.temperature_winding)
+        drive._thermal_step(motor.resistance_at(drive.temperature_winding) * 0.3**2, 1.0)
+    assert expected == pytest.approx(peak, abs=0.01)  # R(T) at the mean winding temperature: within 0.01 K
+    assert load_motor("RE35-30V").thermal_known is False
+    assert periodic_winding_temperature(load_motor("RE35-30V"), t, current) is None
+
+
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_screening_never_rejects_what_the_cosimulation_passes(cosims, paper, name):
+    forces = inverse_dynamics(paper, example(name, paper, dt=1e-3))
+    passed_both = 0
+    for candidate in CATALOG:
+        confirmed = size_from_cosimulation(candidate, paper, cosims[name, candidate.label].columns)
+        screened = screen(candidate, paper, forces)
+        if confirmed.passed:
+            assert screened.passed, (candidate.label, [c.name for c in screened.failed])
+            passed_both += 1
+    assert 0 < passed_both < len(CATALOG)  # the catalog has winners and losers
+
+
+def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_path):
+    motion = example("vertical", paper, dt=1e-3)
+    selection = select(paper, motion, CATALOG, backend="python", progress=False)
+    assert selection.recommended is not None and selection.recommended.passed
+    ranked = [s.candidate for s in selection.screened]
+    assert ranked == sorted(ranked, key=Candidate.rank_key)
+    for candidate in ranked[:ranked.index(selection.recommended.candidate)]:
+        confirmed = size_from_cosimulation(candidate, paper, cosims["vertical", candidate.label].columns)
+        assert not confirmed.passed, candidate.label
+    assert set(selection.reasons()) == {c.label for c in ranked[:ranked.index(selection.recommended.candidate)]}
+
+    write_selection(selection, tmp_path)
+    report = (tmp_path / "report.html").read_text()
+    for needle in ("alt=\"trajectory\"", "alt=\"forces\"", "Recommended:", "All candidates", "Why the candidates"):
+        assert needle in report
+    for label in selection.confirmed:
+        assert f"alt='operating points {label}'" in report and f"alt='time series {label}'" in report
+    rows = (tmp_path / "candidates.csv").read_text().splitlines()
+    assert len(rows) == len(CATALOG) + 1
+    assert "src='http" not in report and 'src="http' not in report  # self-contained
+    _render_in_chromium(tmp_path / "report.html")
+
+
+def _render_in_chromium(page: Path) -> None:
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert browser, "chromium is needed to check the report (.ci/run installs it)"
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = ARTIFACTS / "sizing_report.png"
+    shot.unlink(missing_ok=True)
+    done = subprocess.run(
+        [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         f"--user-data-dir={ARTIFACTS / 'chromium-profile'}", "--enable-logging=stderr", "--v=0",
+         "--window-size=1200,4000", f"--screenshot={shot}", page.as_uri()],
+        capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert shot.exists() and shot.stat().st_size > 20_000
+    page_errors = [line for line in done.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line]
+    assert not page_errors, page_errors
+
+
+def test_pupu3_size_command(tmp_path):
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "cosim.cli", "size", "--example", "horizontal", "--motors",
+                           "RE25-118743-12V,RE30-48V", "--screws", "R12-05", "--dt", "0.002", "--out", str(tmp_path)],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "recommended: RE30-48V + R12-05" in done.stdout
+    assert {p.name for p in tmp_path.iterdir()} >= {"report.html", "summary.json", "candidates.csv"}
+    bad = subprocess.run([sys.executable, "-m", "cosim.cli", "size", "--example", "vertical", "--motors", "RE99",
+                          "--out", str(tmp_path / "bad")], capture_output=True, text=True, check=False)
+    assert bad.returncode == 2 and "unknown motor 'RE99'" in bad.stderr and not (tmp_path / "bad").exists()
