@@ -117,6 +117,19 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
     size.set_defaults(run=run_size)
 
+    sweep = commands.add_parser(
+        "sweep", help="a sizing study over a grid on Dask (resumable), or its HTML report",
+        description="Run every case of SWEEP.toml's grid on Dask, one Parquet part per finished case in"
+                    " DIR/results/ (an interrupted sweep resumes), or with --report turn DIR's results into"
+                    " DIR/sweep_report.html.")
+    mode = sweep.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--config", type=Path, metavar="SWEEP.toml", help="the grid (see README)")
+    mode.add_argument("--report", type=Path, metavar="DIR", help="write DIR/sweep_report.html from DIR's results")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster (default: a local one)")
+    sweep.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores)")
+    sweep.add_argument("--out", type=Path, metavar="DIR", help="result folder (with --config)")
+    sweep.set_defaults(run=run_sweep_command)
+
     build = commands.add_parser(
         "build-fmu", help="build the project's FMUs (FMI 2.0 co-simulation, pythonfmu)",
         description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model.")
@@ -164,6 +177,21 @@ def run_size(args: argparse.Namespace) -> None:
     picked = selection.recommended.candidate.label if selection.recommended else "none passes every check"
     print(f"screened {len(candidates)} candidates, co-simulated {len(selection.confirmed)}; recommended: {picked};"
           f" wrote {args.out}/report.html, summary.json, candidates.csv")
+
+
+def run_sweep_command(args: argparse.Namespace) -> None:
+    from .sweep import SweepConfig, render_sweep_report, run_sweep
+
+    if args.report:
+        print(f"wrote {render_sweep_report(args.report)}")
+        return
+    if args.out is None:
+        raise UserError("--config needs --out DIR")
+    config = SweepConfig.from_toml(args.config)
+    rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers)
+    failed = sum(1 for r in rows if r["error"])
+    print(f"{len(rows)} of {len(config.cases())} cases in {args.out}/results ({sum(r['passed'] for r in rows)} pass"
+          f" every check, {failed} stopped by an error); pupu3 sweep --report {args.out} draws them")
 
 
 def run_build_fmu(args: argparse.Namespace) -> None:

@@ -148,8 +148,11 @@ def straight_move(start: np.ndarray, end: np.ndarray, duration: float, dt: float
     )
 
 
-def example(name: str, params: RobotParameters | None = None, dt: float = 0.01) -> Trajectory:
+def example(name: str, params: RobotParameters | None = None, dt: float = 0.01,
+            duration: float = PAPER_DURATION) -> Trajectory:
     """One of the paper's two examples (mechanism.md), 3 s, sampled every ``dt`` [s].
+
+    ``duration`` [s] runs the same path faster or slower (the paper's is 3 s).
 
     ``vertical``: G = (0, 0, h - z* s(t)) with s = 1 - cos(pi t / 3), from (0, 0, h) up to
     (0, 0, h - 2 z*). ``horizontal``: G = (x* s, y* s, h - 2 z*), which starts where the
@@ -164,7 +167,8 @@ def example(name: str, params: RobotParameters | None = None, dt: float = 0.01) 
         start, end = (0.0, 0.0, z), (2.0 * x_star, 2.0 * y_star, z)
     else:
         raise TrajectoryError(f"unknown example {name!r} (known: {', '.join(EXAMPLES)})")
-    return straight_move(start, end, PAPER_DURATION, dt=dt, kind="cosine", name=name)
+    label = name if duration == PAPER_DURATION else f"{name} in {duration:g} s"
+    return straight_move(start, end, duration, dt=dt, kind="cosine", name=label)
 
 
 def read_csv(path: str | Path) -> Trajectory:

@@ -1,0 +1,98 @@
+"""Sweeps on Dask: the same results as serial, resumable, failures recorded, a report."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from cosim.sweep import SweepConfig, read_results, render_sweep_report, run_sweep
+from pupu3_model import ParameterError
+
+SWEEP = """
+[sweep]
+motors = ["RE25-118743-12V", "RE30-48V", "RE40-48V"]
+screws = ["R12-05", "R16-10"]
+payloads = [0.0, 4.0]
+durations = [2.0, 3.0]
+trajectories = ["vertical"]
+dt = 0.004
+"""
+
+
+def _config(tmp_path, text=SWEEP, name="sweep.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _comparable(rows):
+    return sorted(({k: v for k, v in row.items() if k != "seconds"} for row in rows), key=lambda r: r["case"])
+
+
+def test_local_cluster_gives_the_serial_results(tmp_path):
+    config = SweepConfig.from_toml(_config(tmp_path))
+    assert len(config.cases()) == 24
+    serial = run_sweep(config, tmp_path / "serial", serial=True, progress=False)
+    parallel = run_sweep(config, tmp_path / "dask", workers=2, progress=False)
+    assert len(serial) == len(parallel) == 24
+    assert _comparable(serial) == _comparable(parallel)
+    assert any(r["passed"] for r in serial) and not all(r["passed"] for r in serial)
+    # a drive that carries the heavier payload carries the lighter one
+    passed = {(r["motor"], r["screw"], r["duration"], r["payload"]): r["passed"] for r in serial}
+    for (motor, screw, duration, payload), ok in passed.items():
+        if ok and payload > 0:
+            assert passed[motor, screw, duration, 0.0], (motor, screw, duration)
+    page = render_sweep_report(tmp_path / "dask").read_text()
+    assert "feasible region vertical" in page and page.count("<tr>") == 25
+
+
+def test_a_killed_sweep_resumes_and_runs_every_case_exactly_once(tmp_path):
+    path = _config(tmp_path)
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "cosim.cli", "sweep", "--config", str(path), "--out", str(out), "--workers", "2"]
+    first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list((out / "results").glob("*.parquet"))) < 4:
+        time.sleep(0.05)
+        assert first.poll() is None, "the sweep finished before it could be interrupted"
+    os.killpg(first.pid, signal.SIGKILL)  # the master and its Dask workers, mid-sweep
+    first.wait()
+    interrupted = {p.stem for p in (out / "results").glob("*.parquet")}
+    assert 4 <= len(interrupted) < 24
+    again = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert again.returncode == 0, again.stderr
+    rows = read_results(out)
+    cases = [r["case"] for r in rows]
+    assert len(cases) == 24 and len(set(cases)) == 24
+    assert set(cases) == {c["case"] for c in SweepConfig.from_toml(path).cases()}
+    # the finished cases were not run again: their files are untouched
+    assert interrupted <= set(cases)
+
+
+def test_a_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path):
+    far = tmp_path / "far.csv"
+    far.write_text("t,x,y,z\n" + "\n".join(f"{0.1 * k},{0.03 * k},{0.03 * k},0.4" for k in range(11)) + "\n")
+    text = SWEEP.replace('trajectories = ["vertical"]', 'trajectories = ["vertical", "far.csv"]').replace(
+        'motors = ["RE25-118743-12V", "RE30-48V", "RE40-48V"]', 'motors = ["RE30-48V"]')
+    config = SweepConfig.from_toml(_config(tmp_path, text))
+    rows = run_sweep(config, tmp_path / "out", serial=True, progress=False)
+    errors = [r for r in rows if r["error"]]
+    assert errors and all("WorkspaceError" in r["error"] and "far.csv" in r["trajectory"] for r in errors)
+    assert any(r["passed"] for r in rows if not r["error"])
+
+
+def test_bad_sweep_files(tmp_path):
+    with pytest.raises(ParameterError, match="unknown key 'motor'"):
+        SweepConfig.from_toml(_config(tmp_path, "[sweep]\nmotor = ['RE30-48V']\n"))
+    with pytest.raises(ParameterError, match="unknown motor 'RE99'"):
+        SweepConfig.from_toml(_config(tmp_path, "[sweep]\nmotors = ['RE99']\n"))
+    with pytest.raises(ParameterError, match=r"\[sweep\]"):
+        SweepConfig.from_toml(_config(tmp_path, "motors = ['RE30-48V']\n"))
+    done = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", "--report", str(tmp_path / "nothing")],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and "no results" in done.stderr
