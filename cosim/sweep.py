@@ -16,10 +16,12 @@ A sweep is the product of its axes (SWEEP.toml, section ``[sweep]``)::
 
 Each case runs the sizing of :mod:`cosim.sizing`; its row (inputs, pass/fail, worst-leg figures,
 the checks that failed, or the error that stopped it) is written as ``DIR/results/<case>.parquet``
-the moment it finishes (atomically), so an interrupted sweep, run again, skips the cases already
-there and every case ends up exactly once. A failing case is recorded with its error and the
-sweep goes on. By default the cases run on an embedded Dask ``LocalCluster`` with one
-single-threaded worker process per core; ``--scheduler ADDRESS`` uses an existing cluster.
+the moment it finishes (atomically): the folder is a Parquet dataset that grows case by case, so
+an interrupted sweep, run again, skips the cases already there and every case ends up exactly
+once. At the end the whole table is also written as one file, ``DIR/results.parquet``. A
+failing case is recorded with its error and the sweep goes on. By default the cases run on an
+embedded Dask ``LocalCluster`` with one single-threaded worker process per core;
+``--scheduler ADDRESS`` uses an existing cluster.
 """
 
 from __future__ import annotations
@@ -238,7 +240,22 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
     finally:
         if bar is not None:
             bar.close()
-    return read_results(out_dir)
+    rows = read_results(out_dir)
+    write_table(out_dir / "results.parquet", rows)
+    return rows
+
+
+def write_table(path: Path, rows: list[dict]) -> None:
+    """All rows as one Parquet file (atomically), sorted by case id."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from .io import atomic_path
+
+    ordered = sorted(rows, key=lambda r: r["case"])
+    table = pa.table({name: [r[name] for r in ordered] for name in RESULT_FIELDS}, schema=_schema())
+    with atomic_path(path) as temporary:
+        pq.write_table(table, temporary)
 
 
 def _run_on_dask(config, out_dir, pending, scheduler, workers, bar) -> None:

@@ -41,6 +41,10 @@ def test_local_cluster_gives_the_serial_results(tmp_path):
     parallel = run_sweep(config, tmp_path / "dask", workers=2, progress=False)
     assert len(serial) == len(parallel) == 24
     assert _comparable(serial) == _comparable(parallel)
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(tmp_path / "dask" / "results.parquet")
+    assert table.num_rows == 24 and set(table.column("case").to_pylist()) == {r["case"] for r in serial}
     assert any(r["passed"] for r in serial) and not all(r["passed"] for r in serial)
     # a drive that carries the heavier payload carries the lighter one
     passed = {(r["motor"], r["screw"], r["duration"], r["payload"]): r["passed"] for r in serial}
