@@ -262,6 +262,26 @@ def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
     return {name: out[:, j] for j, name in enumerate(OUTPUT_COLUMNS)}
 
 
+_PROCESS_BUILD: list[Path] = []
+
+
+def process_fmu_dir() -> Path:
+    """A folder with the project's FMUs built once for this process (removed when it exits).
+
+    Building again for every run would load another copy of each FMU's binary each time.
+    """
+    if not _PROCESS_BUILD:
+        import tempfile
+
+        from fmu_src.builder import build_all
+
+        folder = Path(tempfile.mkdtemp(prefix="pupu3_fmus_"))
+        atexit.register(shutil.rmtree, folder, True)
+        build_all(folder)
+        _PROCESS_BUILD.append(folder)
+    return _PROCESS_BUILD[0]
+
+
 def built_fmu(name: str, folder: str | Path | None = None) -> Path:
     """Path of FMU ``name`` in ``folder`` (default build/fmu), building the FMUs if missing."""
     folder = Path(folder) if folder is not None else Path("build") / "fmu"

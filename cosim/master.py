@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import sys
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -170,8 +169,8 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                      progress: bool | None = None) -> CosimResult:
     """Co-simulate the robot's three actuators along ``trajectory``.
 
-    ``backend`` is ``"fmu"`` (the FMUs through fmpy; built into a temporary folder unless
-    ``fmu_dir`` holds them) or ``"python"`` (the same models without FMI). ``progress`` shows a
+    ``backend`` is ``"fmu"`` (the FMUs through fmpy; built once per process into a temporary
+    folder unless ``fmu_dir`` holds them) or ``"python"`` (the same models without FMI). ``progress`` shows a
     progress bar (default: when stderr is a terminal).
     """
     config = config or CosimConfig()
@@ -190,15 +189,12 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                  motor.torque_constant) for _ in LEGS]
 
-    scratch = None
     components = []
     try:
         if backend == "fmu":
-            from .fmu import built_fmu
+            from .fmu import built_fmu, process_fmu_dir
 
-            if fmu_dir is None:
-                scratch = tempfile.TemporaryDirectory(prefix="pupu3_fmus_")
-                fmu_dir = scratch.name
+            fmu_dir = process_fmu_dir() if fmu_dir is None else fmu_dir
             reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), params, inputs[0])
             components.append(reference)
             drive_path = built_fmu("LeadScrewDrive", fmu_dir)
@@ -214,8 +210,6 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     finally:
         for component in reversed(components):
             component.close()
-        if scratch is not None:
-            scratch.cleanup()
 
     columns = {"t": times, "x": motion.position[:, 0], "y": motion.position[:, 1], "z": motion.position[:, 2]}
     for name in PER_LEG_COLUMNS:
