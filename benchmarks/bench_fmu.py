@@ -45,7 +45,7 @@ def main() -> None:
     rows = trajectory_inputs(example("vertical", dt=step)).tolist()
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
-        (real,) = build_all(scratch)
+        real = next(path for path in build_all(scratch) if path.stem == "PUPU3InverseDynamics")
         sys.path.insert(0, str(HERE))
         trivial = FmuBuilder.build_FMU(HERE / "trivial_fmu.py", dest=scratch)
         per_step = {"PUPU3InverseDynamics": time_steps(real, rows, step),

@@ -52,9 +52,9 @@ class FmuError(Pupu3Error, RuntimeError):
 class Slave:
     """One instance of an FMI 2.0 co-simulation FMU, variables by name.
 
-    All instances of one FMU file in a process share one extracted copy, kept until the process
-    exits, so its binary is loaded once: several loaded copies of a pythonfmu binary can corrupt
-    the heap when the process exits.
+    All instances of one FMU file in a process share one extracted copy (kept until the process
+    exits), so its binary is loaded once however many instances run; ``close`` unloads the
+    instance's reference to it, as fmpy's ``freeInstance`` does.
 
     Parameters
     ----------
@@ -222,7 +222,10 @@ class Slave:
             fmu.terminate()
         except Exception:
             pass
-        fmu.fmi2FreeInstance(fmu.component)  # the binary stays loaded for the next instance
+        fmu.fmi2FreeInstance(fmu.component)
+        # unload our reference to the binary, as fmpy's freeInstance does: binaries still loaded
+        # when the process exits have been seen to corrupt the heap in pythonfmu's destructors
+        fmu.freeLibrary()
 
     def __enter__(self) -> Slave:
         return self
