@@ -57,7 +57,19 @@ class Selection:
         return out
 
 
+def _runaway(check) -> bool:
+    """A winding whose resistance rises faster with its heat than the cooling takes it away has no
+    steady state; the fixed point then runs off to meaningless temperatures."""
+    return check.name.startswith("winding temperature") and check.value > 5.0 * check.limit
+
+
+def _shown(check) -> str:
+    return "thermal runaway" if _runaway(check) else f"{check.value:.4g}"
+
+
 def _failure(check) -> str:
+    if _runaway(check):
+        return f"{check.name}: thermal runaway (no steady state below the {check.limit:.4g} {check.unit} limit)"
     return f"{check.name} {check.value:.4g} > {check.limit:.4g} {check.unit}"
 
 
@@ -244,7 +256,7 @@ def _figure_time(result: CosimResult):
 
 def _checks_table(sizing: Sizing) -> str:
     rows = "".join(
-        f"<tr class='{'pass' if c.passed else 'fail'}'><td>{html.escape(c.name)}</td><td>{c.value:.4g}</td>"
+        f"<tr class='{'pass' if c.passed else 'fail'}'><td>{html.escape(c.name)}</td><td>{_shown(c)}</td>"
         f"<td>{c.limit:.4g}</td><td>{html.escape(c.unit)}</td><td>{100 * c.margin:.1f} %</td>"
         f"<td>{'pass' if c.passed else 'FAIL'}</td></tr>" for c in sizing.checks)
     return ("<table><tr><th>check</th><th>worst leg</th><th>limit</th><th>unit</th><th>margin</th><th></th></tr>"
