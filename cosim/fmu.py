@@ -23,6 +23,10 @@ _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _EXTRACTED: dict[tuple, Path] = {}  # FMU file (path, mtime) -> its one extracted folder in this process
 
 
+def _status_name(status: int) -> str:
+    return _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+
+
 @atexit.register
 def _remove_extracted() -> None:
     for folder in _EXTRACTED.values():
@@ -85,7 +89,7 @@ class Slave:
 
         def on_log(environment, instance, status, category, message):
             self.messages.append(LogMessage(
-                (instance or b"").decode(), _STATUS[status] if 0 <= status < len(_STATUS) else str(status),
+                (instance or b"").decode(), _status_name(status),
                 (category or b"").decode(), (message or b"").decode()))
 
         from fmpy import calloc, free
@@ -109,7 +113,7 @@ class Slave:
         try:
             return function(*args, **kwargs)
         except FMICallException as exc:
-            label = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
+            label = _status_name(exc.status)
             raise FmuError(f"{self.description.modelName}: {what} failed", label, self.messages[before:]) from None
         except Exception as exc:  # fmpy raises a bare Exception when instantiation fails
             raise FmuError(f"{self.description.modelName}: {what} failed: {exc}", "error",
@@ -167,7 +171,7 @@ class Slave:
 
     def _raise(self, what: str, status: int):
         """FmuError with the messages logged since the last failure reported (no per-call cost)."""
-        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        label = _status_name(status)
         recent, self._reported = self.messages[self._reported:], len(self.messages)
         raise FmuError(f"{self.description.modelName}: {what} failed", label, recent)
 

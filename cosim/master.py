@@ -31,9 +31,11 @@ import numpy as np
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
 from motor_models import DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models.control_design import PidController, PidDesign, design_pid, feedforward_voltage
-from motor_models.quantities import GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS
+from motor_models.quantities import drive_parameters
 from pupu3_model import LEGS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
 from pupu3_model.trajectories import time_grid
+
+from .metrics import cycle_rms, electrical_energy
 
 DEFAULT_MOTOR = "RE30-48V"
 DEFAULT_SCREW = "R12-05"
@@ -70,18 +72,6 @@ class CosimResult:
     summary: dict
     design: PidDesign
     config: CosimConfig
-
-
-def drive_parameters(motor: DCMotor, screw: LeadScrew, gear: Gear, lambda0: float) -> dict[str, float]:
-    """The LeadScrewDrive FMU's parameter values for these components (unknown figures as 0)."""
-    values = {}
-    for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
-                                  ("gear", gear, GEAR_PARAMETERS)):
-        for name in names:
-            value = getattr(source, name)
-            values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
-    values["lambda0"] = float(lambda0)
-    return values
 
 
 # ---------------------------------------------------------------------- components
@@ -272,24 +262,22 @@ def summarize(columns: Mapping[str, np.ndarray], config: CosimConfig, design: Pi
     """Per-leg figures of a co-simulation: errors, peak and RMS current and torque, speed, voltage,
     electrical energy (the zero-order-held voltage times the trapezoid of the current)."""
     t = np.asarray(columns["t"])
-    h = np.diff(t)
     settled = t >= t[0] + SETTLING_TIME
     legs = {}
     for leg in LEGS:
         error = np.abs(columns[f"error_{leg}"])
         current, torque = columns[f"current_{leg}"], columns[f"torque_{leg}"]
         u = columns[f"u_{leg}"]
-        energy = float(np.sum(u[1:] * 0.5 * (current[1:] + current[:-1]) * h))
         legs[leg] = {
             "max_abs_error": float(error.max()),
             "max_abs_error_after_settling": float(error[settled].max()) if settled.any() else None,
             "peak_current": float(np.abs(current).max()),
-            "rms_current": _rms(current, t),
+            "rms_current": cycle_rms(current, t),
             "peak_torque": float(np.abs(torque).max()),
-            "rms_torque": _rms(torque, t),
+            "rms_torque": cycle_rms(torque, t),
             "peak_speed": float(np.abs(columns[f"speed_{leg}"]).max()),
             "peak_voltage": float(np.abs(u).max()),
-            "energy_electrical": energy,
+            "energy_electrical": electrical_energy(t, u, current),
             "final_temperature_winding": float(columns[f"temperature_winding_{leg}"][-1]),
             "saturated_fraction": float(np.mean(np.abs(u) >= config.motor.supply_voltage * (1 - 1e-12))),
         }
@@ -311,7 +299,3 @@ def summarize(columns: Mapping[str, np.ndarray], config: CosimConfig, design: Pi
         "legs": legs,
     }
 
-
-def _rms(values: np.ndarray, t: np.ndarray) -> float:
-    """RMS over time by the trapezoid rule."""
-    return float(np.sqrt(np.trapezoid(np.asarray(values) ** 2, t) / (t[-1] - t[0])))

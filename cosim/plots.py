@@ -27,6 +27,13 @@ PAPER_FIGURES = {
 LEG_STYLES = {"A": ("tab:blue", "-"), "B": ("tab:orange", "--"), "C": ("tab:green", ":")}
 
 
+def plot_legs(axis, t, series) -> None:
+    """One line per leg (A, B, C) in the legs' colours and styles; ``series`` is three arrays."""
+    for leg, values in zip(LEGS, series, strict=True):
+        color, style = LEG_STYLES[leg]
+        axis.plot(t, values, color=color, linestyle=style, label=f"leg {leg}")
+
+
 def save_figure(figure, path: Path) -> None:
     """Save a figure as PNG atomically and close it."""
     with atomic_path(path) as temporary:
@@ -44,10 +51,7 @@ def plot_forces(result: InverseDynamics, out_dir: str | Path) -> list[Path]:
     paths = []
     for family in FORCE_FAMILIES:
         figure, axes = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
-        values = getattr(result, family)
-        for j, leg in enumerate(LEGS):
-            color, style = LEG_STYLES[leg]
-            axes.plot(result.trajectory.time, values[:, j], color=color, linestyle=style, label=f"leg {leg}")
+        plot_legs(axes, result.trajectory.time, getattr(result, family).T)
         figure_no = PAPER_FIGURES.get(name, {}).get(family)
         suffix = f" (cf. paper Fig. {figure_no})" if figure_no else ""
         axes.set_title(f"{FAMILY_TITLES[family]}{suffix}\n{name}", fontsize=10)
@@ -81,9 +85,7 @@ def plot_cosimulation(columns, summary: dict, out_dir: str | Path) -> list[Path]
         figure, axes = plt.subplots(len(panels), 1, figsize=(7.0, 3.2 * len(panels)), layout="constrained",
                                     squeeze=False)
         for axis, (family, label, scale) in zip(axes[:, 0], panels, strict=True):
-            for leg in LEGS:
-                color, style = LEG_STYLES[leg]
-                axis.plot(t, scale * columns[f"{family}_{leg}"], color=color, linestyle=style, label=f"leg {leg}")
+            plot_legs(axis, t, [scale * columns[f"{family}_{leg}"] for leg in LEGS])
             axis.set_ylabel(label)
             axis.grid(True, alpha=0.4)
             axis.legend()

@@ -186,16 +186,13 @@ def _figure_trajectory(selection):
 def _figure_forces(selection):
     import matplotlib.pyplot as plt
 
-    from .plots import FAMILY_TITLES, LEG_STYLES
+    from .plots import FAMILY_TITLES, plot_legs
 
     forces = selection.forces
     figure, axes = plt.subplots(len(FORCE_FAMILIES), 1, figsize=(7, 2.2 * len(FORCE_FAMILIES)), layout="constrained",
                                 sharex=True)
     for axis, family in zip(axes, FORCE_FAMILIES, strict=True):
-        for j, leg in enumerate(LEGS):
-            color, style = LEG_STYLES[leg]
-            axis.plot(forces.trajectory.time, getattr(forces, family)[:, j], color=color, linestyle=style,
-                      label=f"leg {leg}")
+        plot_legs(axis, forces.trajectory.time, getattr(forces, family).T)
         axis.set_title(FAMILY_TITLES[family], fontsize=9)
         axis.set_ylabel(f"{family} [N]")
         axis.grid(True, alpha=0.4)
@@ -232,17 +229,14 @@ def _figure_operating_points(sizing: Sizing, result: CosimResult, thresholds: Th
 def _figure_time(result: CosimResult):
     import matplotlib.pyplot as plt
 
-    from .plots import LEG_STYLES
+    from .plots import plot_legs
 
     columns = result.columns
     panels = (("current", "current [A]", 1.0), ("u", "voltage u [V]", 1.0),
               ("temperature_winding", "winding [degC]", 1.0), ("error", "tracking error [mm]", 1e3))
     figure, axes = plt.subplots(len(panels), 1, figsize=(7, 8), layout="constrained", sharex=True)
     for axis, (family, label, scale) in zip(axes, panels, strict=True):
-        for leg in LEGS:
-            color, style = LEG_STYLES[leg]
-            axis.plot(columns["t"], scale * columns[f"{family}_{leg}"], color=color, linestyle=style,
-                      label=f"leg {leg}")
+        plot_legs(axis, columns["t"], [scale * columns[f"{family}_{leg}"] for leg in LEGS])
         axis.set_ylabel(label)
         axis.grid(True, alpha=0.4)
     axes[1].axhline(result.summary["supply_voltage"], color="red", linewidth=0.8, linestyle="--")

@@ -25,6 +25,8 @@ from motor_models.drive import COULOMB_SPEED, POWER_FLOW_SPEED
 from motor_models.thermal import periodic_winding_temperature
 from pupu3_model import LEGS, InverseDynamics, RobotParameters
 
+from .metrics import cycle_rms, electrical_energy
+
 
 @dataclass(frozen=True)
 class Thresholds:
@@ -141,16 +143,16 @@ def holding_torque(candidate: Candidate, f_load: float) -> float:
     return abs(f_load) * c * candidate.screw.back_efficiency * candidate.gear.efficiency
 
 
-def _rms(values: np.ndarray, t: np.ndarray, dwell: float, dwell_value: float) -> float:
-    energy = np.trapezoid(values**2, t) + dwell * dwell_value**2
-    return float(math.sqrt(energy / (t[-1] - t[0] + dwell)))
+def _flow_weight(f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
+    """Share of the forward (motor drives the load) efficiency, blended as the drive does."""
+    return 0.5 * (1.0 + np.tanh(np.sign(f_load) * motor_speed / POWER_FLOW_SPEED))
 
 
 def screw_torque(candidate: Candidate, f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
     """Torque at the screw shaft the load asks for [N m]: F lead / (2 pi eta) or F lead eta_back / (2 pi),
     by the direction of power flow, blended over the drive's power-flow speed band."""
     screw = candidate.screw
-    weight = 0.5 * (1.0 + np.tanh(np.sign(f_load) * motor_speed / POWER_FLOW_SPEED))
+    weight = _flow_weight(f_load, motor_speed)
     return f_load * screw.lead / (2 * math.pi) * (weight / screw.efficiency + (1 - weight) * screw.back_efficiency)
 
 
@@ -162,16 +164,15 @@ def _figures(candidate, t, torque, current, speed, voltage, f_load, p_el, p_mech
         hold_torque = holding_torque(candidate, f_load[-1, j])
         hold_current = hold_torque / motor.torque_constant
         dwell = thresholds.dwell
-        energy = float(np.sum(voltage[1:, j] * 0.5 * (current[1:, j] + current[:-1, j]) * np.diff(t)))
-        energy += motor.resistance * hold_current**2 * dwell
+        energy = electrical_energy(t, voltage[:, j], current[:, j]) + motor.resistance * hold_current**2 * dwell
         temperature = periodic_winding_temperature(motor, t, current[:, j], dwell, hold_current)
         at_screw = screw_torque(candidate, f_load[:, j], speed[:, j])
         figures = {
             "peak_torque": float(np.max(np.abs(torque[:, j]))),
             "peak_screw_torque": float(np.max(np.abs(at_screw))),
-            "rms_torque": _rms(torque[:, j], t, dwell, hold_torque),
+            "rms_torque": cycle_rms(torque[:, j], t, dwell, hold_torque),
             "peak_current": float(np.max(np.abs(current[:, j]))),
-            "rms_current": _rms(current[:, j], t, dwell, hold_current),
+            "rms_current": cycle_rms(current[:, j], t, dwell, hold_current),
             "peak_speed": float(np.max(np.abs(speed[:, j]))),
             "peak_voltage": float(np.max(np.abs(voltage[:, j]))),
             "peak_power_electrical": float(np.max(np.abs(p_el[:, j]))),
@@ -242,7 +243,7 @@ def screen(candidate: Candidate, params: RobotParameters, forces: InverseDynamic
     speed, acceleration, f_load = forces.lambda_dot / c, forces.lambda_ddot / c, forces.f10
     forward = c / (screw.efficiency * gear.efficiency)
     backward = c * screw.back_efficiency * gear.efficiency
-    weight = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
+    weight = _flow_weight(f_load, speed)
     torque = (f_load * (weight * forward + (1 - weight) * backward) + drive.inertia * acceleration
               + motor.viscous_friction * speed + motor.coulomb_friction * np.tanh(speed / COULOMB_SPEED))
     current = torque / motor.torque_constant

@@ -15,9 +15,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from cosim.fmu import INPUT_NAMES, Slave, built_fmu, trajectory_inputs
-from cosim.master import drive_parameters
 from motor_models import OUTPUTS, Drive, Gear, load_motor, load_screw
 from motor_models.control_design import PidController, design_pid, feedforward_voltage
+from motor_models.quantities import drive_parameters
 from pupu3_model import LEGS, RobotParameters, example
 
 h = 1e-3  # communication step = controller period [s]

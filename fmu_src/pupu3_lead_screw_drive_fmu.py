@@ -22,7 +22,13 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from motor_models import OUTPUTS, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
-from motor_models.quantities import GEAR_PARAMETERS, MOTOR_PARAMETERS, QUANTITIES, SCREW_PARAMETERS
+from motor_models.quantities import (
+    GEAR_PARAMETERS,
+    MOTOR_PARAMETERS,
+    QUANTITIES,
+    SCREW_PARAMETERS,
+    drive_parameters,
+)
 from pupu3_model import Pupu3Error, __version__
 
 DEFAULT_MOTOR, DEFAULT_SCREW = "RE30-48V", "R12-05"
@@ -41,14 +47,7 @@ class LeadScrewDrive(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        motor, screw = load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW)
-        self._values = {}
-        for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
-                                      ("gear", Gear(), GEAR_PARAMETERS)):
-            for name in names:
-                value = getattr(source, name)
-                self._values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
-        self._values["lambda0"] = 0.0
+        self._values = drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0)
         self._inputs = [0.0, 0.0]
         self._drive = None
         self._failure = None

@@ -63,3 +63,15 @@ for _name, _entry in SCREW_PARAMETERS.items():
     QUANTITIES[f"screw.{_name}"] = _entry
 for _name, _entry in GEAR_PARAMETERS.items():
     QUANTITIES[f"gear.{_name}"] = _entry
+
+
+def drive_parameters(motor, screw, gear, lambda0: float) -> dict[str, float]:
+    """The LeadScrewDrive FMU's parameter values for these components, by name (unknown as 0)."""
+    values = {}
+    for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
+                                  ("gear", gear, GEAR_PARAMETERS)):
+        for name in names:
+            value = getattr(source, name)
+            values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
+    values["lambda0"] = float(lambda0)
+    return values

@@ -122,8 +122,8 @@ def test_pupu3_cosim_user_mistakes(tmp_path):
 
 def test_drive_fmu_refuses_bad_input(fmu_dir):
     from cosim.fmu import FmuError, Slave
-    from cosim.master import drive_parameters
     from motor_models import Gear
+    from motor_models.quantities import drive_parameters
 
     parameters = drive_parameters(load_motor("RE30-48V"), load_screw("R12-05"), Gear(), 0.1)
     with Slave(fmu_dir / "LeadScrewDrive.fmu", "drive", parameters) as slave:
