@@ -11,4 +11,4 @@ import sys
 from cosim.cli import main
 
 if __name__ == "__main__":
-    sys.exit(main(["build-fmu", *sys.argv[1:]]))
+    sys.exit(main(["build-fmu", *sys.argv[1:]]))  # builds only: no FMU binary is loaded

@@ -231,5 +231,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def run() -> None:
+    """The ``pupu3`` console command: :func:`main`, then exit with its status.
+
+    Exits without C-level teardown once an FMU binary was loaded (see ``cosim.fmu.finish_process``).
+    """
+    from .fmu import finish_process
+
+    sys.exit(finish_process(main()))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -27,10 +27,35 @@ def _status_name(status: int) -> str:
     return _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
 
 
+_PROCESS_BUILD: list[Path] = []  # the folder process_fmu_dir built, once
+_LOADED: list[str] = []  # names of the FMUs whose binaries this process has loaded
+
+
 @atexit.register
 def _remove_extracted() -> None:
-    for folder in _EXTRACTED.values():
+    for folder in [*_EXTRACTED.values(), *_PROCESS_BUILD]:
         shutil.rmtree(folder, ignore_errors=True)
+
+
+def finish_process(status: int) -> int:
+    """End the process with ``status`` now if it has loaded an FMU binary; else return ``status``.
+
+    pythonfmu's binaries can corrupt the heap in their C-level destructors when the process exits
+    (NTNU-IHB/PythonFMU issue 228, "free(): corrupted unsorted chunks"; seen here about once in
+    a dozen runs), turning a finished run into an abort. Every result is written by then: remove
+    our temporary folders, flush, and leave without running those destructors.
+    """
+    if not _LOADED:
+        return status
+    import logging
+    import os
+    import sys
+
+    _remove_extracted()
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
 
 
 @dataclass(frozen=True)
@@ -103,6 +128,7 @@ class Slave:
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=instance_name)
         self._call("fmi2Instantiate", self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        _LOADED.append(self.description.modelName)
         self.parameters = dict(parameters or {})
 
     # ------------------------------------------------------------------ FMI calls
@@ -269,9 +295,6 @@ def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
     return {name: out[:, j] for j, name in enumerate(OUTPUT_COLUMNS)}
 
 
-_PROCESS_BUILD: list[Path] = []
-
-
 def process_fmu_dir() -> Path:
     """A folder with the project's FMUs built once for this process (removed when it exits).
 
@@ -282,8 +305,7 @@ def process_fmu_dir() -> Path:
 
         from fmu_src.builder import build_all
 
-        folder = Path(tempfile.mkdtemp(prefix="pupu3_fmus_"))
-        atexit.register(shutil.rmtree, folder, True)
+        folder = Path(tempfile.mkdtemp(prefix="pupu3_fmus_"))  # removed with the extracted copies
         build_all(folder)
         _PROCESS_BUILD.append(folder)
     return _PROCESS_BUILD[0]

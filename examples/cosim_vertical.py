@@ -14,7 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from cosim.fmu import INPUT_NAMES, Slave, built_fmu, trajectory_inputs
+from cosim.fmu import INPUT_NAMES, Slave, built_fmu, finish_process, trajectory_inputs
 from motor_models import OUTPUTS, Drive, Gear, load_motor, load_screw
 from motor_models.control_design import PidController, design_pid, feedforward_voltage
 from motor_models.quantities import drive_parameters
@@ -74,3 +74,4 @@ axes.grid(True, alpha=0.4)
 axes.legend()
 figure.savefig(Path("vertical_currents.png"), dpi=110)
 print("wrote vertical_currents.png")
+finish_process(0)  # exit without pythonfmu's C-level teardown, which can abort (see README)
