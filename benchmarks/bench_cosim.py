@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from cosim.fmu import INPUT_NAMES, Slave
+from cosim.fmu import INPUT_NAMES, Slave, finish_process
 from cosim.master import REFERENCE_OUTPUTS, run_cosimulation
 from fmu_src.builder import build_all
 from motor_models import OUTPUTS
@@ -84,3 +84,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+    finish_process(0)  # exit without pythonfmu's C-level teardown, which can abort (see README)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from cosim.fmu import INPUT_NAMES, Slave, trajectory_inputs
+from cosim.fmu import INPUT_NAMES, Slave, finish_process, trajectory_inputs
 from fmu_src.builder import build_all
 from pupu3_model import OUTPUT_COLUMNS, example
 
@@ -60,3 +60,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+    finish_process(0)  # exit without pythonfmu's C-level teardown, which can abort (see README)
