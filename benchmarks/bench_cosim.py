@@ -17,11 +17,11 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from cosim.fmu import INPUT_NAMES, Slave, finish_process
-from cosim.master import REFERENCE_OUTPUTS, run_cosimulation
 from fmu_src.builder import build_all
 from motor_models import OUTPUTS
-from pupu3_model import RobotParameters, example
+from pupu3.cosim.master import REFERENCE_OUTPUTS, run_cosimulation
+from pupu3.fmi import Slave
+from pupu3_model import MOTION_INPUTS, RobotParameters, example
 
 HERE = Path(__file__).resolve().parent
 
@@ -42,7 +42,7 @@ def bare_loop(reference: Path, drive: Path, steps: int, h: float) -> None:
     drives = [Slave(drive, f"bare_drive_{i}") for i in range(3)]
     for d in drives:
         d.initialize(0.0)
-    set_in, get_out, step = ids.real_setter(INPUT_NAMES), ids.real_getter(REFERENCE_OUTPUTS), ids.stepper()
+    set_in, get_out, step = ids.real_setter(MOTION_INPUTS), ids.real_getter(REFERENCE_OUTPUTS), ids.stepper()
     calls = [(d.real_setter(("u", "f_load")), d.real_getter(OUTPUTS), d.stepper()) for d in drives]
     row = [0.0] * 9
     for k in range(steps):
@@ -84,4 +84,3 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
-    finish_process(0)  # exit without pythonfmu's C-level teardown, which can abort (see README)

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from cosim.fmu import INPUT_NAMES, Slave, finish_process, trajectory_inputs
 from fmu_src.builder import build_all
-from pupu3_model import OUTPUT_COLUMNS, example
+from pupu3.fmi import Slave
+from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, example
 
 HERE = Path(__file__).resolve().parent
 
@@ -30,7 +30,7 @@ def time_steps(path: Path, rows, step: float, repeats: int = 3) -> float:
     for _ in range(repeats):
         with Slave(path, "bench") as slave:
             slave.initialize(0.0)
-            fmu, in_refs, out_refs = slave.fmu, slave.refs(INPUT_NAMES), slave.refs(OUTPUT_COLUMNS)
+            fmu, in_refs, out_refs = slave.fmu, slave.refs(MOTION_INPUTS), slave.refs(OUTPUT_COLUMNS)
             start = time.perf_counter()
             for k, row in enumerate(rows):
                 fmu.setReal(in_refs, row)
@@ -42,7 +42,7 @@ def time_steps(path: Path, rows, step: float, repeats: int = 3) -> float:
 
 def main() -> None:
     step = 0.001
-    rows = trajectory_inputs(example("vertical", dt=step)).tolist()
+    rows = example("vertical", dt=step).samples().tolist()
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
         real = next(path for path in build_all(scratch) if path.stem == "PUPU3InverseDynamics")
@@ -60,4 +60,3 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
-    finish_process(0)  # exit without pythonfmu's C-level teardown, which can abort (see README)

@@ -3,7 +3,7 @@
     .venv/bin/python examples/cosim_vertical.py      # writes vertical_currents.png
 
 A copy-and-edit starting point: it builds (or reuses) the FMUs, sets their parameters, connects
-them with a PID loop per leg and plots the motor currents. ``cosim.master.run_cosimulation``
+them with a PID loop per leg and plots the motor currents. ``pupu3.cosim.run_cosimulation``
 does the same with more bookkeeping; this is the loop written out.
 """
 
@@ -14,11 +14,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from cosim.fmu import INPUT_NAMES, Slave, built_fmu, finish_process, trajectory_inputs
 from motor_models import OUTPUTS, Drive, Gear, load_motor, load_screw
 from motor_models.control_design import PidController, design_pid, feedforward_voltage
 from motor_models.quantities import drive_parameters
-from pupu3_model import LEGS, RobotParameters, example
+from pupu3.fmi import Slave, built_fmu
+from pupu3_model import LEGS, MOTION_INPUTS, RobotParameters, example
 
 h = 1e-3  # communication step = controller period [s]
 params = RobotParameters()  # the paper's robot; e.g. RobotParameters(mp=5.0) for a payload
@@ -27,8 +27,8 @@ motor, screw, gear = load_motor("RE30-48V"), load_screw("R12-05"), Gear()
 
 # 1. the FMUs (built into build/fmu on first use)
 dynamics = Slave(built_fmu("PUPU3InverseDynamics"), "dynamics", params.scalars())
-inputs = trajectory_inputs(motion)
-dynamics.initialize(0.0, dict(zip(INPUT_NAMES, inputs[0], strict=True)))
+inputs = motion.samples()
+dynamics.initialize(0.0, dict(zip(MOTION_INPUTS, inputs[0], strict=True)))
 references = [f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10") for leg in LEGS]
 start = dynamics.get(references)  # direct feedthrough: the nut positions at t = 0
 
@@ -43,13 +43,13 @@ for leg in LEGS:  # each drive starts at rest where its nut is at t = 0
 model = Drive(motor, screw, gear)
 design = design_pid(model, crossover_hz=25.0, phase_margin_deg=60.0, period=h)
 margins = design.margins
-print(f"PID: crossover {margins['crossover'] / (2 * 3.14159):.1f} Hz, phase margin {margins['phase_margin']:.1f} deg")
+print(f"PID: crossover {margins.crossover_hz:.1f} Hz, phase margin {margins.phase_margin_deg:.1f} deg")
 pids = [PidController(design, motor.supply_voltage) for _ in LEGS]
 
 # 3. the loop: reference -> inverse dynamics -> PID (+ feedforward) -> drives
 currents = {leg: [] for leg in LEGS}
 for k, t in enumerate(motion.time):
-    dynamics.set(dict(zip(INPUT_NAMES, inputs[k], strict=True)))
+    dynamics.set(dict(zip(MOTION_INPUTS, inputs[k], strict=True)))
     ref = dynamics.get(references)
     for leg, drive, pid in zip(LEGS, drives, pids, strict=True):
         state = drive.get(OUTPUTS)
@@ -74,4 +74,3 @@ axes.grid(True, alpha=0.4)
 axes.legend()
 figure.savefig(Path("vertical_currents.png"), dpi=110)
 print("wrote vertical_currents.png")
-finish_process(0)  # exit without pythonfmu's C-level teardown, which can abort (see README)

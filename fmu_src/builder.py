@@ -24,8 +24,7 @@ from pathlib import Path
 
 import motor_models
 import pupu3_model
-from motor_models.quantities import QUANTITIES as DRIVE_QUANTITIES
-from pupu3_model.quantities import QUANTITIES as ROBOT_QUANTITIES
+from pupu3_model.quantities import quantity
 
 HERE = Path(__file__).resolve().parent
 ROOT_PACKAGES = {"pupu3_model": Path(pupu3_model.__file__).resolve().parent,
@@ -110,7 +109,6 @@ axes of the force body k-1 exerts on body k. Units are SI; temperatures in degC.
 
 def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource) -> tuple[bytes, list]:
     """Units, dependencies, metadata and full-precision start values; returns XML and variables."""
-    quantities = {**ROBOT_QUANTITIES, **DRIVE_QUANTITIES} if "motor_models" in source.packages else ROBOT_QUANTITIES
     root = ET.fromstring(xml_text)
     root.set("generationTool", f"pupu3 {pupu3_model.__version__} build_fmu.py ({root.get('generationTool')})")
     root.set("copyright", "pupu3 developers")
@@ -121,7 +119,8 @@ def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource)
     instance = slave_class(instance_name="build", resources=str(source.script.parent))
     for variable in variables:
         name = variable.get("name")
-        unit, text = quantities[name]
+        entry = quantity(name)
+        unit, text = entry.unit, entry.description
         real = variable.find("Real")
         real.set("unit", unit)
         used_units.add(unit)
@@ -159,10 +158,28 @@ def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True), listing
 
 
-def build_fmu(source: FmuSource, out_dir: Path) -> Path:
-    """Build one FMU into ``out_dir`` (replacing an older one atomically); returns its path."""
+def _build_isolated(script: Path, dest: Path, project_files: list[Path]) -> Path:
+    """pythonfmu's ``FmuBuilder.build_FMU``, leaving ``sys.path`` and ``sys.modules`` as they were.
+
+    pythonfmu puts the script's folder on ``sys.path`` for good (its ``not in`` test compares a
+    Path with strings) and keeps the slave module it imported; an FMU loaded later in the same
+    process would then import the checkout's slave instead of the one it carries.
+    """
     from pythonfmu import FmuBuilder
 
+    path, modules = list(sys.path), set(sys.modules)
+    try:
+        return FmuBuilder.build_FMU(script, dest=dest, project_files=project_files, documentation_folder=None)
+    finally:
+        sys.path[:] = path
+        for name in set(sys.modules) - modules:
+            module_file = getattr(sys.modules[name], "__file__", None) or ""
+            if name == script.stem or Path(module_file).parent == HERE:
+                del sys.modules[name]
+
+
+def build_fmu(source: FmuSource, out_dir: Path) -> Path:
+    """Build one FMU into ``out_dir`` (replacing an older one atomically); returns its path."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     slave_class = _load_slave_class(source.script, source.model_name)
@@ -174,8 +191,7 @@ def build_fmu(source: FmuSource, out_dir: Path) -> Path:
             target = scratch / "packages" / package
             shutil.copytree(ROOT_PACKAGES[package], target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
             staged.append(target)
-        raw = FmuBuilder.build_FMU(source.script, dest=scratch / "raw", project_files=staged,
-                                   documentation_folder=None)
+        raw = _build_isolated(source.script, scratch / "raw", staged)
         with zipfile.ZipFile(raw) as archive:
             xml_text, listing = _complete_model_description(archive.read("modelDescription.xml"), slave_class, source)
             _documentation(source, listing, scratch / "documentation")

@@ -19,11 +19,18 @@ from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Re
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from pupu3_model import OUTPUT_COLUMNS, InverseDynamicsModel, Pupu3Error, RobotParameters, __version__
+from pupu3_model import (
+    MOTION_INPUTS,
+    OUTPUT_COLUMNS,
+    InverseDynamicsModel,
+    Pupu3Error,
+    RobotParameters,
+    __version__,
+)
 from pupu3_model.parameters import SCALAR_FIELDS
 from pupu3_model.quantities import description
 
-INPUTS = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+INPUTS = MOTION_INPUTS
 
 
 def _dependencies(output: str) -> tuple[str, ...]:

@@ -21,17 +21,21 @@ from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Re
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from motor_models import OUTPUTS, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
-from motor_models.quantities import (
-    GEAR_PARAMETERS,
-    MOTOR_PARAMETERS,
-    QUANTITIES,
-    SCREW_PARAMETERS,
-    drive_parameters,
+from motor_models import (
+    DEFAULT_MOTOR,
+    DEFAULT_SCREW,
+    OUTPUTS,
+    DCMotor,
+    Drive,
+    Gear,
+    LeadScrew,
+    load_motor,
+    load_screw,
 )
+from motor_models.quantities import DRIVE_INPUTS, GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS, drive_parameters
 from pupu3_model import Pupu3Error, __version__
+from pupu3_model.quantities import description
 
-DEFAULT_MOTOR, DEFAULT_SCREW = "RE30-48V", "R12-05"
 _OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing",
              "max_winding_temperature", "dynamic_load", "static_load"}  # 0 in the FMU means unknown (None)
 
@@ -54,18 +58,18 @@ class LeadScrewDrive(Fmi2Slave):
         for name in self._values:
             self.register_variable(Real(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                initial=Fmi2Initial.exact, description=QUANTITIES[name][1],
+                initial=Fmi2Initial.exact, description=description(name),
                 getter=lambda name=name: self._values[name],
                 setter=lambda value, name=name: self._set_parameter(name, value)), nested=False)
-        for index, name in enumerate(("u", "f_load")):
+        for index, name in enumerate(DRIVE_INPUTS):
             self.register_variable(Real(
                 name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                description=QUANTITIES[name][1], getter=lambda index=index: self._inputs[index],
+                description=description(name), getter=lambda index=index: self._inputs[index],
                 setter=lambda value, index=index: self._inputs.__setitem__(index, value)))
         for index, name in enumerate(OUTPUTS):
             self.register_variable(Real(
                 name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                initial=Fmi2Initial.calculated, description=QUANTITIES[name][1],
+                initial=Fmi2Initial.calculated, description=description(name),
                 getter=lambda index=index: self._output(index)))
 
         # get_real is called for every read: compute the outputs once per call, not once per variable

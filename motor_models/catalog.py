@@ -11,6 +11,11 @@ from pupu3_model.errors import ParameterError
 from .motor import DCMotor
 from .screw import LeadScrew
 
+DEFAULT_MOTOR = "RE30-48V"
+"""The drive of the built-in defaults: maxon RE 30, 48 V ..."""
+DEFAULT_SCREW = "R12-05"
+"""... on a HIWIN R12-05 ball screw (12 mm, 5 mm lead)."""
+
 
 @cache
 def _table(name: str) -> dict:

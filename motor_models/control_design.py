@@ -27,11 +27,24 @@ import numpy as np
 
 from pupu3_model.errors import ParameterError
 
-from .drive import COULOMB_SPEED, Drive
+from .drive import Drive
 
 
 class DesignError(ParameterError):
     """The requested crossover and phase margin cannot be met by a PID on this plant."""
+
+
+@dataclass(frozen=True)
+class LoopMargins:
+    """Stability margins of a sampled position loop, as ``control.stability_margins`` finds them:
+    ``gain_margin`` (ratio; inf when the phase never crosses -180 deg), ``phase_margin_deg``
+    [deg], the gain crossover ``crossover_hz`` [Hz] and the phase crossover
+    ``phase_crossover_hz`` [Hz] (nan when there is none)."""
+
+    gain_margin: float
+    phase_margin_deg: float
+    crossover_hz: float
+    phase_crossover_hz: float
 
 
 @dataclass(frozen=True)
@@ -40,9 +53,8 @@ class PidDesign:
 
     Gains are parallel-form: ``kp`` [V/m], ``ki`` [V/(m s)], ``kd`` [V s/m], ``tf`` [s] the
     derivative filter's time constant. ``crossover`` [rad/s] and ``phase_margin`` [deg] are the
-    targets; ``margins`` holds what ``control.stability_margins`` finds on the sampled loop:
-    ``gain_margin`` (ratio), ``phase_margin`` [deg], ``crossover`` [rad/s] (gain crossover),
-    ``phase_crossover`` [rad/s]. ``plant``, ``controller`` are continuous python-control transfer
+    targets; ``margins`` (:class:`LoopMargins`) what ``control.stability_margins`` finds on the
+    sampled loop. ``plant``, ``controller`` are continuous python-control transfer
     functions; ``loop`` the sampled open loop; ``integral`` and ``derivative`` the sampled parts
     the controller runs.
     """
@@ -54,7 +66,7 @@ class PidDesign:
     period: float
     crossover: float
     phase_margin: float
-    margins: dict = field(compare=False)
+    margins: LoopMargins = field(compare=False)
     plant: object = field(compare=False, repr=False)
     controller: object = field(compare=False, repr=False)
     loop: object = field(compare=False, repr=False)
@@ -154,8 +166,8 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
     with warnings.catch_warnings():  # it may say that it falls back to the frequency-response method
         warnings.simplefilter("ignore", UserWarning)
         gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop)
-    margins = {"gain_margin": float(gm), "phase_margin": float(pm), "crossover": float(w_gc),
-               "phase_crossover": float(w_pc)}
+    margins = LoopMargins(gain_margin=float(gm), phase_margin_deg=float(pm), crossover_hz=float(w_gc) / (2 * math.pi),
+                          phase_crossover_hz=float(w_pc) / (2 * math.pi))
     return PidDesign(kp=kp, ki=ki, kd=kd, tf=tf_, period=period, crossover=w_c, phase_margin=phase_margin_deg,
                      margins=margins, plant=plant, controller=controller, loop=loop,
                      integral=_first_order(integral), derivative=_first_order(derivative))
@@ -173,19 +185,9 @@ def _first_order(system) -> tuple[float, float, float]:
 
 
 def feedforward_voltage(drive: Drive, f_load: float, lambda_dot: float, lambda_ddot: float) -> float:
-    """The voltage [V] the drive needs to follow a nut motion against ``f_load`` (inverse model).
-
-    Steady-state electrical side (the inductance's L di/dt is left out: a fraction of a
-    millisecond) with the mechanical side's full torque: load (by power flow), rotating inertia,
-    viscous and Coulomb friction, at the winding's 25 degC resistance.
-    """
-    motor = drive.motor
-    c = drive.travel_per_radian
-    speed, acceleration = lambda_dot / c, lambda_ddot / c
-    holding = f_load * drive.travel_per_radian / (drive.screw.efficiency * drive.gear.efficiency)
-    torque = (drive.load_torque(f_load, speed, holding) + drive.inertia * acceleration
-              + motor.viscous_friction * speed + motor.coulomb_friction * math.tanh(speed / COULOMB_SPEED))
-    return motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed
+    """The voltage [V] the drive needs to follow a nut motion against ``f_load``:
+    :meth:`Drive.voltage_demand`, the drive's inverse model."""
+    return drive.voltage_demand(f_load, lambda_dot, lambda_ddot)
 
 
 class PidController:

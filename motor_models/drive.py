@@ -36,6 +36,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .linear2 import expm2, step_affine, step_integrals
 from .motor import REFERENCE_TEMPERATURE, DCMotor
 from .screw import Gear, LeadScrew
@@ -45,6 +47,25 @@ COULOMB_SPEED = 0.5
 """[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
 POWER_FLOW_SPEED = 2.0
 """[rad/s] the motor speed over which the screw's forward and back-driving torques blend (tanh)."""
+
+
+
+def power_flow_weight(f_load, speed):
+    """Share of the forward efficiency in the screw's load torque, float or array alike.
+
+    1 where the motor drives the load (``f_load`` [N] and motor ``speed`` [rad/s] of one sign),
+    0 where the load drives the motor, blended as ``(1 + tanh(sign(f_load) speed / w_pf)) / 2``
+    over w_pf = :data:`POWER_FLOW_SPEED`: a hard switch at zero speed would move by a whole step
+    when the step size changes. At rest (speed exactly 0) it is 1: to set the load moving the
+    motor must drive it through the screw, whichever way it goes next.
+    """
+    if isinstance(f_load, np.ndarray) or isinstance(speed, np.ndarray):
+        blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
+        return np.where(speed == 0.0, 1.0, blend)
+    if speed == 0.0:
+        return 1.0
+    return 0.5 * (1.0 + math.tanh((speed if f_load > 0.0 else -speed) / POWER_FLOW_SPEED))
+
 
 OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
            "temperature_winding")
@@ -144,8 +165,34 @@ class Drive:
         A hard switch at zero speed would move by a whole step when the step changes; blending
         over +-POWER_FLOW_SPEED (motor speed) keeps the currents independent of the step size.
         """
-        weight = 0.5 * (1.0 + math.tanh(speed / POWER_FLOW_SPEED if f_load > 0.0 else -speed / POWER_FLOW_SPEED))
+        weight = power_flow_weight(f_load, speed)
         return weight * self._forward + (1.0 - weight) * self._backward
+
+    def torque_demand(self, f_load, lambda_dot, lambda_ddot):
+        """Motor torque [N m] that moves the nut along a motion against ``f_load`` (inverse model).
+
+        ``lambda_dot`` [m/s] and ``lambda_ddot`` [m/s^2] are the nut's; floats or arrays of one
+        shape. The sum of the load through the screw and gear (power-flow blend of
+        :func:`power_flow_weight`), the rotating inertia J w_dot, viscous friction b w and Coulomb
+        friction T_c tanh(w / w_s): the mechanical equation of the module docstring solved for
+        k i. The feedforward and the sizing's screening both use it.
+        """
+        c = self.travel_per_radian
+        speed, acceleration = lambda_dot / c, lambda_ddot / c
+        weight = power_flow_weight(f_load, speed)
+        tanh = np.tanh if isinstance(speed, np.ndarray) else math.tanh
+        motor = self.motor
+        return (f_load * (weight * self._forward + (1.0 - weight) * self._backward) + self.inertia * acceleration
+                + motor.viscous_friction * speed + motor.coulomb_friction * tanh(speed / COULOMB_SPEED))
+
+    def voltage_demand(self, f_load, lambda_dot, lambda_ddot):
+        """Terminal voltage [V] that makes the motor give :meth:`torque_demand` at the nut's speed:
+        R T / k + k w, the electrical equation in steady state (L di/dt, a fraction of a
+        millisecond, left out) with the winding at 25 degC."""
+        motor = self.motor
+        torque = self.torque_demand(f_load, lambda_dot, lambda_ddot)
+        speed = lambda_dot / self.travel_per_radian
+        return motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed
 
     # ------------------------------------------------------------------ step
     def step(self, u: float, f_load: float, h: float) -> None:

@@ -1,12 +1,14 @@
 """pupu3_model: kinematics and inverse dynamics of the 3-PUU translational parallel robot.
 
-Pure numpy, no FMI: the FMUs in ``fmu_src`` and the co-simulation in ``cosim`` only adapt it.
-Conventions (frames, signs, the paper's parameters) are those of ``shared/spec/mechanism.md``.
+Pure numpy, no FMI: the FMUs in ``fmu_src`` and the application in ``pupu3`` only adapt it.
+Conventions (frames, signs, the paper's parameters and equations) are in ``docs/conventions.md``;
+every name and unit is in the one table of :mod:`pupu3_model.quantities`.
 """
 
 from .dynamics import (
     CSV_COLUMNS,
     FORCE_FAMILIES,
+    MOTION_INPUTS,
     OUTPUT_COLUMNS,
     InverseDynamics,
     InverseDynamicsModel,
@@ -21,6 +23,7 @@ from .parameters import LEGS, RobotParameters
 from .trajectories import EXAMPLES, PROFILES, Trajectory, example, read_csv, straight_move
 
 __version__ = "0.1.0"
+"""The version of pupu3 (all four packages), in this one place; pyproject.toml reads it."""
 
 __all__ = [
     "BODIES",
@@ -30,6 +33,7 @@ __all__ = [
     "FORCE_FAMILIES",
     "JOINTS",
     "LEGS",
+    "MOTION_INPUTS",
     "OUTPUT_COLUMNS",
     "PROFILES",
     "InverseDynamics",

@@ -31,7 +31,10 @@ KINEMATIC_FAMILIES = ("lambda", "lambda_dot", "lambda_ddot")
 OUTPUT_COLUMNS: tuple[str, ...] = tuple(
     f"{family}_{leg}" for family in KINEMATIC_FAMILIES + FORCE_FAMILIES for leg in LEGS)
 """The 27 per-leg outputs, in the order of the CSV columns and of the FMU's outputs."""
-TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+MOTION_INPUTS: tuple[str, ...] = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+"""The nine inputs of the inverse dynamics (position, velocity, acceleration of G), in the order of
+:meth:`Trajectory.samples`, of the FMU's inputs and of the CSV columns after ``t``."""
+TRAJECTORY_COLUMNS = ("t", *MOTION_INPUTS)
 CSV_COLUMNS: tuple[str, ...] = TRAJECTORY_COLUMNS + OUTPUT_COLUMNS
 """Columns of ``pupu3 dynamics --out``, in order."""
 
@@ -204,7 +207,7 @@ class InverseDynamicsModel:
         vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
         acc = (float(acceleration[0]), float(acceleration[1]), float(acceleration[2]))
         if not math.isfinite(sum(pos) + sum(vel) + sum(acc)):
-            for name, value in zip(TRAJECTORY_COLUMNS[1:], pos + vel + acc, strict=True):
+            for name, value in zip(MOTION_INPUTS, pos + vel + acc, strict=True):
                 if not math.isfinite(value):
                     raise TrajectoryError(f"input {name} is not finite ({value!r}) at {_where(time)}")
         s = self._setup

@@ -1,6 +1,6 @@
 """Robot parameters of the 3-PUU translational parallel robot and the geometry derived from them.
 
-Conventions are those of ``shared/spec/mechanism.md``: SI units, base frame ``O x0 y0 z0`` with
+Conventions (docs/conventions.md): SI units, base frame ``O x0 y0 z0`` with
 **z0 pointing down** (gravity is ``+g z0``), legs A, B, C at ``alpha = 0, +2pi/3, -2pi/3``.
 
 :class:`RobotParameters` is immutable: algorithms take it as their first argument and never
@@ -22,9 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-
-LEGS: tuple[str, str, str] = ("A", "B", "C")
-"""Leg names, in the order of every leg axis of every array."""
+from .quantities import LEGS
 
 LEG_ANGLES: tuple[float, float, float] = (0.0, 2.0 * math.pi / 3.0, -2.0 * math.pi / 3.0)
 """alpha_i [rad]: rotation of leg i about z0 with respect to leg A."""
@@ -36,38 +34,9 @@ INERTIA_FIELDS: tuple[str, ...] = ("J1", "J2", "J3", "J4", "Jp")
 
 Tensor = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
-_UNITS = {
-    "r": "m", "l0": "m", "l2": "m", "h": "m", "theta": "rad", "nu": "rad", "g": "m/s2",
-    "m1": "kg", "m2": "kg", "m3": "kg", "m4": "kg", "mp": "kg",
-}
-_DESCRIPTIONS = {
-    "r": "platform radius: distance from G to each platform joint point A5",
-    "l0": "distance OA0 from the base centre to each rail start A0",
-    "l2": "length A3A4 of each leg rod",
-    "h": "depth of the platform centre G below O in the central configuration",
-    "theta": "inclination of each rail from the base plane",
-    "nu": "twist angle of the platform joint points",
-    "g": "gravitational acceleration, along +z0 (z0 points down)",
-    "m1": "mass of each nut (body 1)",
-    "m2": "mass of each cross of U-joint 1 (body 2)",
-    "m3": "mass of each leg rod (body 3)",
-    "m4": "mass of each cross of U-joint 2 (body 4)",
-    "mp": "mass of the platform, payload included (body 5)",
-}
-
-
-def parameter_unit(name: str) -> str:
-    """SI unit of a scalar robot parameter, e.g. ``"m"`` for ``l2``."""
-    return _UNITS[name]
-
-
-def parameter_description(name: str) -> str:
-    """One-line description of a scalar robot parameter."""
-    return _DESCRIPTIONS[name]
-
 
 def rotation_z(angle: float) -> np.ndarray:
-    """Active rotation by ``angle`` [rad] about z0 (the R_i of mechanism.md), shape (3, 3)."""
+    """Active rotation by ``angle`` [rad] about z0 (the R_i of docs/conventions.md), shape (3, 3)."""
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 

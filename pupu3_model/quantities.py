@@ -1,50 +1,292 @@
-"""One name per quantity: units and descriptions of every CSV column and FMU variable.
+"""The one table of names: every quantity pupu3 reads or writes, with its unit and meaning.
 
-The same spelling is a CSV column of ``pupu3 dynamics``, an FMU variable and a Python attribute.
-Units are SI, written the way FMI's UnitDefinitions and the README's glossary write them.
+A CSV column, an FMU variable, a JSON key and a Python attribute that mean the same thing are
+spelled as this table spells them, and two different quantities never share a name. The
+writers (``pupu3.io``) refuse a column or key that is not here, the FMU builder takes units and
+descriptions from here, and ``docs/glossary.md`` is generated from here.
+
+Per-leg quantities are written with the leg's suffix (``f10_A``, ``temperature_winding_C``);
+inside a one-leg component (the drive FMU) they go without it (``lambda``, ``current``). Dotted
+names are attribute paths: ``motor.resistance`` is ``Drive.motor.resistance`` and, in JSON,
+the key ``resistance`` inside ``motor``. Units are SI as FMI's UnitDefinitions write them; an
+empty unit marks text, a flag or a grouping key.
 """
 
 from __future__ import annotations
 
-from .parameters import LEGS, SCALAR_FIELDS, parameter_description, parameter_unit
+from dataclasses import dataclass
 
-_PLATFORM = {
-    "t": ("s", "time"),
-    "x": ("m", "position of the platform centre G along x0 (base frame)"),
-    "y": ("m", "position of G along y0"),
-    "z": ("m", "position of G along z0 (z0 points down)"),
-    "vx": ("m/s", "velocity of G along x0"),
-    "vy": ("m/s", "velocity of G along y0"),
-    "vz": ("m/s", "velocity of G along z0 (negative: moving up)"),
-    "ax": ("m/s2", "acceleration of G along x0"),
-    "ay": ("m/s2", "acceleration of G along y0"),
-    "az": ("m/s2", "acceleration of G along z0"),
-}
-_PER_LEG = {
-    "lambda": ("m", "nut displacement of leg {leg} along its rail axis z1 from the central configuration"),
-    "lambda_dot": ("m/s", "nut velocity of leg {leg} along z1"),
-    "lambda_ddot": ("m/s2", "nut acceleration of leg {leg} along z1"),
-    "f10": ("N", "force of actuator {leg} on its nut along +z1 (eq. 15)"),
-    "f21": ("N", "leg {leg}: force of the nut on cross 2 along joint axis z2 (eq. 16)"),
-    "f32": ("N", "leg {leg}: force of cross 2 on the leg rod along joint axis z3 (eq. 17)"),
-    "f43": ("N", "leg {leg}: force of the leg rod on cross 4 along joint axis z4 = -z3 (eq. 18)"),
-    "f54": ("N", "leg {leg}: force of cross 4 on the platform along joint axis z5 = -z2 (eq. 19)"),
+LEGS: tuple[str, str, str] = ("A", "B", "C")
+"""Leg names, in the order of every leg axis of every array."""
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """One name: ``unit`` (SI, FMI spelling; "" for text, flags and grouping keys), a one-line
+    ``description`` (``{leg}`` stands for "leg A" or "this leg"), whether it exists once per
+    leg, and the ``section`` of the glossary it belongs to."""
+
+    name: str
+    unit: str
+    description: str
+    per_leg: bool = False
+    section: str = ""
+
+
+_SECTIONS: dict[str, list[tuple]] = {
+    "Platform motion (base frame O x0 y0 z0, z0 pointing down)": [
+        ("t", "s", "time"),
+        ("x", "m", "position of the platform centre G along x0"),
+        ("y", "m", "position of G along y0"),
+        ("z", "m", "position of G along z0 (z0 points down: going up makes z smaller)"),
+        ("vx", "m/s", "velocity of G along x0"),
+        ("vy", "m/s", "velocity of G along y0"),
+        ("vz", "m/s", "velocity of G along z0 (negative: moving up)"),
+        ("ax", "m/s2", "acceleration of G along x0"),
+        ("ay", "m/s2", "acceleration of G along y0"),
+        ("az", "m/s2", "acceleration of G along z0"),
+    ],
+    "Robot parameters (RobotParameters fields, FMU parameters)": [
+        ("r", "m", "platform radius: distance from G to each platform joint point A5"),
+        ("l0", "m", "distance OA0 from the base centre to each rail start A0"),
+        ("l2", "m", "length A3A4 of each leg rod"),
+        ("h", "m", "depth of the platform centre G below O in the central configuration"),
+        ("theta", "rad", "inclination of each rail from the base plane"),
+        ("nu", "rad", "twist angle of the platform joint points"),
+        ("g", "m/s2", "gravitational acceleration, along +z0 (z0 points down)"),
+        ("m1", "kg", "mass of each nut (body 1)"),
+        ("m2", "kg", "mass of each cross of U-joint 1 (body 2)"),
+        ("m3", "kg", "mass of each leg rod (body 3)"),
+        ("m4", "kg", "mass of each cross of U-joint 2 (body 4)"),
+        ("mp", "kg", "mass of the platform, payload included (body 5)"),
+        ("J1", "kg.m2", "inertia tensor of the nut about its centre of mass (base axes, leg A, central configuration)"),
+        ("J2", "kg.m2", "inertia tensor of cross 2 about its centre of mass (same axes)"),
+        ("J3", "kg.m2", "inertia tensor of the leg rod about its centre of mass (same axes)"),
+        ("J4", "kg.m2", "inertia tensor of cross 4 about its centre of mass (same axes)"),
+        ("Jp", "kg.m2", "inertia tensor of the platform about G (base axes)"),
+    ],
+    "Nut motion and joint forces (per leg; inverse dynamics)": [
+        ("lambda", "m", "nut position of {leg} along its rail axis z1, from the central configuration", True),
+        ("lambda_dot", "m/s", "nut velocity of {leg} along z1", True),
+        ("lambda_ddot", "m/s2", "nut acceleration of {leg} along z1", True),
+        ("f10", "N", "force of the actuator of {leg} on its nut along +z1 (eq. 15)", True),
+        ("f21", "N", "{leg}: force of the nut on cross 2 along joint axis z2 (eq. 16)", True),
+        ("f32", "N", "{leg}: force of cross 2 on the leg rod along joint axis z3 (eq. 17)", True),
+        ("f43", "N", "{leg}: force of the leg rod on cross 4 along joint axis z4 = -z3 (eq. 18)", True),
+        ("f54", "N", "{leg}: force of cross 4 on the platform along joint axis z5 = -z2 (eq. 19)", True),
+        ("phi21", "rad", "{leg}: rotation of cross 2 about z2 relative to the nut, 0 in the central configuration",
+         True),
+        ("phi32", "rad", "{leg}: rotation of the leg rod about z3 relative to cross 2, 0 in the central"
+         " configuration", True),
+    ],
+    "Drive signals (per leg; the drive FMU's inputs and outputs, the co-simulation's time series)": [
+        ("u", "V", "terminal voltage of the motor of {leg}", True),
+        ("f_load", "N", "axial force the nut of {leg} must receive along +z1 (the inverse dynamics' f10)", True),
+        ("current", "A", "motor current of {leg}", True),
+        ("torque", "N.m", "motor torque k i of {leg}", True),
+        ("speed", "rad/s", "motor speed of {leg}", True),
+        ("power_electrical", "W", "electrical input power u i of {leg}", True),
+        ("power_mechanical", "W", "mechanical power delivered to the nut of {leg}, f_load lambda_dot", True),
+        ("temperature_winding", "degC", "winding temperature of the motor of {leg}", True),
+        ("lambda0", "m", "initial nut position of the drive (it starts at rest there)"),
+        ("lambda_ref", "m", "reference nut position of {leg} (the inverse dynamics' lambda of the motion)", True),
+        ("error", "m", "tracking error of {leg}: lambda_ref - lambda", True),
+    ],
+    "Motor parameters (DCMotor fields; the drive FMU's motor.* parameters)": [
+        ("motor", "", "catalog id of the motor"),
+        ("motor.resistance", "Ohm", "terminal resistance at 25 degC"),
+        ("motor.inductance", "H", "terminal inductance"),
+        ("motor.torque_constant", "N.m/A", "torque constant k (= back-EMF constant in V s/rad)"),
+        ("motor.rotor_inertia", "kg.m2", "rotor inertia"),
+        ("motor.supply_voltage", "V", "supply (nominal) voltage"),
+        ("motor.nominal_current", "A", "max continuous current"),
+        ("motor.nominal_torque", "N.m", "max continuous torque"),
+        ("motor.no_load_current", "A", "no-load current at the supply voltage"),
+        ("motor.viscous_friction", "N.m.s/rad", "viscous friction"),
+        ("motor.coulomb_friction", "N.m", "Coulomb friction (default k times the no-load current)"),
+        ("motor.max_speed", "rad/s", "max permissible speed (0 in the FMU: unknown)"),
+        ("motor.r_th_winding_housing", "K/W", "thermal resistance winding-housing (0 in the FMU: no thermal model)"),
+        ("motor.r_th_housing_ambient", "K/W", "thermal resistance housing-ambient (0 in the FMU: unknown)"),
+        ("motor.tau_winding", "s", "thermal time constant of the winding (0 in the FMU: unknown)"),
+        ("motor.tau_housing", "s", "thermal time constant of the housing (0 in the FMU: unknown)"),
+        ("motor.ambient_temperature", "degC", "ambient temperature"),
+        ("motor.max_winding_temperature", "degC", "max winding temperature (0 in the FMU: unknown)"),
+        ("motor.copper_temperature_coefficient", "1/K", "resistance temperature coefficient of copper"),
+    ],
+    "Screw and gear parameters (LeadScrew and Gear fields; the drive FMU's screw.* and gear.*)": [
+        ("screw", "", "catalog id of the screw"),
+        ("screw.lead", "m", "nut travel per screw turn"),
+        ("screw.efficiency", "1", "forward efficiency (motor driving the load)"),
+        ("screw.back_efficiency", "1", "back-driving efficiency (load driving the motor); 0 is self-locking"),
+        ("screw.diameter", "m", "nominal diameter"),
+        ("screw.core_diameter", "m", "core (root) diameter"),
+        ("screw.length", "m", "unsupported length"),
+        ("screw.inertia", "kg.m2", "rotating inertia of the screw"),
+        ("screw.dynamic_load", "N", "dynamic load rating (0 in the FMU: unknown)"),
+        ("screw.static_load", "N", "static load rating (0 in the FMU: unknown)"),
+        ("gear", "", "the gear between motor and screw (its ratio, efficiency and inertia)"),
+        ("gear.ratio", "1", "motor turns per screw turn"),
+        ("gear.efficiency", "1", "gear efficiency"),
+        ("gear.inertia", "kg.m2", "gear inertia at the motor shaft"),
+    ],
+    "Co-simulation summary (DIR/summary.json of pupu3 cosim)": [
+        ("trajectory", "", "name of the platform motion (an example's name or a CSV file's)"),
+        ("dt", "s", "communication step of the co-simulation and period of the controllers"),
+        ("settling_time", "s", "time after the start from which the settled tracking error is taken"),
+        ("max_tracking_error", "m", "largest |lambda_ref - lambda| over the whole run"),
+        ("max_tracking_error_settled", "m",
+         "largest |lambda_ref - lambda| from the settling time on (null: the motion is shorter)"),
+        ("peak_current", "A", "largest |current|"),
+        ("rms_current", "A", "RMS current over the run (over the duty cycle in sizing)"),
+        ("peak_torque", "N.m", "largest |motor torque|"),
+        ("rms_torque", "N.m", "RMS motor torque over the run (over the duty cycle in sizing)"),
+        ("peak_speed", "rad/s", "largest |motor speed|"),
+        ("peak_voltage", "V", "largest |terminal voltage|"),
+        ("energy_electrical", "J", "electrical energy drawn over the run (held voltage times current)"),
+        ("temperature_winding_final", "degC", "winding temperature at the end of the run"),
+        ("saturated_fraction", "1", "fraction of the steps whose voltage sat at the supply"),
+        ("controller", "", "the position loop's design: gains and margins"),
+        ("kp", "V/m", "proportional gain of the position PID"),
+        ("ki", "V/(m.s)", "integral gain"),
+        ("kd", "V.s/m", "derivative gain"),
+        ("tf", "s", "time constant of the derivative's filter"),
+        ("crossover_hz_target", "Hz", "gain crossover frequency the design aimed at"),
+        ("phase_margin_deg_target", "deg", "phase margin the design aimed at"),
+        ("crossover_hz", "Hz", "gain crossover frequency of the sampled loop"),
+        ("phase_margin_deg", "deg", "phase margin of the sampled loop"),
+        ("gain_margin", "1", "gain margin of the sampled loop (ratio)"),
+        ("phase_crossover_hz", "Hz", "phase crossover frequency of the sampled loop"),
+        ("feedforward", "", "whether the controller adds the drive's inverse-model voltage"),
+        ("current_limit", "A", "current limit of the controller (null: none)"),
+        ("legs", "", "figures per leg, by leg name"),
+    ],
+    "Sizing (DIR/summary.json and candidates.csv of pupu3 size)": [
+        ("candidate", "", "a motor, screw and gear driving all three legs, as one label"),
+        ("source", "", "where the figures come from: screening (force profile) or co-simulation"),
+        ("passed", "", "whether every check passed"),
+        ("holding", "", "how the screw holds the end pose"),
+        ("worst", "", "per figure, the largest value over the three legs"),
+        ("checks", "", "the sizing checks"),
+        ("check", "", "name of a sizing check"),
+        ("quantity", "", "name of the quantity a check judges"),
+        ("value", "", "a check's worst-leg value, in the check's unit"),
+        ("limit", "", "a check's limit, in the check's unit"),
+        ("unit", "", "unit of a check's value and limit"),
+        ("margin", "1", "1 - value / limit of a check (negative: failed)"),
+        ("peak_screw_torque", "N.m", "largest |torque| the load asks at the screw shaft"),
+        ("peak_power_electrical", "W", "largest |u i|"),
+        ("peak_power_mechanical", "W", "largest |f_load lambda_dot|"),
+        ("energy_per_cycle", "J", "electrical energy of one duty cycle, dwell included"),
+        ("temperature_winding_peak", "degC",
+         "highest winding temperature once the repeated duty cycle is periodic (null: no thermal data)"),
+        ("temperature_rise_winding", "K", "temperature_winding_peak above the ambient temperature"),
+        ("peak_screw_speed", "rad/s", "largest |screw speed|"),
+        ("peak_axial_force", "N", "largest |f_load| on the screw"),
+        ("holding_current", "A", "least current that holds the end pose against its load"),
+        ("inertia_ratio", "1", "load inertia reflected to the motor over the rotor inertia"),
+        ("thresholds", "", "the sizing limits in force"),
+        ("limit_rms_torque", "1", "RMS torque limit as a fraction of the nominal torque"),
+        ("limit_rms_current", "1", "RMS current limit as a fraction of the nominal current"),
+        ("limit_peak_torque", "1", "peak torque limit as a multiple of the nominal torque"),
+        ("limit_voltage", "1", "peak voltage limit as a fraction of the supply"),
+        ("limit_speed", "1", "peak speed limit as a fraction of the max permissible speed"),
+        ("limit_inertia_ratio", "1", "largest load-to-motor inertia ratio allowed"),
+        ("limit_tracking_error", "m", "largest settled tracking error allowed (co-simulation)"),
+        ("limit_temperature_winding", "degC", "winding temperature limit where the sheet gives none"),
+        ("dwell", "s", "holding time at the end pose between repeated cycles"),
+        ("screening_tolerance", "1", "fraction by which screening widens every limit"),
+        ("ranking", "", "how candidates are ordered"),
+        ("recommended", "", "the recommended candidate (null: none passes every check)"),
+        ("runners_up", "", "the candidates ranked before the recommendation and why each lost"),
+        ("reason", "", "why a candidate lost"),
+        ("screening", "", "every candidate's screening"),
+        ("co_simulation", "", "the co-simulated candidates: sizing and co-simulation summary"),
+        ("sizing", "", "a candidate's figures and checks"),
+        ("summary", "", "a co-simulation's summary"),
+        ("rank", "1", "place in the ranking, 1 first"),
+    ],
+    "Sweeps (one row per case in DIR/results/ of pupu3 sweep)": [
+        ("case", "", "id of a case: a hash of its inputs and the sweep's settings"),
+        ("payload", "kg", "mass added to the platform"),
+        ("duration", "s", "duration the motion is run in"),
+        ("screening_passed", "", "whether the screening passed every check"),
+        ("failed_checks", "", "names of the checks that failed, separated by '; '"),
+        ("failure", "", "the error that stopped the case (empty: none)"),
+        ("wall_time", "s", "computing time of the case"),
+    ],
 }
 
-QUANTITIES: dict[str, tuple[str, str]] = dict(_PLATFORM)
-"""name -> (unit, description) for every platform, leg and parameter quantity."""
-for _family, (_unit, _text) in _PER_LEG.items():
-    for _leg in LEGS:
-        QUANTITIES[f"{_family}_{_leg}"] = (_unit, _text.format(leg=_leg))
-for _name in SCALAR_FIELDS:
-    QUANTITIES[_name] = (parameter_unit(_name), parameter_description(_name))
+QUANTITIES: dict[str, Quantity] = {}
+"""name -> :class:`Quantity`, every name of the project."""
+for _section, _rows in _SECTIONS.items():
+    for _row in _rows:
+        _name, _unit, _text, *_rest = _row
+        if _name in QUANTITIES:  # one name, one quantity
+            raise AssertionError(f"quantity {_name!r} is defined twice")
+        QUANTITIES[_name] = Quantity(_name, _unit, _text, bool(_rest and _rest[0]), _section)
+
+
+def quantity(name: str) -> Quantity:
+    """The quantity ``name`` stands for, a leg's suffix resolved: ``quantity("f10_A")``.
+
+    Raises KeyError naming ``name`` when it is not in the table.
+    """
+    found = QUANTITIES.get(name)
+    if found is not None:
+        return Quantity(found.name, found.unit, found.description.replace("{leg}", "this leg"), found.per_leg,
+                        found.section)
+    family, _, leg = name.rpartition("_")
+    found = QUANTITIES.get(family)
+    if found is None or not found.per_leg or leg not in LEGS:
+        raise KeyError(f"{name!r} is not a name in pupu3's quantity table")
+    return Quantity(name, found.unit, found.description.replace("{leg}", f"leg {leg}"), False, found.section)
+
+
+def is_known(name: str) -> bool:
+    """Whether ``name`` is in the table (a per-leg family with or without a leg's suffix)."""
+    try:
+        quantity(name)
+    except KeyError:
+        return False
+    return True
 
 
 def unit(name: str) -> str:
     """SI unit of a quantity by its one name, e.g. ``unit("f10_A") == "N"``."""
-    return QUANTITIES[name][0]
+    return quantity(name).unit
 
 
 def description(name: str) -> str:
     """One-line description of a quantity by its one name."""
-    return QUANTITIES[name][1]
+    return quantity(name).description
+
+
+def per_leg(family: str) -> tuple[str, str, str]:
+    """The three per-leg names of a family: ``per_leg("f10") == ("f10_A", "f10_B", "f10_C")``."""
+    if not QUANTITIES[family].per_leg:
+        raise KeyError(f"{family!r} is not a per-leg quantity")
+    return tuple(f"{family}_{leg}" for leg in LEGS)  # type: ignore[return-value]
+
+
+def names_with_prefix(prefix: str) -> tuple[str, ...]:
+    """Every name of the table that starts with ``prefix``, in table order (``"motor."``)."""
+    return tuple(name for name in QUANTITIES if name.startswith(prefix))
+
+
+def glossary_markdown() -> str:
+    """``docs/glossary.md``: the table, section by section (``python -m pupu3 glossary``)."""
+    lines = ["# Glossary: one name per quantity", "",
+             "Generated from `pupu3_model/quantities.py` by `pupu3 glossary`; do not edit by hand.",
+             "A name marked *per leg* is written with the leg's suffix, `_A`, `_B` or `_C`, wherever",
+             "three legs share a table (`f10_A`, `current_C`), and without it inside a one-leg component",
+             "(the drive FMU). A dotted name is an attribute path (`motor.resistance`), in JSON a key",
+             "inside its parent's object. An empty unit marks text, a flag or a grouping key.", ""]
+    for section, _rows in _SECTIONS.items():
+        lines += [f"## {section}", "", "| name | unit | meaning |", "| --- | --- | --- |"]
+        for item in QUANTITIES.values():
+            if item.section == section:
+                name = f"`{item.name}_A..C`" if item.per_leg else f"`{item.name}`"
+                text = item.description.replace("{leg}", "the leg")
+                lines.append(f"| {name} | {item.unit} | {text}{' (per leg)' if item.per_leg else ''} |")
+        lines.append("")
+    return "\n".join(lines)

@@ -78,6 +78,11 @@ class Trajectory:
         """End time minus start time [s]."""
         return float(self.time[-1] - self.time[0])
 
+    def samples(self) -> np.ndarray:
+        """Position, velocity and acceleration side by side, (N, 9), in the order of
+        ``MOTION_INPUTS`` (x, y, z, vx, vy, vz, ax, ay, az): the inverse dynamics' inputs."""
+        return np.hstack([self.position, self.velocity, self.acceleration])
+
 
 def time_grid(duration: float, dt: float, t0: float = 0.0) -> np.ndarray:
     """``t0 + k dt`` for k = 0..K with K dt = duration, both ends included [s].

@@ -67,20 +67,6 @@ def random_reachable_move(rng: np.random.Generator, params: RobotParameters, dt:
     raise AssertionError("no reachable move found")
 
 
-def pytest_sessionfinish(session, exitstatus):
-    session.config.pupu3_exitstatus = int(exitstatus)
-
-
-@pytest.hookimpl(trylast=True)
-def pytest_unconfigure(config):
-    """Once pytest is done (reports written), leave without the C-level teardown in which
-    pythonfmu's binaries can abort the process (see ``cosim.fmu.finish_process``)."""
-    from cosim.fmu import finish_process
-
-    if hasattr(config, "pupu3_exitstatus"):
-        finish_process(config.pupu3_exitstatus)
-
-
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """The project's FMUs, built once for the whole test session."""

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.cli import main
+from pupu3.cli import main
 from pupu3_model import CSV_COLUMNS, example, inverse_dynamics
 
 EXPECTED_HEADER = (
@@ -63,7 +63,7 @@ def _unreachable_csv(tmp_path):
 ])
 def test_user_mistakes_exit_2_with_one_line_and_no_file(tmp_path, arguments, words):
     out, plots = tmp_path / "out" / "result.csv", tmp_path / "plots"
-    command = [sys.executable, "-m", "cosim.cli", "dynamics", *arguments(tmp_path), "--out", str(out),
+    command = [sys.executable, "-m", "pupu3", "dynamics", *arguments(tmp_path), "--out", str(out),
                "--plots", str(plots)]
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     assert done.returncode == 2, done.stderr

@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.master import PER_LEG_COLUMNS, CosimConfig, run_cosimulation
 from motor_models import Drive, load_motor, load_screw
-from pupu3_model import LEGS, RobotParameters, example
+from pupu3.cosim import PER_LEG_COLUMNS, CosimConfig, run_cosimulation
+from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def test_default_pair_tracks_within_a_tenth_of_a_millimetre(runs, name):
     settled = t >= 0.05
     for leg in LEGS:
         assert np.max(np.abs(result.columns[f"error_{leg}"][settled])) < 1e-4
-        assert result.summary["legs"][leg]["saturated_fraction"] == 0.0
+        assert result.summary.legs[leg].saturated_fraction == 0.0
 
 
 @pytest.mark.parametrize("name", ["vertical", "horizontal"])
@@ -48,26 +48,35 @@ def test_timeseries_columns_and_consistency(runs):
     columns = runs["horizontal"]["python"].columns
     expected = ["t", "x", "y", "z"] + [f"{name}_{leg}" for name in PER_LEG_COLUMNS for leg in LEGS]
     assert list(columns) == expected
-    for leg in LEGS:
-        np.testing.assert_allclose(columns[f"error_{leg}"], columns[f"lambda_ref_{leg}"] - columns[f"lambda_{leg}"])
-        np.testing.assert_allclose(columns[f"power_electrical_{leg}"], columns[f"u_{leg}"] * columns[f"current_{leg}"],
-                                   rtol=1e-12, atol=1e-12)
-        assert np.all(np.isfinite(columns[f"temperature_winding_{leg}"]))
 
 
-def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(runs):
-    """Feed one leg's recorded voltage and load to a fresh drive: same current; energy balances."""
-    result = runs["vertical"]["python"]
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(runs, name):
+    """Rebuild every leg's columns independently: the reference from the inverse dynamics of the
+    motion, the drive's motion by feeding a fresh drive the recorded voltage and load. Their
+    difference is the tracking error the time series reports; the drive's energy balances."""
+    result = runs[name]["python"]
     columns, config = result.columns, result.config
-    drive = Drive(config.motor, config.screw, config.gear, lambda0=columns["lambda_A"][0])
+    params = RobotParameters()
+    reference = inverse_dynamics(params, example(name, params, dt=config.dt))
     h = config.dt
-    currents = [drive.current]
-    for k in range(len(columns["t"]) - 1):
-        drive.step(columns["u_A"][k + 1], columns["f10_A"][k], h)  # row k+1 holds the voltage applied before it
-        currents.append(drive.current)
-    np.testing.assert_allclose(currents, columns["current_A"], rtol=0, atol=1e-12)
-    assert abs(drive.energy_balance()) <= 1e-6 * drive.energy.electrical
-    assert drive.energy.electrical == pytest.approx(result.summary["legs"]["A"]["energy_electrical"], rel=1e-3)
+    for j, leg in enumerate(LEGS):
+        drive = Drive(config.motor, config.screw, config.gear, lambda0=reference.lambda_[0, j])
+        positions, currents = [drive.position], [drive.current]
+        for k in range(len(columns["t"]) - 1):
+            # row k+1 holds the voltage applied before it; the load is held from row k
+            drive.step(columns[f"u_{leg}"][k + 1], columns[f"f10_{leg}"][k], h)
+            positions.append(drive.position)
+            currents.append(drive.current)
+        np.testing.assert_allclose(columns[f"lambda_ref_{leg}"], reference.lambda_[:, j], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(columns[f"f10_{leg}"], reference.f10[:, j], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(currents, columns[f"current_{leg}"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(columns[f"error_{leg}"], reference.lambda_[:, j] - np.array(positions),
+                                   rtol=0, atol=1e-12)
+        flows = drive.energy
+        gross = abs(flows.electrical) + flows.copper + flows.friction + abs(flows.screw) + abs(flows.mechanical)
+        assert abs(drive.energy_balance()) <= 1e-6 * gross  # a leg that lowers its load returns energy
+        assert drive.energy.electrical == pytest.approx(result.summary.legs[leg].energy_electrical, rel=1e-3)
 
 
 def test_halving_the_step_changes_currents_by_under_one_percent():
@@ -87,43 +96,55 @@ def test_a_motor_too_weak_saturates_and_loses_track_without_crashing():
     params = RobotParameters(mp=10.0)  # a 6 kg payload on the platform
     weak = CosimConfig(motor=load_motor("RE25-118743-12V"), screw=load_screw("R16-10"))
     result = run_cosimulation(params, example("vertical", params), weak, backend="python", progress=False)
-    legs = result.summary["legs"]
+    legs = result.summary.legs
     for leg in LEGS:
-        assert legs[leg]["saturated_fraction"] > 0.1
-        assert legs[leg]["peak_voltage"] == pytest.approx(12.0)
-        assert legs[leg]["max_abs_error_after_settling"] > 1e-3
+        assert legs[leg].saturated_fraction > 0.1
+        assert legs[leg].peak_voltage == pytest.approx(12.0)
+        assert legs[leg].max_tracking_error_settled > 1e-3
     assert all(np.all(np.isfinite(v)) for v in result.columns.values())
 
 
-def test_pupu3_cosim_writes_timeseries_summary_and_plots(tmp_path):
+def test_pupu3_cosim_summary_equals_the_figures_of_its_timeseries(tmp_path):
+    """The command's summary.json, recomputed from its own timeseries.csv by the textbook
+    formulas (no pupu3 code): peaks, trapezoid RMS, held-voltage energy, the settled error from
+    the lambda_ref and lambda columns; every name in the quantity table."""
     out = tmp_path / "run"
-    done = subprocess.run([sys.executable, "-m", "cosim.cli", "cosim", "--example", "horizontal", "--dt", "0.002",
-                           "--out", str(out)], capture_output=True, text=True, check=False)
+    done = subprocess.run([sys.executable, "-m", "pupu3", "cosim", "--example", "horizontal", "--dt", "0.002",
+                           "--motor", "RE40-48V", "--out", str(out)], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["motor"] == "RE30-48V" and summary["screw"] == "R12-05" and summary["dt"] == 0.002
+    assert summary["motor"] == "RE40-48V" and summary["dt"] == 0.002  # what was asked for was run
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    column = {name: table[:, i] for i, name in enumerate(header)}
+    t = column["t"]
+    assert np.allclose(np.diff(t), 0.002, rtol=0, atol=1e-12)
     for leg in LEGS:
         figures = summary["legs"][leg]
-        for key in ("max_abs_error", "peak_current", "rms_current", "peak_torque", "rms_torque", "peak_speed",
-                    "peak_voltage", "energy_electrical"):
-            assert np.isfinite(figures[key]), key
-    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
-    assert header[:4] == ["t", "x", "y", "z"] and "temperature_winding_C" in header
+        current, u = column[f"current_{leg}"], column[f"u_{leg}"]
+        assert figures["peak_current"] == pytest.approx(np.max(np.abs(current)), rel=1e-12)
+        rms = np.sqrt(np.sum(0.5 * (current[1:] ** 2 + current[:-1] ** 2) * np.diff(t)) / (t[-1] - t[0]))
+        assert figures["rms_current"] == pytest.approx(rms, rel=1e-9)
+        energy = np.sum(u[1:] * 0.5 * (current[1:] + current[:-1]) * np.diff(t))
+        assert figures["energy_electrical"] == pytest.approx(energy, rel=1e-9)
+        error = np.abs(column[f"lambda_ref_{leg}"] - column[f"lambda_{leg}"])
+        assert figures["max_tracking_error_settled"] == pytest.approx(np.max(error[t >= 0.05]), rel=1e-6, abs=1e-15)
+        assert figures["temperature_winding_final"] == pytest.approx(column[f"temperature_winding_{leg}"][-1])
     assert {p.name for p in out.glob("*.png")} >= {"currents.png", "voltages.png", "tracking_error.png"}
 
 
 def test_pupu3_cosim_user_mistakes(tmp_path):
     for arguments, words in ((["--motor", "RE99"], "unknown motor"), (["--screw", "M8"], "unknown screw")):
-        done = subprocess.run([sys.executable, "-m", "cosim.cli", "cosim", "--example", "vertical", *arguments,
+        done = subprocess.run([sys.executable, "-m", "pupu3", "cosim", "--example", "vertical", *arguments,
                                "--out", str(tmp_path / "x")], capture_output=True, text=True, check=False)
         assert done.returncode == 2 and words in done.stderr and "Traceback" not in done.stderr
         assert not (tmp_path / "x").exists()
 
 
 def test_drive_fmu_refuses_bad_input(fmu_dir):
-    from cosim.fmu import FmuError, Slave
     from motor_models import Gear
     from motor_models.quantities import drive_parameters
+    from pupu3.fmi import FmuError, Slave
 
     parameters = drive_parameters(load_motor("RE30-48V"), load_screw("R12-05"), Gear(), 0.1)
     with Slave(fmu_dir / "LeadScrewDrive.fmu", "drive", parameters) as slave:

@@ -136,9 +136,9 @@ def test_catalog_errors():
 @pytest.mark.parametrize("period", [1e-3, 5e-4])
 def test_designed_loop_meets_crossover_and_phase_margin(screw, motor_id, period):
     design = design_pid(Drive(load_motor(motor_id), screw), 20.0, 55.0, period)
-    assert design.margins["crossover"] == pytest.approx(2 * math.pi * 20.0, rel=0.02)
-    assert design.margins["phase_margin"] == pytest.approx(55.0, abs=1.5)
-    assert design.margins["gain_margin"] > 2.0
+    assert design.margins.crossover_hz == pytest.approx(20.0, rel=0.02)
+    assert design.margins.phase_margin_deg == pytest.approx(55.0, abs=1.5)
+    assert design.margins.gain_margin > 2.0
     # the sampled closed loop is stable
     import control
 
@@ -152,7 +152,7 @@ def test_unreachable_design_is_refused_and_auto_lowers(screw):
         design_pid(drive, 25.0, 60.0, 1e-3)
     auto = design_pid(drive, None, 60.0, 1e-3)
     assert auto.crossover < 2 * math.pi * 25.0
-    assert auto.margins["phase_margin"] == pytest.approx(60.0, abs=1.5)
+    assert auto.margins.phase_margin_deg == pytest.approx(60.0, abs=1.5)
 
 
 def test_pid_saturates_with_anti_windup(screw):

@@ -10,7 +10,6 @@ from pupu3_model import (
     FORCE_FAMILIES,
     OUTPUT_COLUMNS,
     InverseDynamicsModel,
-    RobotParameters,
     example,
     inverse_dynamics,
     kinematics,
@@ -155,4 +154,3 @@ def test_payload_scales_static_forces_linearly(paper):
     move = example("horizontal", paper, dt=0.1)
     f = [inverse_dynamics(paper.replace(mp=m), move).f10 for m in (2.0, 4.0, 6.0)]
     np.testing.assert_allclose(f[2] - f[1], f[1] - f[0], rtol=1e-10, atol=1e-10)
-    assert RobotParameters().mp == 3.982

@@ -13,8 +13,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim.fmu import INPUT_NAMES, FmuError, Slave, run_inverse_dynamics_fmu, trajectory_inputs
-from pupu3_model import OUTPUT_COLUMNS, RobotParameters, Trajectory, example, inverse_dynamics
+from pupu3.fmi import FmuError, Slave, run_inverse_dynamics_fmu
+from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, RobotParameters, Trajectory, example, inverse_dynamics
 from pupu3_model.parameters import SCALAR_FIELDS
 
 MODEL = "PUPU3InverseDynamics"
@@ -46,7 +46,7 @@ def test_model_description_is_complete(fmu):
     units = {u.get("name") for u in root.find("UnitDefinitions")}
     variables = root.find("ModelVariables").findall("ScalarVariable")
     by_name = {v.get("name"): v for v in variables}
-    assert set(by_name) == set(SCALAR_FIELDS) | set(INPUT_NAMES) | set(OUTPUT_COLUMNS)
+    assert set(by_name) == set(SCALAR_FIELDS) | set(MOTION_INPUTS) | set(OUTPUT_COLUMNS)
     for variable in variables:
         assert variable.get("description"), variable.get("name")
         assert variable.find("Real").get("unit") in units, variable.get("name")
@@ -60,7 +60,7 @@ def test_model_description_is_complete(fmu):
     outputs = {u.get("index"): u.get("dependencies").split() for u in root.find("ModelStructure/Outputs")}
     assert set(outputs) == {index[n] for n in OUTPUT_COLUMNS}
     assert sorted(outputs[index["lambda_A"]]) == sorted(index[n] for n in ("x", "y", "z"))
-    assert sorted(outputs[index["f32_B"]]) == sorted(index[n] for n in INPUT_NAMES)
+    assert sorted(outputs[index["f32_B"]]) == sorted(index[n] for n in MOTION_INPUTS)
     initial = {u.get("index") for u in root.find("ModelStructure/InitialUnknowns")}
     assert initial == set(outputs)
     experiment = root.find("DefaultExperiment")
@@ -94,7 +94,7 @@ def test_outputs_follow_inputs_without_lag_in_initialization(fmu, paper):
         slave.fmu.setupExperiment(startTime=0.0)
         slave.fmu.enterInitializationMode()
         for k in (3, 1):
-            slave.set(dict(zip(INPUT_NAMES, trajectory_inputs(motion)[k], strict=True)))
+            slave.set(dict(zip(MOTION_INPUTS, motion.samples()[k], strict=True)))
             assert slave.get(["f10_A"])["f10_A"] == pytest.approx(expected.f10_A[k], abs=1e-12)
         slave.fmu.exitInitializationMode()
 
@@ -106,9 +106,9 @@ def test_two_instances_keep_their_parameters_and_reset_restores_defaults(fmu, pa
     b = Slave(fmu, "b", {"mp": 7.5, "l2": 0.32}, unzipped=a.folder)
     try:
         for slave in (a, b):
-            slave.initialize(0.0, dict(zip(INPUT_NAMES, trajectory_inputs(motion)[0], strict=True)))
-        refs_in, refs_out = a.refs(INPUT_NAMES), a.refs(["f10_A", "f54_B"])
-        for k, row in enumerate(trajectory_inputs(motion)):
+            slave.initialize(0.0, dict(zip(MOTION_INPUTS, motion.samples()[0], strict=True)))
+        refs_in, refs_out = a.refs(MOTION_INPUTS), a.refs(["f10_A", "f54_B"])
+        for k, row in enumerate(motion.samples()):
             for slave in (a, b):
                 slave.set_refs(refs_in, row.tolist())
             got_a, got_b = a.get_refs(refs_out), b.get_refs(refs_out)
@@ -119,7 +119,7 @@ def test_two_instances_keep_their_parameters_and_reset_restores_defaults(fmu, pa
         b.reset()  # back to the instantiated state: the defaults, not b's parameters
         b.fmu.setupExperiment(startTime=0.0)
         b.fmu.enterInitializationMode()
-        b.set(dict(zip(INPUT_NAMES, trajectory_inputs(motion)[5], strict=True)))
+        b.set(dict(zip(MOTION_INPUTS, motion.samples()[5], strict=True)))
         b.fmu.exitInitializationMode()
         assert b.get(["mp"])["mp"] == paper.mp
         assert b.get(["f10_A"])["f10_A"] == pytest.approx(inverse_dynamics(paper, motion).f10_A[5], abs=1e-12)
@@ -129,7 +129,7 @@ def test_two_instances_keep_their_parameters_and_reset_restores_defaults(fmu, pa
 
 
 def _at_rest(position):
-    return dict(zip(INPUT_NAMES, [*position, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True))
+    return dict(zip(MOTION_INPUTS, [*position, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True))
 
 
 @pytest.mark.parametrize(("inputs", "parameters", "words"), [
@@ -197,11 +197,14 @@ _BARE_SCRIPT = textwrap.dedent("""
         rows.append(dict(zip(names_out, fmu.getReal([refs[n] for n in names_out]))))
         fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
     fmu.terminate()
-    fmu.freeInstance()
+    fmu.fmi2FreeInstance(fmu.component)
+    fmu.dll.finalizePythonInterpreter()  # pythonfmu's state, released before exit (see pupu3.fmi)
+    fmu.freeLibrary()
     print(json.dumps(rows))
 """)
 
 
+@pytest.mark.network
 def test_fmu_runs_where_only_fmpy_and_numpy_are_installed(fmu, tmp_path, paper):
     venv = tmp_path / "bare"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
@@ -214,7 +217,7 @@ def test_fmu_runs_where_only_fmpy_and_numpy_are_installed(fmu, tmp_path, paper):
     script = tmp_path / "bare_run.py"
     script.write_text(_BARE_SCRIPT)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    done = subprocess.run([str(python), str(script), str(fmu), json.dumps(trajectory_inputs(motion).tolist())],
+    done = subprocess.run([str(python), str(script), str(fmu), json.dumps(motion.samples().tolist())],
                           capture_output=True, text=True, check=True, cwd=tmp_path, env=env)
     rows = json.loads(done.stdout.strip().splitlines()[-1])
     expected = inverse_dynamics(paper, motion)
@@ -257,7 +260,7 @@ def test_fmu_runs_in_libcosim(fmu, tmp_path, paper):
     motion = example("horizontal", params, dt=0.1)
     script = tmp_path / "osp_run.py"
     script.write_text(_LIBCOSIM_SCRIPT)
-    done = subprocess.run([sys.executable, str(script), str(fmu), json.dumps(trajectory_inputs(motion).tolist()),
+    done = subprocess.run([sys.executable, str(script), str(fmu), json.dumps(motion.samples().tolist()),
                            "5.0"], capture_output=True, text=True, check=True, cwd=tmp_path)
     rows = json.loads(done.stdout.strip().splitlines()[-1])
     expected = inverse_dynamics(params, motion)
@@ -267,7 +270,7 @@ def test_fmu_runs_in_libcosim(fmu, tmp_path, paper):
 
 
 def test_build_command_writes_the_fmus(tmp_path):
-    from cosim.cli import main
+    from pupu3.cli import main
 
     assert main(["build-fmu", "--out", str(tmp_path / "out")]) == 0
     assert (tmp_path / "out" / f"{MODEL}.fmu").exists()

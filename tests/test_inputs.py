@@ -49,7 +49,8 @@ def test_missing_toml(tmp_path):
 def test_parameters_are_immutable(paper):
     with pytest.raises(AttributeError):
         paper.l2 = 1.0  # type: ignore[misc]
-    assert paper.replace(mp=5.0).mp == 5.0 and paper.mp == 3.982
+    before = paper.mp
+    assert paper.replace(mp=before + 1.0).mp == before + 1.0 and paper.mp == before
 
 
 def test_default_tensors(paper):

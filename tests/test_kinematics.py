@@ -59,15 +59,16 @@ def test_geometry_closes(paper):
 
 
 def test_central_configuration_is_zero(paper):
-    """lambda = phi21 = phi32 = 0 with G at (0, 0, h), and l1 is eq. (1)'s."""
+    """At G = (0, 0, h) the inverse geometry gives lambda = phi21 = phi32 = 0, and the nut placed
+    by eq. (1)'s l1 on each rail closes the leg: |A5 - A1| = l2, checked from the vectors alone."""
     kin = kinematics(paper, example("vertical", paper, dt=1.0))
     assert np.max(np.abs(kin.lambda_[0])) < 1e-14
     assert np.max(np.abs(kin.phi21[0])) < 1e-14 and np.max(np.abs(kin.phi32[0])) < 1e-14
-    g = paper.geometry
-    expected_l1 = (paper.h * np.sin(paper.theta) + (paper.l0 - paper.r * np.cos(paper.nu)) * np.cos(paper.theta)
-                   - paper.l2 * np.sin(g.beta) * np.cos(g.delta))
-    assert g.l1 == pytest.approx(expected_l1, rel=1e-14)
-    assert paper.l2 * np.sin(g.beta) * np.sin(g.delta) == pytest.approx(paper.r * np.sin(paper.nu), rel=1e-14)
+    centre = np.array([0.0, 0.0, paper.h])
+    for leg in paper.geometry.legs:
+        nut = leg.rail_start - paper.geometry.l1 * leg.z1  # A1 = A0 + (lambda - l1) z1 at lambda = 0
+        assert np.linalg.norm(centre + leg.platform_offset - nut) == pytest.approx(paper.l2, rel=1e-13)
+        np.testing.assert_allclose(kin.nut_point[0, "ABC".index(leg.name)], nut, atol=1e-14)
 
 
 def test_vertical_lift_pushes_nuts_up_the_rails(paper):
@@ -76,8 +77,36 @@ def test_vertical_lift_pushes_nuts_up_the_rails(paper):
     assert kin.lambda_[-1, 0] > 0.2
 
 
-def test_translation_conditions(paper):
-    """Cross 4 turns exactly like cross 2 (phi43 = phi32, phi54 = phi21): the platform does not."""
-    kin = kinematics(paper, example("horizontal", paper))
-    np.testing.assert_array_equal(kin.angular_velocity[:, :, 3], kin.angular_velocity[:, :, 1])
-    np.testing.assert_array_equal(kin.angular_velocity[:, :, 0], 0.0)
+@pytest.mark.parametrize("seed", range(3))
+def test_crosses_turn_as_the_joint_axes_do(seed):
+    """The translation conditions phi43 = phi32, phi54 = phi21, from the geometry alone.
+
+    Cross 2 carries the axes z2 (its joint with the nut, which only translates) and z3 (its joint
+    with the rod); cross 4 carries z4 = -z3 and z5 = -z2 (its joint with the platform, which only
+    translates). So each cross's angular velocity w must turn those axes as they turn in space:
+    w x z3 = d(z3)/dt and w x z2 = d(z2)/dt = 0, with the rates taken by finite differences of the
+    axes the inverse geometry computes. The platform's joint points keep their offsets from G.
+    """
+    rng = np.random.default_rng(4000 + seed)
+    params = random_parameters(rng)
+    move = random_reachable_move(rng, params, dt=0.05)
+    start, end, duration, kind = move.position[0], move.position[-1], move.duration, move.name.split()[0]
+    times = move.time[1:-1]
+    h = 1e-4
+    at = {k: kinematics(params, move_at(times + k * h, start, end, duration, kind)) for k in (-2, -1, 1, 2)}
+    now = kinematics(params, move_at(times, start, end, duration, kind))
+
+    def rate(axis):
+        return (-getattr(at[2], axis) + 8 * getattr(at[1], axis) - 8 * getattr(at[-1], axis)
+                + getattr(at[-2], axis)) / (12 * h)
+
+    dz3, dz2 = rate("z3"), rate("z2")
+    np.testing.assert_allclose(dz2, 0.0, atol=1e-9)
+    scale = np.max(np.abs(dz3))
+    assert scale > 1e-3  # the legs do turn: the check below is not vacuous
+    for body in (2, 4):  # the crosses
+        omega = now.angular_velocity[:, :, body - 1]
+        np.testing.assert_allclose(np.cross(omega, now.z3), dz3, atol=1e-6 * scale)
+        np.testing.assert_allclose(np.cross(omega, now.z2), 0.0, atol=1e-9)
+    offsets = now.platform_point - now.trajectory.position[:, None, :]
+    np.testing.assert_allclose(offsets, offsets[:1].repeat(len(times), axis=0), atol=1e-14)

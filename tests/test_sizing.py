@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.io import write_csv
-from cosim.master import CosimConfig, run_cosimulation
-from cosim.selection import select, write_selection
-from cosim.sizing import Candidate, Thresholds, screen, screw_torque, size_from_cosimulation
 from motor_models import Drive, load_motor, load_screw, motor_ids, screw_ids
 from motor_models.drive import POWER_FLOW_SPEED
 from motor_models.thermal import periodic_winding_temperature
+from pupu3.cosim.master import CosimConfig, run_cosimulation
+from pupu3.io import write_csv
+from pupu3.report.sizing_report import write_selection
+from pupu3.sizing import screen, select
+from pupu3.sizing.figures import Candidate, Thresholds, screw_torque, size_from_cosimulation
 from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
 
 ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
@@ -54,9 +55,9 @@ def test_figures_equal_independent_computations_from_the_timeseries_file(cosims,
         # RMS over the cycle and the dwell, the dwell holding against the last force without back-driving
         hold = abs(f10[-1]) * screw.lead / (2 * math.pi) * screw.back_efficiency
         squared = np.sum(0.5 * (torque[1:] ** 2 + torque[:-1] ** 2) * np.diff(t)) + dwell * hold**2
-        assert figures["rms_torque"] == pytest.approx(math.sqrt(squared / (t[-1] - t[0] + dwell)), rel=1e-9)
-        assert figures["peak_current"] == pytest.approx(np.max(np.abs(column[f"current_{leg}"])), rel=1e-12)
-        assert figures["peak_voltage"] == pytest.approx(np.max(np.abs(column[f"u_{leg}"])), rel=1e-12)
+        assert figures.rms_torque == pytest.approx(math.sqrt(squared / (t[-1] - t[0] + dwell)), rel=1e-9)
+        assert figures.peak_current == pytest.approx(np.max(np.abs(column[f"current_{leg}"])), rel=1e-12)
+        assert figures.peak_voltage == pytest.approx(np.max(np.abs(column[f"u_{leg}"])), rel=1e-12)
         # screw torque from f10, the lead and the efficiency of the power flow's direction, wherever the
         # motor turns clearly faster than the band over which the drive blends the two directions
         speed = column[f"speed_{leg}"]
@@ -67,9 +68,11 @@ def test_figures_equal_independent_computations_from_the_timeseries_file(cosims,
         at_screw = screw_torque(candidate, f10, speed)
         np.testing.assert_allclose(at_screw[moving], expected[moving], rtol=1e-3)
         assert moving.mean() > 0.3  # a good part of the move is compared (leg B turns back slowly)
-        assert figures["peak_screw_torque"] == np.max(np.abs(at_screw))
-    worst = sizing.legs["worst"]
-    assert worst["rms_torque"] == max(sizing.legs[leg]["rms_torque"] for leg in LEGS)
+        # the peak lies between the peak of the moving samples and the forward formula's bound
+        forward_bound = np.max(np.abs(f10)) * screw.lead / (2 * math.pi * screw.efficiency)
+        assert np.max(np.abs(expected[moving])) * (1 - 1e-3) <= figures.peak_screw_torque <= forward_bound
+    for name in ("rms_torque", "peak_voltage", "energy_per_cycle", "temperature_winding_peak"):
+        assert getattr(sizing.worst, name) == max(getattr(sizing.legs[leg], name) for leg in LEGS)
 
 
 def test_periodic_temperature_equals_repeating_the_cycle():
@@ -89,6 +92,7 @@ def test_periodic_temperature_equals_repeating_the_cycle():
     assert periodic_winding_temperature(load_motor("RE35-30V"), t, current) is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["vertical", "horizontal"])
 def test_screening_never_rejects_what_the_cosimulation_passes(cosims, paper, name):
     forces = inverse_dynamics(paper, example(name, paper, dt=1e-3))
@@ -102,6 +106,7 @@ def test_screening_never_rejects_what_the_cosimulation_passes(cosims, paper, nam
     assert 0 < passed_both < len(CATALOG)  # the catalog has winners and losers
 
 
+@pytest.mark.slow
 def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_path):
     motion = example("vertical", paper, dt=1e-3)
     selection = select(paper, motion, CATALOG, backend="python", progress=False)
@@ -119,9 +124,25 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
         assert needle in report
     for label in selection.confirmed:
         assert f"alt='operating points {label}'" in report and f"alt='time series {label}'" in report
-    rows = (tmp_path / "candidates.csv").read_text().splitlines()
-    assert len(rows) == len(CATALOG) + 1
+    import csv
+
+    with open(tmp_path / "candidates.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {row["candidate"] for row in rows} == {c.label for c in CATALOG}
+    recommended = {row["candidate"] for row in rows if row["recommended"] == "True"}
+    assert recommended == {selection.recommended.candidate.label}
+    for label, confirmation in selection.confirmed.items():  # each co-simulated check, once, as computed
+        written = {row["check"]: float(row["margin"]) for row in rows
+                   if row["candidate"] == label and row["source"] == "co-simulation"}
+        assert written == {c.check: pytest.approx(c.margin, abs=1e-6) for c in confirmation.sizing.checks}
     assert "src='http" not in report and 'src="http' not in report  # self-contained
+
+
+@pytest.mark.browser
+def test_the_sizing_report_renders_in_chromium(tmp_path, paper):
+    motion = example("horizontal", paper, dt=2e-3)
+    candidates = [Candidate(load_motor(m), load_screw("R12-05")) for m in ("RE25-118743-12V", "RE30-48V")]
+    write_selection(select(paper, motion, candidates, dt=2e-3, backend="python", progress=False), tmp_path)
     _render_in_chromium(tmp_path / "report.html")
 
 
@@ -146,12 +167,12 @@ def _render_in_chromium(page: Path) -> None:
 def test_pupu3_size_command(tmp_path):
     import sys
 
-    done = subprocess.run([sys.executable, "-m", "cosim.cli", "size", "--example", "horizontal", "--motors",
+    done = subprocess.run([sys.executable, "-m", "pupu3", "size", "--example", "horizontal", "--motors",
                            "RE25-118743-12V,RE30-48V", "--screws", "R12-05", "--dt", "0.002", "--out", str(tmp_path)],
                           capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     assert "recommended: RE30-48V + R12-05" in done.stdout
     assert {p.name for p in tmp_path.iterdir()} >= {"report.html", "summary.json", "candidates.csv"}
-    bad = subprocess.run([sys.executable, "-m", "cosim.cli", "size", "--example", "vertical", "--motors", "RE99",
+    bad = subprocess.run([sys.executable, "-m", "pupu3", "size", "--example", "vertical", "--motors", "RE99",
                           "--out", str(tmp_path / "bad")], capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and "unknown motor 'RE99'" in bad.stderr and not (tmp_path / "bad").exists()

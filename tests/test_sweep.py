@@ -10,7 +10,8 @@ import time
 
 import pytest
 
-from cosim.sweep import SweepConfig, read_results, render_sweep_report, run_sweep
+from pupu3.report.sweep_report import render_sweep_report
+from pupu3.sweep import SweepConfig, read_results, run_sweep
 from pupu3_model import ParameterError
 
 SWEEP = """
@@ -31,9 +32,10 @@ def _config(tmp_path, text=SWEEP, name="sweep.toml"):
 
 
 def _comparable(rows):
-    return sorted(({k: v for k, v in row.items() if k != "seconds"} for row in rows), key=lambda r: r["case"])
+    return sorted(({k: v for k, v in row.items() if k != "wall_time"} for row in rows), key=lambda r: r["case"])
 
 
+@pytest.mark.slow
 def test_local_cluster_gives_the_serial_results(tmp_path):
     config = SweepConfig.from_toml(_config(tmp_path))
     assert len(config.cases()) == 24
@@ -55,10 +57,11 @@ def test_local_cluster_gives_the_serial_results(tmp_path):
     assert "feasible region vertical" in page and page.count("<tr>") == 25
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_and_runs_every_case_exactly_once(tmp_path):
     path = _config(tmp_path)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "cosim.cli", "sweep", "--config", str(path), "--out", str(out), "--workers", "2"]
+    command = [sys.executable, "-m", "pupu3", "sweep", "--config", str(path), "--out", str(out), "--workers", "2"]
     first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list((out / "results").glob("*.parquet"))) < 4:
@@ -73,7 +76,7 @@ def test_a_killed_sweep_resumes_and_runs_every_case_exactly_once(tmp_path):
     rows = read_results(out)
     cases = [r["case"] for r in rows]
     assert len(cases) == 24 and len(set(cases)) == 24
-    assert set(cases) == {c["case"] for c in SweepConfig.from_toml(path).cases()}
+    assert set(cases) == {c.case for c in SweepConfig.from_toml(path).cases()}
     # the finished cases were not run again: their files are untouched
     assert interrupted <= set(cases)
 
@@ -85,9 +88,9 @@ def test_a_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path):
         'motors = ["RE25-118743-12V", "RE30-48V", "RE40-48V"]', 'motors = ["RE30-48V"]')
     config = SweepConfig.from_toml(_config(tmp_path, text))
     rows = run_sweep(config, tmp_path / "out", serial=True, progress=False)
-    errors = [r for r in rows if r["error"]]
-    assert errors and all("WorkspaceError" in r["error"] and "far.csv" in r["trajectory"] for r in errors)
-    assert any(r["passed"] for r in rows if not r["error"])
+    failures = [r for r in rows if r["failure"]]
+    assert failures and all("WorkspaceError" in r["failure"] and "far.csv" in r["trajectory"] for r in failures)
+    assert any(r["passed"] for r in rows if not r["failure"])
 
 
 def test_bad_sweep_files(tmp_path):
@@ -97,6 +100,6 @@ def test_bad_sweep_files(tmp_path):
         SweepConfig.from_toml(_config(tmp_path, "[sweep]\nmotors = ['RE99']\n"))
     with pytest.raises(ParameterError, match=r"\[sweep\]"):
         SweepConfig.from_toml(_config(tmp_path, "motors = ['RE30-48V']\n"))
-    done = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", "--report", str(tmp_path / "nothing")],
+    done = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--report", str(tmp_path / "nothing")],
                           capture_output=True, text=True, check=False)
     assert done.returncode == 2 and "no results" in done.stderr

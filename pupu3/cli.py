@@ -136,34 +136,42 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--out", type=Path, default=Path("build") / "fmu", metavar="DIR",
                        help="where to write the .fmu files (default build/fmu/)")
     build.set_defaults(run=run_build_fmu)
+
+    glossary = commands.add_parser(
+        "glossary", help="print the table of every name pupu3 uses (docs/glossary.md)",
+        description="Every CSV column, FMU variable and JSON key with its unit and meaning, as Markdown.")
+    glossary.add_argument("--out", type=Path, metavar="FILE.md", help="write it here instead of printing it")
+    glossary.set_defaults(run=run_glossary)
     return parser
 
 
 def run_cosim(args: argparse.Namespace) -> None:
     from motor_models import Gear, load_motor, load_screw
 
+    from .cosim import DEFAULT_MOTOR, DEFAULT_SCREW, CosimConfig, run_cosimulation
     from .io import write_csv, write_json
-    from .master import DEFAULT_MOTOR, DEFAULT_SCREW, CosimConfig, run_cosimulation
-    from .plots import plot_cosimulation
+    from .report.plots import plot_cosimulation
 
     params, trajectory = load_motion(args, args.dt)
     config = CosimConfig(motor=load_motor(args.motor or DEFAULT_MOTOR), screw=load_screw(args.screw or DEFAULT_SCREW),
                          gear=Gear(ratio=args.gear), dt=args.dt)
     result = run_cosimulation(params, trajectory, config, backend=args.backend)
-    plot_cosimulation(result.columns, result.summary, args.out)
+    plot_cosimulation(result, args.out)
     write_json(args.out / "summary.json", result.summary)
     write_csv(args.out / "timeseries.csv", result.columns)
-    worst = max(result.summary["legs"].values(), key=lambda leg: leg["max_abs_error_after_settling"] or 0.0)
+    summary = result.summary
+    settled = summary.worst("max_tracking_error_settled")
+    error = (f"{settled * 1e3:.4f} mm" if settled is not None
+             else f"not measured (the motion ends before {summary.settling_time * 1e3:g} ms)")
     print(f"wrote {args.out}/timeseries.csv, summary.json and plots: worst tracking error after"
-          f" {result.summary['settling_time'] * 1e3:g} ms {worst['max_abs_error_after_settling'] * 1e3:.4f} mm,"
-          f" peak current {max(leg['peak_current'] for leg in result.summary['legs'].values()):.3f} A")
+          f" {summary.settling_time * 1e3:g} ms {error}, peak current {summary.worst('peak_current'):.3f} A")
 
 
 def run_size(args: argparse.Namespace) -> None:
     from motor_models import Gear, load_motor, load_screw, motor_ids, screw_ids
 
-    from .selection import select, write_selection
-    from .sizing import Candidate, Thresholds
+    from .report.sizing_report import write_selection
+    from .sizing import Candidate, Thresholds, select
 
     if args.dwell < 0:
         raise UserError(f"--dwell must be >= 0 s, got {args.dwell}")
@@ -180,7 +188,8 @@ def run_size(args: argparse.Namespace) -> None:
 
 
 def run_sweep_command(args: argparse.Namespace) -> None:
-    from .sweep import SweepConfig, render_sweep_report, run_sweep
+    from .report.sweep_report import render_sweep_report
+    from .sweep import SweepConfig, run_sweep
 
     if args.report:
         print(f"wrote {render_sweep_report(args.report)}")
@@ -189,7 +198,7 @@ def run_sweep_command(args: argparse.Namespace) -> None:
         raise UserError("--config needs --out DIR")
     config = SweepConfig.from_toml(args.config)
     rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers)
-    failed = sum(1 for r in rows if r["error"])
+    failed = sum(1 for r in rows if r["failure"])
     print(f"{len(rows)} of {len(config.cases())} cases in {args.out}/results ({sum(r['passed'] for r in rows)} pass"
           f" every check, {failed} stopped by an error); pupu3 sweep --report {args.out} draws them")
 
@@ -201,13 +210,26 @@ def run_build_fmu(args: argparse.Namespace) -> None:
         print(f"built {path}")
 
 
+def run_glossary(args: argparse.Namespace) -> None:
+    from pupu3_model.quantities import glossary_markdown
+
+    from .io import atomic_open
+
+    if args.out is None:
+        print(glossary_markdown(), end="")
+        return
+    with atomic_open(args.out) as handle:
+        handle.write(glossary_markdown())
+    print(f"wrote {args.out}")
+
+
 def run_dynamics(args: argparse.Namespace) -> None:
     from .io import write_csv
 
     params, trajectory = load_motion(args, args.dt)
     result = inverse_dynamics(params, trajectory)
     if args.plots:
-        from .plots import plot_forces
+        from .report.plots import plot_forces
 
         plot_forces(result, args.plots)
     write_csv(args.out, result.columns())
@@ -232,13 +254,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def run() -> None:
-    """The ``pupu3`` console command: :func:`main`, then exit with its status.
-
-    Exits without C-level teardown once an FMU binary was loaded (see ``cosim.fmu.finish_process``).
-    """
-    from .fmu import finish_process
-
-    sys.exit(finish_process(main()))
+    """The ``pupu3`` console command: :func:`main`, then exit with its status."""
+    sys.exit(main())
 
 
 if __name__ == "__main__":

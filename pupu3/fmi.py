@@ -1,9 +1,22 @@
-"""Driving the project's FMUs through fmpy: one instance wrapper, one fixed-step loop.
+"""The fmpy driver: one FMU instance wrapper, one fixed-step loop, the FMUs of this process.
 
 ``Slave`` opens an FMU with fmpy's ``FMU2Slave``, addresses variables by their names (the
 project's one name per quantity), collects the FMU's log messages, and turns every non-OK FMI
 status into ``FmuError`` (with the messages the FMU logged), so that a caller never reads values
 from a failed call.
+
+pythonfmu's binaries and process exit. Each pythonfmu binary keeps its interpreter state in a
+static ``std::shared_ptr<PyState>`` and releases it twice when the library is unloaded: once by
+the C++ static destructor, once more by its ``__attribute__((destructor)) onLibraryUnload()``,
+which assigns ``nullptr`` to the already destroyed pointer and so drops the reference count of
+a freed block (valgrind: "Invalid read ... in finalizePythonInterpreter ... by _dl_fini", "a
+block of size 128 free'd"). The library is never unloaded before exit (its GNU-unique symbols
+make it NODELETE), so this happens in ``_dl_fini`` after Python has finished, and the heap
+corruption shows now and then as "free(): corrupted unsorted chunks" and an abort of a process
+that had done its work (upstream PythonFMU issues 228 and 229). The binary exports
+``finalizePythonInterpreter``, which releases that pointer while the memory is still valid;
+:meth:`Slave.close` calls it after freeing an instance, so both destructors find an empty
+pointer at exit and the process ends normally. A later instance makes a new state.
 """
 
 from __future__ import annotations
@@ -17,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pupu3_model import OUTPUT_COLUMNS, Pupu3Error, Trajectory
+from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, Pupu3Error, Trajectory
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _EXTRACTED: dict[tuple, Path] = {}  # FMU file (path, mtime) -> its one extracted folder in this process
@@ -28,34 +41,12 @@ def _status_name(status: int) -> str:
 
 
 _PROCESS_BUILD: list[Path] = []  # the folder process_fmu_dir built, once
-_LOADED: list[str] = []  # names of the FMUs whose binaries this process has loaded
 
 
 @atexit.register
 def _remove_extracted() -> None:
     for folder in [*_EXTRACTED.values(), *_PROCESS_BUILD]:
         shutil.rmtree(folder, ignore_errors=True)
-
-
-def finish_process(status: int) -> int:
-    """End the process with ``status`` now if it has loaded an FMU binary; else return ``status``.
-
-    pythonfmu's binaries can corrupt the heap in their C-level destructors when the process exits
-    (NTNU-IHB/PythonFMU issue 228, "free(): corrupted unsorted chunks"; seen here about once in
-    a dozen runs), turning a finished run into an abort. Every result is written by then: remove
-    our temporary folders, flush, and leave without running those destructors.
-    """
-    if not _LOADED:
-        return status
-    import logging
-    import os
-    import sys
-
-    _remove_extracted()
-    logging.shutdown()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(status)
 
 
 @dataclass(frozen=True)
@@ -128,7 +119,6 @@ class Slave:
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=instance_name)
         self._call("fmi2Instantiate", self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
-        _LOADED.append(self.description.modelName)
         self.parameters = dict(parameters or {})
 
     # ------------------------------------------------------------------ FMI calls
@@ -253,9 +243,8 @@ class Slave:
         except Exception:
             pass
         fmu.fmi2FreeInstance(fmu.component)
-        # unload our reference to the binary, as fmpy's freeInstance does: binaries still loaded
-        # when the process exits have been seen to corrupt the heap in pythonfmu's destructors
-        fmu.freeLibrary()
+        release_pythonfmu_state(fmu.dll)
+        fmu.freeLibrary()  # as fmpy's freeInstance does
 
     def __enter__(self) -> Slave:
         return self
@@ -264,12 +253,17 @@ class Slave:
         self.close()
 
 
-INPUT_NAMES = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+def release_pythonfmu_state(library) -> None:
+    """Release a pythonfmu binary's static interpreter state now, if ``library`` is one.
 
-
-def trajectory_inputs(trajectory: Trajectory) -> np.ndarray:
-    """The inverse-dynamics FMU's inputs at every sample, (N, 9) in INPUT_NAMES order."""
-    return np.hstack([trajectory.position, trajectory.velocity, trajectory.acceleration])
+    Call it once an instance is freed: it spares the process the double release of that state
+    at exit (see the module docstring). Safe with instances of the same binary still alive
+    (they hold their own reference) and a no-op for any other FMU.
+    """
+    release = getattr(library, "finalizePythonInterpreter", None)
+    if release is not None:
+        release.argtypes, release.restype = [], None
+        release()
 
 
 def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
@@ -280,12 +274,12 @@ def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
     feedthrough: they are those of t_k) and steps to t_{k+1}. The FMU's time grid is the
     trajectory's own.
     """
-    inputs = trajectory_inputs(trajectory)
+    inputs = trajectory.samples()
     times = trajectory.time
     out = np.empty((len(times), len(OUTPUT_COLUMNS)))
     with Slave(path, "inverse_dynamics", parameters) as slave:
-        slave.initialize(float(times[0]), dict(zip(INPUT_NAMES, inputs[0], strict=True)))
-        set_inputs, get_outputs = slave.real_setter(INPUT_NAMES), slave.real_getter(OUTPUT_COLUMNS)
+        slave.initialize(float(times[0]), dict(zip(MOTION_INPUTS, inputs[0], strict=True)))
+        set_inputs, get_outputs = slave.real_setter(MOTION_INPUTS), slave.real_getter(OUTPUT_COLUMNS)
         step = slave.stepper()
         for k in range(len(times)):
             set_inputs(inputs[k].tolist())

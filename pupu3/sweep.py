@@ -14,21 +14,22 @@ A sweep is the product of its axes (SWEEP.toml, section ``[sweep]``)::
     dwell = 0.0                             # s at the end pose between repeated cycles
     params = "robot.toml"                   # optional robot parameters (relative to SWEEP.toml)
 
-Each case runs the sizing of :mod:`cosim.sizing`; its row (inputs, pass/fail, worst-leg figures,
-the checks that failed, or the error that stopped it) is written as ``DIR/results/<case>.parquet``
-the moment it finishes (atomically): the folder is a Parquet dataset that grows case by case, so
-an interrupted sweep, run again, skips the cases already there and every case ends up exactly
-once. At the end the whole table is also written as one file, ``DIR/results.parquet``. A
-failing case is recorded with its error and the sweep goes on. By default the cases run on an
+Each case runs the sizing of :mod:`pupu3.sizing`; its row (:class:`CaseResult`: inputs,
+pass/fail, worst-leg figures, the checks that failed, or the failure that stopped it) is
+written as ``DIR/results/<case>.parquet`` the moment it finishes (atomically): the folder is a
+Parquet dataset that grows case by case, so an interrupted sweep, run again, skips the cases
+already there and every case ends up exactly once. At the end the whole table is also written
+as one file, ``DIR/results.parquet``. A failing case is recorded with its failure and the sweep
+goes on. By default the cases run on an
 embedded Dask ``LocalCluster`` with one single-threaded worker process per core;
 ``--scheduler ADDRESS`` uses an existing cluster.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
-import math
 import os
 import time
 import tomllib
@@ -36,11 +37,64 @@ from dataclasses import dataclass, field
 from itertools import product
 from pathlib import Path
 
+from motor_models import Gear
 from pupu3_model import EXAMPLES, ParameterError, Pupu3Error, RobotParameters
 
-RESULT_FIELDS = ("case", "motor", "screw", "gear", "payload", "duration", "trajectory", "passed", "screening_passed",
-                 "failed_checks", "error", "rms_torque", "peak_torque", "peak_voltage", "peak_speed",
-                 "winding_temperature", "max_tracking_error", "motor_nominal_torque", "seconds")
+from .io import check_names
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a sweep's grid: a candidate on a motion; ``case`` is its stable id."""
+
+    case: str
+    motor: str
+    screw: str
+    gear: Gear
+    payload: float
+    duration: float
+    trajectory: str
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """A finished case: its inputs, pass/fail, the worst leg's figures (None where it did not get
+    that far), the checks that failed and the failure that stopped it (empty: none)."""
+
+    case: str
+    motor: str
+    screw: str
+    gear: Gear
+    payload: float
+    duration: float
+    trajectory: str
+    passed: bool = False
+    screening_passed: bool = False
+    failed_checks: str = ""
+    failure: str = ""
+    rms_torque: float | None = None
+    peak_torque: float | None = None
+    peak_voltage: float | None = None
+    peak_speed: float | None = None
+    temperature_winding_peak: float | None = None
+    max_tracking_error_settled: float | None = None
+    wall_time: float = 0.0
+
+    def row(self) -> dict:
+        """The flat row of the results table, ``gear`` spread into ``gear.ratio`` etc."""
+        out = {}
+        for item in dataclasses.fields(self):
+            value = getattr(self, item.name)
+            if isinstance(value, Gear):
+                out.update({f"gear.{name}": getattr(value, name) for name in ("ratio", "efficiency", "inertia")})
+            else:
+                out[item.name] = value
+        return out
+
+
+RESULT_FIELDS: tuple[str, ...] = tuple(CaseResult(*[""] * 3, Gear(), 0.0, 0.0, "").row())
+"""Columns of the results table, in order (each a name of the quantity table)."""
+check_names(RESULT_FIELDS, "sweep results")
 
 
 @dataclass(frozen=True)
@@ -111,62 +165,58 @@ class SweepConfig:
         if problems:
             raise ParameterError(problems, source=source)
 
-    def cases(self) -> list[dict]:
-        """Every case of the grid, each a dict with a stable id."""
+    def cases(self) -> list[Case]:
+        """Every case of the grid, each with a stable id."""
         out = []
         for motor, screw, gear, payload, duration, trajectory in product(
                 self.motors, self.screws, self.gears, self.payloads, self.durations, self.trajectories):
-            case = {"motor": motor, "screw": screw, "gear": float(gear), "payload": float(payload),
-                    "duration": float(duration), "trajectory": trajectory}
+            inputs = {"motor": motor, "screw": screw, "gear": float(gear), "payload": float(payload),
+                      "duration": float(duration), "trajectory": trajectory}
             settings = {"dt": self.dt, "cosimulate": self.cosimulate, "backend": self.backend, "dwell": self.dwell,
                         "params": self.params}
-            key = json.dumps({**case, **settings}, sort_keys=True, default=str)
-            case["case"] = hashlib.sha1(key.encode()).hexdigest()[:16]
-            out.append(case)
+            key = json.dumps({**inputs, **settings}, sort_keys=True, default=str)
+            out.append(Case(case=hashlib.sha1(key.encode()).hexdigest()[:16], motor=motor, screw=screw,
+                            gear=Gear(ratio=float(gear)), payload=float(payload), duration=float(duration),
+                            trajectory=trajectory))
         return out
 
 
-def run_case(case: dict, config: SweepConfig) -> dict:
-    """Size one case; never raises for a case's own failure (the row carries the error)."""
-    from motor_models import Gear, load_motor, load_screw
+def run_case(case: Case, config: SweepConfig) -> CaseResult:
+    """Size one case; never raises for a case's own failure (the result carries it)."""
+    from motor_models import load_motor, load_screw
     from pupu3_model import example, inverse_dynamics, read_csv
 
-    from .master import CosimConfig, on_grid, run_cosimulation
+    from .cosim import CosimConfig, on_grid, run_cosimulation
     from .sizing import Candidate, Thresholds, screen, size_from_cosimulation
 
     start = time.perf_counter()
-    row = {name: None for name in RESULT_FIELDS}
-    row.update({k: case[k] for k in ("case", "motor", "screw", "gear", "payload", "duration", "trajectory")})
-    row.update(passed=False, screening_passed=False, failed_checks="", error="")
+    inputs = {f.name: getattr(case, f.name) for f in dataclasses.fields(case)}
     try:
         base = RobotParameters(**config.params) if config.params else RobotParameters()
-        params = base.replace(mp=base.mp + case["payload"])
-        if case["trajectory"] in EXAMPLES:
-            motion = example(case["trajectory"], params, dt=config.dt, duration=case["duration"])
+        params = base.replace(mp=base.mp + case.payload)
+        if case.trajectory in EXAMPLES:
+            motion = example(case.trajectory, params, dt=config.dt, duration=case.duration)
         else:
-            motion = read_csv(case["trajectory"])
+            motion = read_csv(case.trajectory)
         motion = on_grid(motion, config.dt)
-        motor = load_motor(case["motor"])
-        candidate = Candidate(motor, load_screw(case["screw"]), Gear(ratio=case["gear"]))
+        candidate = Candidate(load_motor(case.motor), load_screw(case.screw), case.gear)
         thresholds = Thresholds(dwell=config.dwell)
         screened = screen(candidate, params, inverse_dynamics(params, motion), thresholds)
-        row["screening_passed"] = screened.passed
         sizing = screened
         if config.cosimulate:
-            result = run_cosimulation(params, motion, CosimConfig(motor=motor, screw=candidate.screw,
+            result = run_cosimulation(params, motion, CosimConfig(motor=candidate.motor, screw=candidate.screw,
                                                                   gear=candidate.gear, dt=config.dt),
                                       backend=config.backend, progress=False)
             sizing = size_from_cosimulation(candidate, params, result.columns, thresholds)
-        worst = sizing.legs["worst"]
-        row.update(passed=sizing.passed, failed_checks="; ".join(c.name for c in sizing.failed),
-                   rms_torque=worst["rms_torque"], peak_torque=worst["peak_torque"],
-                   peak_voltage=worst["peak_voltage"], peak_speed=worst["peak_speed"],
-                   winding_temperature=worst["winding_temperature"], max_tracking_error=worst.get("tracking_error"),
-                   motor_nominal_torque=motor.nominal_torque)
+        worst = sizing.worst
+        return CaseResult(**inputs, passed=sizing.passed, screening_passed=screened.passed,
+                          failed_checks="; ".join(c.check for c in sizing.failed), rms_torque=worst.rms_torque,
+                          peak_torque=worst.peak_torque, peak_voltage=worst.peak_voltage, peak_speed=worst.peak_speed,
+                          temperature_winding_peak=worst.temperature_winding_peak,
+                          max_tracking_error_settled=worst.max_tracking_error_settled,
+                          wall_time=time.perf_counter() - start)
     except (Pupu3Error, ArithmeticError) as error:  # the case's own problem: record it, go on
-        row["error"] = f"{type(error).__name__}: {error}"
-    row["seconds"] = time.perf_counter() - start
-    return row
+        return CaseResult(**inputs, failure=f"{type(error).__name__}: {error}", wall_time=time.perf_counter() - start)
 
 
 # ---------------------------------------------------------------------- results on disk
@@ -174,16 +224,17 @@ def results_dir(out_dir: str | Path) -> Path:
     return Path(out_dir) / "results"
 
 
-def write_row(out_dir: str | Path, row: dict) -> Path:
+def write_row(out_dir: str | Path, result: CaseResult) -> Path:
     """One case's row as ``results/<case>.parquet``, written to a temporary name then renamed."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     folder = results_dir(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
+    row = result.row()
     table = pa.table({name: [row[name]] for name in RESULT_FIELDS}, schema=_schema())
-    final = folder / f"{row['case']}.parquet"
-    partial = folder / f".{row['case']}.{os.getpid()}.part"
+    final = folder / f"{result.case}.parquet"
+    partial = folder / f".{result.case}.{os.getpid()}.part"
     pq.write_table(table, partial)
     os.replace(partial, final)
     return final
@@ -193,12 +244,12 @@ def _schema():
     import pyarrow as pa
 
     types = {"case": pa.string(), "motor": pa.string(), "screw": pa.string(), "trajectory": pa.string(),
-             "failed_checks": pa.string(), "error": pa.string(), "passed": pa.bool_(), "screening_passed": pa.bool_()}
+             "failed_checks": pa.string(), "failure": pa.string(), "passed": pa.bool_(), "screening_passed": pa.bool_()}
     return pa.schema([(name, types.get(name, pa.float64())) for name in RESULT_FIELDS])
 
 
 def read_results(out_dir: str | Path) -> list[dict]:
-    """Every finished case's row (any order)."""
+    """Every finished case's row (any order), by column name."""
     import pyarrow.parquet as pq
 
     folder = results_dir(out_dir)
@@ -222,7 +273,7 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     done = {row["case"] for row in read_results(out_dir)}
-    pending = [case for case in config.cases() if case["case"] not in done]
+    pending = [case for case in config.cases() if case.case not in done]
     wanted = sys.stderr.isatty() if progress is None else progress
     bar = None
     if wanted:
@@ -272,7 +323,7 @@ def _run_on_dask(config, out_dir, pending, scheduler, workers, bar) -> None:
                                dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = [client.submit(run_case, case, config, key=f"pupu3-case-{case['case']}", pure=False)
+        futures = [client.submit(run_case, case, config, key=f"pupu3-case-{case.case}", pure=False)
                    for case in pending]
         for future in as_completed(futures):
             write_row(out_dir, future.result())  # the row is on disk as soon as its case is done
@@ -282,76 +333,3 @@ def _run_on_dask(config, out_dir, pending, scheduler, workers, bar) -> None:
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-# ---------------------------------------------------------------------- the report
-def render_sweep_report(out_dir: str | Path) -> Path:
-    """``DIR/sweep_report.html``: feasible regions (smallest passing motor against payload and
-    duration, per trajectory), and the table of every case."""
-    import html
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from motor_models import load_motor
-
-    from .io import atomic_open
-    from .selection import _png
-
-    rows = read_results(out_dir)
-    if not rows:
-        raise ParameterError(f"no results in {results_dir(out_dir)}: run the sweep first")
-    sections = []
-    for trajectory in sorted({r["trajectory"] for r in rows}):
-        subset = [r for r in rows if r["trajectory"] == trajectory]
-        payloads = sorted({r["payload"] for r in subset})
-        durations = sorted({r["duration"] for r in subset})
-        motors = sorted({r["motor"] for r in subset}, key=lambda m: (load_motor(m).nominal_torque,
-                                                                       load_motor(m).rotor_inertia))
-        smallest = np.full((len(durations), len(payloads)), np.nan)
-        for i, duration in enumerate(durations):
-            for j, payload in enumerate(payloads):
-                passing = [motors.index(r["motor"]) for r in subset
-                           if r["duration"] == duration and r["payload"] == payload and r["passed"]]
-                if passing:
-                    smallest[i, j] = min(passing)
-        figure, axes = plt.subplots(figsize=(7, 0.6 * len(durations) + 2.5), layout="constrained")
-        image = axes.imshow(smallest, origin="lower", aspect="auto", cmap="viridis", vmin=0,
-                            vmax=max(len(motors) - 1, 1))
-        axes.set_xticks(range(len(payloads)), [f"{p:g}" for p in payloads])
-        axes.set_yticks(range(len(durations)), [f"{d:g}" for d in durations])
-        axes.set(xlabel="payload added to the platform [kg]", ylabel="trajectory duration [s]",
-                 title=f"Smallest motor that passes every check: {Path(trajectory).name} (blank: none)")
-        for i in range(len(durations)):
-            for j in range(len(payloads)):
-                label = motors[int(smallest[i, j])] if not math.isnan(smallest[i, j]) else "none"
-                axes.text(j, i, label, ha="center", va="center", fontsize=7, color="white")
-        bar = figure.colorbar(image, ax=axes, ticks=range(len(motors)))
-        bar.ax.set_yticklabels(motors, fontsize=7)
-        sections.append(f"<h2>{html.escape(Path(trajectory).name)}</h2><img alt='feasible region "
-                        f"{html.escape(Path(trajectory).name)}' src='{_png(figure)}'>")
-    header = [f for f in RESULT_FIELDS if f != "case"]
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(_cell(r[f]))}</td>" for f in header) + "</tr>"
-                   for r in sorted(rows, key=lambda r: (r["trajectory"], r["duration"], r["payload"], r["motor"],
-                                                        r["screw"], r["gear"])))
-    page = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>pupu3 sweep</title>
-<style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto}}td,th{{border:1px solid #ccc;padding:2px 5px;
-font-size:11px}}table{{border-collapse:collapse}}img{{max-width:100%}}</style></head><body>
-<h1>Sizing sweep: {len(rows)} cases</h1>{''.join(sections)}
-<h2>Every case</h2><table><tr>{''.join(f'<th>{html.escape(h)}</th>' for h in header)}</tr>{body}</table>
-</body></html>
-"""
-    path = Path(out_dir) / "sweep_report.html"
-    with atomic_open(path) as handle:
-        handle.write(page)
-    return path
-
-
-def _cell(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return "" if value is None else str(value)
-

@@ -1,7 +1,10 @@
-"""Figures of the dynamics: the paper's Figs. 4-13, one figure per force family."""
+"""Figures: the paper's Figs. 4-13 (one per force family), a co-simulation's time series, and
+the PNG data URIs the HTML reports embed."""
 
 from __future__ import annotations
 
+import base64
+import io
 from pathlib import Path
 
 import matplotlib
@@ -11,7 +14,7 @@ import matplotlib.pyplot as plt
 
 from pupu3_model import FORCE_FAMILIES, LEGS, InverseDynamics
 
-from .io import atomic_path
+from ..io import atomic_path
 
 FAMILY_TITLES = {
     "f10": "Input forces $f_{10}$ of the three actuators (along $z_1$)",
@@ -32,6 +35,14 @@ def plot_legs(axis, t, series) -> None:
     for leg, values in zip(LEGS, series, strict=True):
         color, style = LEG_STYLES[leg]
         axis.plot(t, values, color=color, linestyle=style, label=f"leg {leg}")
+
+
+def png_data_uri(figure) -> str:
+    """The figure as an embedded PNG (``data:image/png;base64,...``), closed afterwards."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=100)
+    plt.close(figure)
+    return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()
 
 
 def save_figure(figure, path: Path) -> None:
@@ -65,16 +76,17 @@ def plot_forces(result: InverseDynamics, out_dir: str | Path) -> list[Path]:
     return paths
 
 
-def plot_cosimulation(columns, summary: dict, out_dir: str | Path) -> list[Path]:
-    """Figures of a co-simulation, one PNG each: currents, voltages, tracking errors, motor
-    speed and torque, winding temperatures. Returns the paths."""
+def plot_cosimulation(result, out_dir: str | Path) -> list[Path]:
+    """Figures of a co-simulation (a ``CosimResult``), one PNG each: currents, voltages, tracking
+    errors, motor speed and torque, winding temperatures. Returns the paths."""
     out_dir = Path(out_dir)
+    columns, summary, supply = result.columns, result.summary, result.config.motor.supply_voltage
     t = columns["t"]
-    title = f"{summary['trajectory']}: motor {summary['motor']}, screw {summary['screw']}"
+    title = f"{summary.trajectory}: motor {summary.motor}, screw {summary.screw}"
     figures = [
         ("currents.png", [("current", "motor current [A]", 1.0)], "Motor currents"),
         ("voltages.png", [("u", "terminal voltage u [V]", 1.0)],
-         f"Terminal voltages (supply {summary['supply_voltage']:g} V)"),
+         f"Terminal voltages (supply {supply:g} V)"),
         ("tracking_error.png", [("error", "tracking error [mm]", 1e3)], "Nut tracking error lambda_ref - lambda"),
         ("speed_torque.png", [("speed", "motor speed [rad/s]", 1.0), ("torque", "motor torque [N m]", 1.0)],
          "Motor speed and torque"),
@@ -91,7 +103,7 @@ def plot_cosimulation(columns, summary: dict, out_dir: str | Path) -> list[Path]
             axis.legend()
         if filename == "voltages.png":
             for sign in (1, -1):
-                axes[0, 0].axhline(sign * summary["supply_voltage"], color="red", linewidth=0.8, linestyle="--")
+                axes[0, 0].axhline(sign * supply, color="red", linewidth=0.8, linestyle="--")
         axes[-1, 0].set_xlabel("time t [s]")
         axes[0, 0].set_title(f"{heading}\n{title}", fontsize=10)
         path = out_dir / filename

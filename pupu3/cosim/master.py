@@ -20,30 +20,26 @@ packages stepped directly (no FMI). They give the same numbers.
 
 from __future__ import annotations
 
-import math
 import sys
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
-from motor_models import DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models.control_design import PidController, PidDesign, design_pid, feedforward_voltage
-from motor_models.quantities import drive_parameters
-from pupu3_model import LEGS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
+from motor_models.quantities import DRIVE_INPUTS, drive_parameters
+from pupu3_model import LEGS, MOTION_INPUTS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
 from pupu3_model.trajectories import time_grid
 
-from .metrics import cycle_rms, electrical_energy
+from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
 
-DEFAULT_MOTOR = "RE30-48V"
-DEFAULT_SCREW = "R12-05"
 REFERENCE_OUTPUTS = tuple(
     f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10") for leg in LEGS)
 PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "u", "current", "torque", "speed", "power_electrical",
                    "power_mechanical", "temperature_winding")
-SETTLING_TIME = 0.05  # s: tracking-error figures "after settling" start here
+"""Per-leg columns of the time series (each with the leg's suffix), in order."""
 
 
 @dataclass(frozen=True)
@@ -66,10 +62,10 @@ class CosimConfig:
 
 @dataclass
 class CosimResult:
-    """Time series (columns by name, each (N,)), per-leg summary, and the loop design."""
+    """Time series (columns by name, each (N,)), its summary, and the loop design."""
 
     columns: dict[str, np.ndarray]
-    summary: dict
+    summary: CosimSummary
     design: PidDesign
     config: CosimConfig
 
@@ -92,11 +88,11 @@ class _PythonInverseDynamics:
 
 class _FmuInverseDynamics:
     def __init__(self, path: Path, params: RobotParameters, first_inputs):
-        from .fmu import INPUT_NAMES, Slave
+        from pupu3.fmi import Slave
 
         self.slave = Slave(path, "inverse_dynamics", params.scalars())
-        self.slave.initialize(0.0, dict(zip(INPUT_NAMES, first_inputs, strict=True)))
-        self._set, self._get = self.slave.real_setter(INPUT_NAMES), self.slave.real_getter(REFERENCE_OUTPUTS)
+        self.slave.initialize(0.0, dict(zip(MOTION_INPUTS, first_inputs, strict=True)))
+        self._set, self._get = self.slave.real_setter(MOTION_INPUTS), self.slave.real_getter(REFERENCE_OUTPUTS)
         self.step = self.slave.stepper()
 
     def evaluate(self, inputs, time):
@@ -123,11 +119,11 @@ class _PythonDrive:
 
 class _FmuDrive:
     def __init__(self, path: Path, motor, screw, gear, lambda0, name: str):
-        from .fmu import Slave
+        from pupu3.fmi import Slave
 
         self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0))
         self.slave.initialize(0.0)
-        self._set, self.outputs = self.slave.real_setter(("u", "f_load")), self.slave.real_getter(DRIVE_OUTPUTS)
+        self._set, self.outputs = self.slave.real_setter(DRIVE_INPUTS), self.slave.real_getter(DRIVE_OUTPUTS)
         self._step = self.slave.stepper()
 
     def step(self, u, f_load, time, h):
@@ -165,7 +161,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     """
     config = config or CosimConfig()
     motion = on_grid(trajectory, config.dt)
-    inputs = np.hstack([motion.position, motion.velocity, motion.acceleration]).tolist()
+    inputs = motion.samples().tolist()
     times = motion.time
     h = config.dt
     if backend not in ("fmu", "python"):
@@ -182,7 +178,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     components = []
     try:
         if backend == "fmu":
-            from .fmu import built_fmu, process_fmu_dir
+            from pupu3.fmi import built_fmu, process_fmu_dir
 
             fmu_dir = process_fmu_dir() if fmu_dir is None else fmu_dir
             reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), params, inputs[0])
@@ -205,7 +201,10 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     for name in PER_LEG_COLUMNS:
         for j, leg in enumerate(LEGS):
             columns[f"{name}_{leg}"] = table[name][:, j]
-    summary = summarize(columns, config, design, motion.name)
+    summary = CosimSummary(
+        trajectory=motion.name, motor=config.motor.name, screw=config.screw.name, gear=config.gear, dt=config.dt,
+        settling_time=SETTLING_TIME, controller=ControllerSummary.of(design, config.feedforward, config.current_limit),
+        legs=summarize(columns, config.motor.supply_voltage))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 
 
@@ -255,47 +254,3 @@ def _progress(total: int, wanted: bool | None):
     from tqdm import tqdm
 
     return tqdm(total=total, unit="step", desc="co-simulation", leave=False)
-
-
-# ---------------------------------------------------------------------- figures of merit
-def summarize(columns: Mapping[str, np.ndarray], config: CosimConfig, design: PidDesign, name: str) -> dict:
-    """Per-leg figures of a co-simulation: errors, peak and RMS current and torque, speed, voltage,
-    electrical energy (the zero-order-held voltage times the trapezoid of the current)."""
-    t = np.asarray(columns["t"])
-    settled = t >= t[0] + SETTLING_TIME
-    legs = {}
-    for leg in LEGS:
-        error = np.abs(columns[f"error_{leg}"])
-        current, torque = columns[f"current_{leg}"], columns[f"torque_{leg}"]
-        u = columns[f"u_{leg}"]
-        legs[leg] = {
-            "max_abs_error": float(error.max()),
-            "max_abs_error_after_settling": float(error[settled].max()) if settled.any() else None,
-            "peak_current": float(np.abs(current).max()),
-            "rms_current": cycle_rms(current, t),
-            "peak_torque": float(np.abs(torque).max()),
-            "rms_torque": cycle_rms(torque, t),
-            "peak_speed": float(np.abs(columns[f"speed_{leg}"]).max()),
-            "peak_voltage": float(np.abs(u).max()),
-            "energy_electrical": electrical_energy(t, u, current),
-            "final_temperature_winding": float(columns[f"temperature_winding_{leg}"][-1]),
-            "saturated_fraction": float(np.mean(np.abs(u) >= config.motor.supply_voltage * (1 - 1e-12))),
-        }
-    return {
-        "trajectory": name,
-        "motor": config.motor.name,
-        "screw": config.screw.name,
-        "gear_ratio": config.gear.ratio,
-        "dt": config.dt,
-        "supply_voltage": config.motor.supply_voltage,
-        "settling_time": SETTLING_TIME,
-        "controller": {"kp": design.kp, "ki": design.ki, "kd": design.kd, "tf": design.tf,
-                       "crossover_hz_target": design.crossover / (2 * math.pi),
-                       "phase_margin_deg_target": design.phase_margin,
-                       "crossover_hz": design.margins["crossover"] / (2 * math.pi),
-                       "phase_margin_deg": design.margins["phase_margin"],
-                       "gain_margin": design.margins["gain_margin"], "feedforward": config.feedforward,
-                       "current_limit": config.current_limit},
-        "legs": legs,
-    }
-

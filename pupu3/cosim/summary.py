@@ -1,0 +1,137 @@
+"""Figures of merit of a co-simulation, and the duty-cycle integrals sizing shares with it.
+
+The summary is a frozen dataclass written to ``summary.json`` field by field; its names are
+those of the quantity table (``docs/glossary.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from motor_models import Gear
+from motor_models.control_design import PidDesign
+from pupu3_model import LEGS
+
+SETTLING_TIME = 0.05
+"""[s] from this time after the start on, the tracking error counts as settled: the one
+settling time of the co-simulation summary and of the sizing's tracking check."""
+
+
+def cycle_rms(values: np.ndarray, t: np.ndarray, dwell: float = 0.0, dwell_value: float = 0.0) -> float:
+    """RMS over the samples (trapezoid rule) and a ``dwell`` [s] at ``dwell_value`` after them:
+    sqrt((integral of v^2 dt + dwell v_dwell^2) / (duration + dwell))."""
+    squared = np.trapezoid(np.asarray(values) ** 2, t) + dwell * dwell_value**2
+    return float(math.sqrt(squared / (t[-1] - t[0] + dwell)))
+
+
+def electrical_energy(t: np.ndarray, voltage: np.ndarray, current: np.ndarray) -> float:
+    """Energy [J] drawn over the samples: each row's voltage, held over the interval that ends at
+    it (the co-simulation's zero-order hold), times the trapezoid of the current."""
+    voltage, current = np.asarray(voltage), np.asarray(current)
+    return float(np.sum(voltage[1:] * 0.5 * (current[1:] + current[:-1]) * np.diff(t)))
+
+
+def max_settled(values: np.ndarray, t: np.ndarray) -> float | None:
+    """Largest |value| from :data:`SETTLING_TIME` after the start on; None when the motion ends
+    before that (no settled sample: not measured, never reported as zero)."""
+    settled = t >= t[0] + SETTLING_TIME
+    return float(np.max(np.abs(values[settled]))) if settled.any() else None
+
+
+@dataclass(frozen=True)
+class LegSummary:
+    """One drive's figures over a run; units in ``docs/glossary.md`` (SI: m, A, N m, rad/s, V, J,
+    degC)."""
+
+    max_tracking_error: float
+    max_tracking_error_settled: float | None
+    peak_current: float
+    rms_current: float
+    peak_torque: float
+    rms_torque: float
+    peak_speed: float
+    peak_voltage: float
+    energy_electrical: float
+    temperature_winding_final: float
+    saturated_fraction: float
+
+
+@dataclass(frozen=True)
+class ControllerSummary:
+    """The position loop as designed: parallel-form gains, targets and the sampled loop's margins
+    (``gain_margin`` None when infinite: the phase never crosses -180 deg)."""
+
+    kp: float
+    ki: float
+    kd: float
+    tf: float
+    crossover_hz_target: float
+    phase_margin_deg_target: float
+    crossover_hz: float
+    phase_margin_deg: float
+    gain_margin: float | None
+    phase_crossover_hz: float | None
+    feedforward: bool
+    current_limit: float | None
+
+    @classmethod
+    def of(cls, design: PidDesign, feedforward: bool, current_limit: float | None) -> ControllerSummary:
+        margins = design.margins
+
+        def finite(value: float) -> float | None:
+            return value if math.isfinite(value) else None
+
+        return cls(kp=design.kp, ki=design.ki, kd=design.kd, tf=design.tf,
+                   crossover_hz_target=design.crossover / (2 * math.pi), phase_margin_deg_target=design.phase_margin,
+                   crossover_hz=margins.crossover_hz, phase_margin_deg=margins.phase_margin_deg,
+                   gain_margin=finite(margins.gain_margin), phase_crossover_hz=finite(margins.phase_crossover_hz),
+                   feedforward=feedforward, current_limit=current_limit)
+
+
+@dataclass(frozen=True)
+class CosimSummary:
+    """What ``pupu3 cosim`` writes to ``summary.json``: the run's setting and each leg's figures."""
+
+    trajectory: str
+    motor: str
+    screw: str
+    gear: Gear
+    dt: float
+    settling_time: float
+    controller: ControllerSummary
+    legs: Mapping[str, LegSummary]
+
+    def worst(self, figure: str) -> float | None:
+        """The largest of ``figure`` over the legs (None when a leg has none)."""
+        values = [getattr(self.legs[leg], figure) for leg in LEGS]
+        return None if any(v is None for v in values) else max(values)
+
+
+def summarize(columns: Mapping[str, np.ndarray], supply_voltage: float) -> dict[str, LegSummary]:
+    """Per-leg figures of a co-simulation's time series: tracking errors, peak and RMS current and
+    torque, peak speed and voltage, electrical energy, final winding temperature, and the fraction
+    of steps at the supply voltage [V]."""
+    t = np.asarray(columns["t"])
+    legs = {}
+    for leg in LEGS:
+        error = np.abs(columns[f"error_{leg}"])
+        current, torque = columns[f"current_{leg}"], columns[f"torque_{leg}"]
+        u = columns[f"u_{leg}"]
+        legs[leg] = LegSummary(
+            max_tracking_error=float(error.max()),
+            max_tracking_error_settled=max_settled(error, t),
+            peak_current=float(np.abs(current).max()),
+            rms_current=cycle_rms(current, t),
+            peak_torque=float(np.abs(torque).max()),
+            rms_torque=cycle_rms(torque, t),
+            peak_speed=float(np.abs(columns[f"speed_{leg}"]).max()),
+            peak_voltage=float(np.abs(u).max()),
+            energy_electrical=electrical_energy(t, u, current),
+            temperature_winding_final=float(columns[f"temperature_winding_{leg}"][-1]),
+            saturated_fraction=float(np.mean(np.abs(u) >= supply_voltage * (1 - 1e-12))),
+        )
+    return legs

@@ -1,0 +1,287 @@
+"""The figures and checks of one candidate drive, from sampled torque, current, speed and voltage.
+
+A candidate is a (motor, screw, gear) triple driving all three legs. Its figures per actuator
+(:class:`LegFigures`) and for the worst actuator come from a co-simulation's time series (the
+confirmation, :func:`size_from_cosimulation`) or, for screening, from the force profile alone
+(:mod:`pupu3.sizing.screening`). Every check has a value, a limit, a margin ``1 - value / limit``
+and pass/fail; the limits come from the motor and screw data and from :class:`Thresholds`.
+
+Duty cycle: the trajectory, then an optional dwell at its end pose (holding), repeated. RMS
+figures are over the whole cycle; the winding temperature is the thermal model's periodic
+steady state over repeated cycles. Every name is the quantity table's (``docs/glossary.md``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from motor_models import DCMotor, Gear, LeadScrew
+from motor_models.drive import power_flow_weight
+from motor_models.thermal import periodic_winding_temperature
+from pupu3_model import LEGS, RobotParameters
+
+from ..cosim.summary import cycle_rms, electrical_energy, max_settled
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Sizing limits, with their defaults.
+
+    - ``limit_rms_torque``, ``limit_rms_current``: RMS torque and current at most these fractions
+      of the nominal (max continuous) figures;
+    - ``limit_peak_torque``: peak torque at most this multiple of the nominal torque (the
+      intermittent area), and never above the stall torque at the supply;
+    - ``limit_voltage``: peak terminal voltage at most this fraction of the supply (headroom for
+      the loop);
+    - ``limit_speed``: peak motor speed at most this fraction of the max permissible speed (the
+      no-load speed at the supply when the sheet gives none);
+    - ``limit_inertia_ratio``: load-to-motor inertia ratio at most this (about 10; under 5 for
+      precise positioning);
+    - ``limit_tracking_error`` [m]: max tracking error after the settling time (co-simulation);
+    - ``limit_temperature_winding`` [degC]: used when the sheet gives no max winding temperature;
+    - ``dwell`` [s]: holding time at the end pose between repeated cycles;
+    - ``screening_tolerance``: screening passes a candidate whose figures exceed a limit by at most
+      this fraction, so that it never rejects one the co-simulation would pass.
+    """
+
+    limit_rms_torque: float = 1.0
+    limit_rms_current: float = 1.0
+    limit_peak_torque: float = 3.0
+    limit_voltage: float = 0.95
+    limit_speed: float = 1.0
+    limit_inertia_ratio: float = 10.0
+    limit_tracking_error: float = 1e-4
+    limit_temperature_winding: float = 100.0
+    dwell: float = 0.0
+    screening_tolerance: float = 0.15
+
+
+@dataclass(frozen=True)
+class Check:
+    """One sizing check: ``value`` of ``quantity`` against ``limit`` (same ``unit``);
+    ``margin`` = 1 - value / limit, ``passed`` = value <= limit."""
+
+    check: str
+    quantity: str
+    value: float
+    limit: float
+    unit: str
+    margin: float = field(init=False)
+    passed: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        # a limit of zero or less (an ambient at the winding's limit) leaves no margin to speak of
+        margin = 1.0 - self.value / self.limit if self.limit > 0 else (0.0 if self.value <= self.limit else -1.0)
+        object.__setattr__(self, "margin", margin)
+        object.__setattr__(self, "passed", bool(self.value <= self.limit))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A motor, screw and gear that drive every leg."""
+
+    motor: DCMotor
+    screw: LeadScrew
+    gear: Gear = field(default_factory=Gear)
+
+    @property
+    def label(self) -> str:
+        ratio = "" if self.gear.ratio == 1.0 else f" / gear {self.gear.ratio:g}"
+        return f"{self.motor.name} + {self.screw.name}{ratio}"
+
+    def rank_key(self) -> tuple:
+        """Smaller motor first: lower nominal torque, then lower rotor inertia; then screw, gear."""
+        return (self.motor.nominal_torque, self.motor.rotor_inertia, self.screw.diameter, self.screw.lead,
+                self.gear.ratio)
+
+    def to_json(self) -> dict:
+        return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear}
+
+
+@dataclass(frozen=True)
+class LegFigures:
+    """One actuator's figures over the duty cycle (SI units; names and units in the glossary)."""
+
+    peak_torque: float
+    peak_screw_torque: float
+    rms_torque: float
+    peak_current: float
+    rms_current: float
+    peak_speed: float
+    peak_voltage: float
+    peak_power_electrical: float
+    peak_power_mechanical: float
+    energy_per_cycle: float
+    temperature_winding_peak: float | None
+    peak_screw_speed: float
+    peak_axial_force: float
+    holding_current: float
+    max_tracking_error_settled: float | None = None
+
+    @classmethod
+    def worst_of(cls, legs: Mapping[str, LegFigures]) -> LegFigures:
+        """Figure by figure, the largest over the legs (None where a leg has none)."""
+        values = {}
+        for item in dataclasses.fields(cls):
+            column = [getattr(legs[leg], item.name) for leg in LEGS]
+            values[item.name] = None if any(v is None for v in column) else max(column)
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class Sizing:
+    """Figures and checks of a candidate: per leg, the worst leg, and pass/fail."""
+
+    candidate: Candidate
+    source: str  # "screening" or "co-simulation"
+    legs: Mapping[str, LegFigures]
+    worst: LegFigures
+    checks: tuple[Check, ...]
+    holding: str  # how the screw holds the end pose
+    passed: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "passed", all(check.passed for check in self.checks))
+
+    @property
+    def failed(self) -> list[Check]:
+        return [check for check in self.checks if not check.passed]
+
+    def check(self, quantity: str) -> Check | None:
+        """The check that judges ``quantity``, or None."""
+        return next((c for c in self.checks if c.quantity == quantity), None)
+
+    def to_json(self) -> dict:
+        return {**self.candidate.to_json(), "source": self.source, "passed": self.passed, "holding": self.holding,
+                "legs": dict(self.legs), "worst": self.worst, "checks": list(self.checks)}
+
+
+def moved_mass(params: RobotParameters) -> float:
+    """Mass one actuator moves [kg]: its nut, crosses and leg, and a third of the platform."""
+    return params.m1 + params.m2 + params.m3 + params.m4 + params.mp / 3.0
+
+
+def load_inertia_ratio(candidate: Candidate, params: RobotParameters) -> float:
+    """(J_screw + m (lead / 2 pi)^2) / N^2 + J_gear over the rotor inertia (the usual
+    reflected-inertia rule of lead-screw sizing; docs/sizing.md)."""
+    screw, gear = candidate.screw, candidate.gear
+    load = (screw.inertia + moved_mass(params) * (screw.lead / (2 * math.pi)) ** 2) / gear.ratio**2 + gear.inertia
+    return load / candidate.motor.rotor_inertia
+
+
+def holding_torque(candidate: Candidate, f_load: float) -> float:
+    """Least motor torque [N m] that holds the nut against ``f_load`` at rest: |F| lead
+    eta_back eta_gear / (2 pi N), 0 if self-locking."""
+    c = candidate.screw.lead / (2 * math.pi * candidate.gear.ratio)
+    return abs(f_load) * c * candidate.screw.back_efficiency * candidate.gear.efficiency
+
+
+def screw_torque(candidate: Candidate, f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
+    """Torque at the screw shaft the load asks for [N m]: F lead / (2 pi eta) where the motor
+    drives the load, F lead eta_back / (2 pi) where the load drives it, blended as the drive does
+    (:func:`motor_models.drive.power_flow_weight`)."""
+    screw = candidate.screw
+    weight = power_flow_weight(f_load, motor_speed)
+    return f_load * screw.lead / (2 * math.pi) * (weight / screw.efficiency + (1 - weight) * screw.back_efficiency)
+
+
+def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current: np.ndarray, speed: np.ndarray,
+                voltage: np.ndarray, f_load: np.ndarray, p_el: np.ndarray, p_mech: np.ndarray,
+                thresholds: Thresholds, error: np.ndarray | None = None) -> dict[str, LegFigures]:
+    """Per-leg figures from (N, 3) arrays (motor torque [N m], current [A], speed [rad/s],
+    voltage [V], nut force [N], powers [W], tracking error [m]); shared by screening and the
+    co-simulation sizing."""
+    motor, gear = candidate.motor, candidate.gear
+    legs = {}
+    dwell = thresholds.dwell
+    for j, leg in enumerate(LEGS):
+        hold_torque = holding_torque(candidate, f_load[-1, j])
+        hold_current = hold_torque / motor.torque_constant
+        at_screw = screw_torque(candidate, f_load[:, j], speed[:, j])
+        legs[leg] = LegFigures(
+            peak_torque=float(np.max(np.abs(torque[:, j]))),
+            peak_screw_torque=float(np.max(np.abs(at_screw))),
+            rms_torque=cycle_rms(torque[:, j], t, dwell, hold_torque),
+            peak_current=float(np.max(np.abs(current[:, j]))),
+            rms_current=cycle_rms(current[:, j], t, dwell, hold_current),
+            peak_speed=float(np.max(np.abs(speed[:, j]))),
+            peak_voltage=float(np.max(np.abs(voltage[:, j]))),
+            peak_power_electrical=float(np.max(np.abs(p_el[:, j]))),
+            peak_power_mechanical=float(np.max(np.abs(p_mech[:, j]))),
+            energy_per_cycle=electrical_energy(t, voltage[:, j], current[:, j]) + motor.resistance * hold_current**2
+            * dwell,
+            temperature_winding_peak=periodic_winding_temperature(motor, t, current[:, j], dwell, hold_current),
+            peak_screw_speed=float(np.max(np.abs(speed[:, j]))) / gear.ratio,
+            peak_axial_force=float(np.max(np.abs(f_load[:, j]))),
+            holding_current=hold_current,
+            max_tracking_error_settled=None if error is None else max_settled(error[:, j], t),
+        )
+    return legs
+
+
+def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
+           tolerance: float, tracking: bool) -> tuple[Check, ...]:
+    """Every sizing check of the worst leg's figures; limits widened by ``tolerance`` (screening)."""
+    motor, screw = candidate.motor, candidate.screw
+    grace = 1.0 + tolerance
+    max_speed = motor.max_speed if motor.max_speed is not None else motor.no_load_speed
+    out = [
+        Check("RMS torque (continuous)", "rms_torque", worst.rms_torque,
+              grace * thresholds.limit_rms_torque * motor.nominal_torque, "N.m"),
+        Check("RMS current (continuous)", "rms_current", worst.rms_current,
+              grace * thresholds.limit_rms_current * motor.nominal_current, "A"),
+        Check("peak torque (intermittent)", "peak_torque", worst.peak_torque,
+              grace * min(thresholds.limit_peak_torque * motor.nominal_torque, motor.stall_torque), "N.m"),
+        Check("peak voltage (supply)", "peak_voltage", worst.peak_voltage,
+              grace * thresholds.limit_voltage * motor.supply_voltage, "V"),
+        Check("peak speed", "peak_speed", worst.peak_speed, grace * thresholds.limit_speed * max_speed, "rad/s"),
+        Check("load/motor inertia ratio", "inertia_ratio", load_inertia_ratio(candidate, params),
+              thresholds.limit_inertia_ratio, "1"),
+        Check("screw speed (critical)", "peak_screw_speed", worst.peak_screw_speed,
+              grace * screw.permissible_speed, "rad/s"),
+        Check("axial force (buckling)", "peak_axial_force", worst.peak_axial_force,
+              grace * screw.permissible_axial_load, "N"),
+    ]
+    if worst.temperature_winding_peak is not None:
+        limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
+        out.append(Check("winding temperature (repeated cycles)", "temperature_rise_winding",
+                         worst.temperature_winding_peak - motor.ambient_temperature,
+                         grace * (limit - motor.ambient_temperature), "K"))
+    if tracking and worst.max_tracking_error_settled is not None:
+        out.append(Check("tracking error after settling", "max_tracking_error_settled",
+                         worst.max_tracking_error_settled, thresholds.limit_tracking_error, "m"))
+    return tuple(out)
+
+
+def holding(candidate: Candidate) -> str:
+    if candidate.screw.self_locking:
+        return "self-locking: holds the end pose without current"
+    return "back-drives: holding the end pose needs current"
+
+
+def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: dict[str, LegFigures],
+              thresholds: Thresholds, tolerance: float) -> Sizing:
+    """The :class:`Sizing` of per-leg figures: the worst leg and its checks."""
+    worst = LegFigures.worst_of(legs)
+    return Sizing(candidate, source, legs, worst,
+                  checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation"),
+                  holding(candidate))
+
+
+def size_from_cosimulation(candidate: Candidate, params: RobotParameters, columns: Mapping[str, np.ndarray],
+                           thresholds: Thresholds | None = None) -> Sizing:
+    """Figures and checks from a co-simulation's time series (``CosimResult.columns``)."""
+    thresholds = thresholds or Thresholds()
+
+    def stack(name):
+        return np.column_stack([np.asarray(columns[f"{name}_{leg}"]) for leg in LEGS])
+
+    t = np.asarray(columns["t"])
+    legs = leg_figures(candidate, t, stack("torque"), stack("current"), stack("speed"), stack("u"), stack("f10"),
+                       stack("power_electrical"), stack("power_mechanical"), thresholds, error=stack("error"))
+    return sizing_of(candidate, params, "co-simulation", legs, thresholds, 0.0)

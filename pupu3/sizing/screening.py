@@ -1,0 +1,31 @@
+"""Screening: a candidate's figures and checks from the force profile alone, vectorized.
+
+No co-simulation: the drive is taken to follow the reference exactly, so its motor speed and
+acceleration are the nut's divided by the travel per radian, and its torque and voltage are the
+drive's inverse model (:meth:`motor_models.Drive.torque_demand` and ``voltage_demand``, the
+same functions the feedforward runs). The limits are widened by the screening tolerance, so
+that screening never rejects a candidate the co-simulation would pass.
+"""
+
+from __future__ import annotations
+
+from motor_models import Drive
+from pupu3_model import InverseDynamics, RobotParameters
+
+from .figures import Candidate, Sizing, Thresholds, leg_figures, sizing_of
+
+
+def screen(candidate: Candidate, params: RobotParameters, forces: InverseDynamics,
+           thresholds: Thresholds | None = None) -> Sizing:
+    """Figures and checks of ``candidate`` along ``forces`` (the inverse dynamics of the motion),
+    current torque / k and the winding at 25 degC."""
+    thresholds = thresholds or Thresholds()
+    drive = Drive(candidate.motor, candidate.screw, candidate.gear)
+    f_load, lambda_dot, lambda_ddot = forces.f10, forces.lambda_dot, forces.lambda_ddot
+    torque = drive.torque_demand(f_load, lambda_dot, lambda_ddot)
+    voltage = drive.voltage_demand(f_load, lambda_dot, lambda_ddot)
+    current = torque / candidate.motor.torque_constant
+    speed = lambda_dot / drive.travel_per_radian
+    legs = leg_figures(candidate, forces.trajectory.time, torque, current, speed, voltage, f_load, voltage * current,
+                       f_load * lambda_dot, thresholds)
+    return sizing_of(candidate, params, "screening", legs, thresholds, thresholds.screening_tolerance)
