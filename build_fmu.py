@@ -1,6 +1,6 @@
 """Build the project's FMUs: ``python build_fmu.py [--out DIR]`` (default ``build/fmu/``).
 
-The same as ``pupu3 build-fmu``; see ``fmu_src/builder.py`` for what the build adds to
+The same as ``pupu3 build-fmu``; ``fmu_src/builder.py`` says what the build adds to
 pythonfmu's output.
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from cosim.cli import main
+from pupu3.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["build-fmu", *sys.argv[1:]]))  # builds only: no FMU binary is loaded

@@ -16,7 +16,7 @@ from pathlib import Path
 from dask.distributed import LocalCluster
 
 from motor_models import load_motor, load_screw, motor_ids, screw_ids
-from pupu3.sizing.figures import Candidate, screen
+from pupu3.sizing import Candidate, screen
 from pupu3.sweep import SweepConfig, run_sweep
 from pupu3_model import RobotParameters, example, inverse_dynamics
 

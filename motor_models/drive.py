@@ -59,12 +59,12 @@ def power_flow_weight(f_load, speed):
     when the step size changes. At rest (speed exactly 0) it is 1: to set the load moving the
     motor must drive it through the screw, whichever way it goes next.
     """
-    if isinstance(f_load, np.ndarray) or isinstance(speed, np.ndarray):
-        blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
-        return np.where(speed == 0.0, 1.0, blend)
-    if speed == 0.0:
-        return 1.0
-    return 0.5 * (1.0 + math.tanh((speed if f_load > 0.0 else -speed) / POWER_FLOW_SPEED))
+    if speed.__class__ is float and f_load.__class__ is float:  # one sample (FMU, feedforward): stay lean
+        if speed == 0.0:
+            return 1.0
+        return 0.5 * (1.0 + math.tanh((speed if f_load > 0.0 else -speed) / POWER_FLOW_SPEED))
+    blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
+    return np.where(np.equal(speed, 0.0), 1.0, blend)
 
 
 OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
@@ -160,11 +160,8 @@ class Drive:
         return min(max(torque, low), high)
 
     def _load_factor(self, f_load: float, speed: float) -> float:
-        """Load torque per newton: forward or back-driving, blended over a small speed band.
-
-        A hard switch at zero speed would move by a whole step when the step changes; blending
-        over +-POWER_FLOW_SPEED (motor speed) keeps the currents independent of the step size.
-        """
+        """Load torque per newton of ``f_load`` at motor ``speed`` (floats or arrays): forward or
+        back-driving, blended by :func:`power_flow_weight`."""
         weight = power_flow_weight(f_load, speed)
         return weight * self._forward + (1.0 - weight) * self._backward
 
@@ -178,12 +175,11 @@ class Drive:
         k i. The feedforward and the sizing's screening both use it.
         """
         c = self.travel_per_radian
-        speed, acceleration = lambda_dot / c, lambda_ddot / c
-        weight = power_flow_weight(f_load, speed)
-        tanh = np.tanh if isinstance(speed, np.ndarray) else math.tanh
+        speed = lambda_dot / c
+        coulomb = (math.tanh if speed.__class__ is float else np.tanh)(speed / COULOMB_SPEED)
         motor = self.motor
-        return (f_load * (weight * self._forward + (1.0 - weight) * self._backward) + self.inertia * acceleration
-                + motor.viscous_friction * speed + motor.coulomb_friction * tanh(speed / COULOMB_SPEED))
+        return (f_load * self._load_factor(f_load, speed) + self.inertia * lambda_ddot / c
+                + motor.viscous_friction * speed + motor.coulomb_friction * coulomb)
 
     def voltage_demand(self, f_load, lambda_dot, lambda_ddot):
         """Terminal voltage [V] that makes the motor give :meth:`torque_demand` at the nut's speed:
@@ -202,8 +198,9 @@ class Drive:
         current, speed = self.current, self.speed
         resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
                                          * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
-        if speed != 0.0:
-            t_load = f_load * self._load_factor(f_load, speed)
+        if speed != 0.0:  # _load_factor written out: this is the per-step path
+            weight = power_flow_weight(f_load, speed)
+            t_load = f_load * (weight * self._forward + (1.0 - weight) * self._backward)
         else:
             t_load = self.load_torque(f_load, speed, k * current)
         t_coulomb = motor.coulomb_friction * math.tanh(speed / COULOMB_SPEED)

@@ -123,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
                     " DIR/results/ (an interrupted sweep resumes), or with --report turn DIR's results into"
                     " DIR/sweep_report.html.")
     mode = sweep.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--config", type=Path, metavar="SWEEP.toml", help="the grid (see README)")
+    mode.add_argument("--config", type=Path, metavar="SWEEP.toml", help="the grid (docs/sweeps.md)")
     mode.add_argument("--report", type=Path, metavar="DIR", help="write DIR/sweep_report.html from DIR's results")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster (default: a local one)")
     sweep.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores)")

@@ -8,7 +8,6 @@ every name and unit is in the one table of :mod:`pupu3_model.quantities`.
 from .dynamics import (
     CSV_COLUMNS,
     FORCE_FAMILIES,
-    MOTION_INPUTS,
     OUTPUT_COLUMNS,
     InverseDynamics,
     InverseDynamicsModel,
@@ -20,7 +19,7 @@ from .errors import ParameterError, Pupu3Error, SingularityError, TrajectoryErro
 from .kinematics import BODIES, DEFAULT_MAX_CONDITION, Kinematics, kinematics
 from .newton_euler import JOINTS, JointReactions, newton_euler
 from .parameters import LEGS, RobotParameters
-from .trajectories import EXAMPLES, PROFILES, Trajectory, example, read_csv, straight_move
+from .trajectories import EXAMPLES, MOTION_INPUTS, PROFILES, Trajectory, example, read_csv, straight_move
 
 __version__ = "0.1.0"
 """The version of pupu3 (all four packages), in this one place; pyproject.toml reads it."""

@@ -1,6 +1,6 @@
 """Inverse dynamics by the paper's recursive virtual-work matrix equations (eqs. 12-22).
 
-Outputs and signs (mechanism.md):
+Outputs and signs (docs/conventions.md):
 
 - ``f10``: force of each actuator on its nut along +z1 [N] (positive pushes the nut up the rail);
 - ``f21, f32, f43, f54``: component along joint axis z_k (k = 2..5) of the force that body k-1
@@ -24,16 +24,13 @@ from ._engine import leg_forces, leg_motion, platform_forces
 from .errors import SingularityError, TrajectoryError, WorkspaceError
 from .kinematics import DEFAULT_MAX_CONDITION, leg_column, setup, singularity_error, solve_motion
 from .parameters import LEGS, RobotParameters
-from .trajectories import Trajectory
+from .trajectories import MOTION_INPUTS, Trajectory
 
 FORCE_FAMILIES = ("f10", "f21", "f32", "f43", "f54")
 KINEMATIC_FAMILIES = ("lambda", "lambda_dot", "lambda_ddot")
 OUTPUT_COLUMNS: tuple[str, ...] = tuple(
     f"{family}_{leg}" for family in KINEMATIC_FAMILIES + FORCE_FAMILIES for leg in LEGS)
 """The 27 per-leg outputs, in the order of the CSV columns and of the FMU's outputs."""
-MOTION_INPUTS: tuple[str, ...] = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
-"""The nine inputs of the inverse dynamics (position, velocity, acceleration of G), in the order of
-:meth:`Trajectory.samples`, of the FMU's inputs and of the CSV columns after ``t``."""
 TRAJECTORY_COLUMNS = ("t", *MOTION_INPUTS)
 CSV_COLUMNS: tuple[str, ...] = TRAJECTORY_COLUMNS + OUTPUT_COLUMNS
 """Columns of ``pupu3 dynamics --out``, in order."""

@@ -23,8 +23,11 @@ PAPER_DURATION = 3.0
 """Duration of each paper example [s]."""
 EXAMPLES = ("vertical", "horizontal")
 PROFILES = ("cosine", "quintic", "trapezoidal")
-CSV_POSITION_COLUMNS = ("t", "x", "y", "z")
-CSV_DERIVATIVE_COLUMNS = ("vx", "vy", "vz", "ax", "ay", "az")
+MOTION_INPUTS: tuple[str, ...] = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az")
+"""The nine inputs of the inverse dynamics (position, velocity, acceleration of G), in the order of
+:meth:`Trajectory.samples`, of the FMU's inputs and of the CSV columns after ``t``."""
+CSV_POSITION_COLUMNS = ("t", *MOTION_INPUTS[:3])
+CSV_DERIVATIVE_COLUMNS = MOTION_INPUTS[3:]
 
 
 @dataclass(frozen=True)
@@ -155,7 +158,7 @@ def straight_move(start: np.ndarray, end: np.ndarray, duration: float, dt: float
 
 def example(name: str, params: RobotParameters | None = None, dt: float = 0.01,
             duration: float = PAPER_DURATION) -> Trajectory:
-    """One of the paper's two examples (mechanism.md), 3 s, sampled every ``dt`` [s].
+    """One of the paper's two examples (docs/conventions.md), 3 s, sampled every ``dt`` [s].
 
     ``duration`` [s] runs the same path faster or slower (the paper's is 3 s).
 

@@ -53,7 +53,7 @@ def test_every_bad_parameter_is_reported_at_once():
 
 
 def test_horizontal_motion_at_z_h_leaves_the_workspace(paper):
-    """mechanism.md: the horizontal motion at z = h cannot be reached by leg A near x = y = 0.07 m."""
+    """docs/conventions.md: the horizontal motion at z = h cannot be reached by leg A near x = y = 0.07 m."""
     move = straight_move((0, 0, paper.h), (0.1, 0.1, paper.h), 3.0, dt=0.01, name="horizontal at z = h")
     for solver in (inverse_dynamics, kinematics, newton_euler):
         with pytest.raises(WorkspaceError) as info:

@@ -9,6 +9,7 @@ import sys
 import textwrap
 import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -275,6 +276,14 @@ def test_build_command_writes_the_fmus(tmp_path):
     assert main(["build-fmu", "--out", str(tmp_path / "out")]) == 0
     assert (tmp_path / "out" / f"{MODEL}.fmu").exists()
     assert not list((tmp_path / "out").glob(".*part"))
+
+
+def test_build_script_writes_the_fmus(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, str(root / "build_fmu.py"), "--out", str(tmp_path / "fmus")],
+                          capture_output=True, text=True, cwd=tmp_path, check=False)
+    assert done.returncode == 0, done.stderr
+    assert {p.name for p in (tmp_path / "fmus").iterdir()} == {f"{MODEL}.fmu", "LeadScrewDrive.fmu"}
 
 
 def test_stationary_input_in_a_trajectory_object(fmu, paper):

@@ -28,7 +28,7 @@ import numpy as np
 
 from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
-from motor_models.control_design import PidController, PidDesign, design_pid, feedforward_voltage
+from motor_models.control_design import PidController, PidDesign, design_pid
 from motor_models.quantities import DRIVE_INPUTS, drive_parameters
 from pupu3_model import LEGS, MOTION_INPUTS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
 from pupu3_model.trajectories import time_grid
@@ -212,7 +212,7 @@ def _loop(times, inputs, h, reference, drives, controllers, config, progress):
     n = len(times)
     rows = []  # one tuple per step: the 11 per-leg columns of A, then B, then C
     feedforward = config.feedforward
-    model_drive = Drive(config.motor, config.screw, config.gear)  # the controller's inverse model
+    voltage_demand = Drive(config.motor, config.screw, config.gear).voltage_demand  # the feedforward's inverse model
     states = [d.outputs() for d in drives]
     applied = [0.0, 0.0, 0.0]
     updates = [c.update for c in controllers]
@@ -225,7 +225,7 @@ def _loop(times, inputs, h, reference, drives, controllers, config, progress):
         for j in range(3):
             state = states[j]
             lam_ref, f10 = ref[j], ref[9 + j]
-            ff = feedforward_voltage(model_drive, f10, ref[3 + j], ref[6 + j]) if feedforward else 0.0
+            ff = voltage_demand(f10, ref[3 + j], ref[6 + j]) if feedforward else 0.0
             commands.append(updates[j](lam_ref, state[0], ff, state[4]))
             row.extend((lam_ref, state[0], lam_ref - state[0], f10, applied[j], *state[2:8]))
         rows.append(row)
