@@ -61,13 +61,7 @@ class CaseResult:
     """A finished case: its inputs, pass/fail, the worst leg's figures (None where it did not get
     that far), the checks that failed and the failure that stopped it (empty: none)."""
 
-    case: str
-    motor: str
-    screw: str
-    gear: Gear
-    payload: float
-    duration: float
-    trajectory: str
+    inputs: Case
     passed: bool = False
     screening_passed: bool = False
     failed_checks: str = ""
@@ -81,18 +75,20 @@ class CaseResult:
     wall_time: float = 0.0
 
     def row(self) -> dict:
-        """The flat row of the results table, ``gear`` spread into ``gear.ratio`` etc."""
+        """The flat row of the results table: the case's inputs, ``gear`` spread into
+        ``gear.ratio`` etc., then the outcome."""
         out = {}
-        for item in dataclasses.fields(self):
-            value = getattr(self, item.name)
-            if isinstance(value, Gear):
-                out.update({f"gear.{name}": getattr(value, name) for name in ("ratio", "efficiency", "inertia")})
-            else:
-                out[item.name] = value
+        for source in (self.inputs, self):
+            for item in dataclasses.fields(source):
+                value = getattr(source, item.name)
+                if isinstance(value, Gear):
+                    out.update({f"gear.{name}": getattr(value, name) for name in ("ratio", "efficiency", "inertia")})
+                elif item.name != "inputs":
+                    out[item.name] = value
         return out
 
 
-RESULT_FIELDS: tuple[str, ...] = tuple(CaseResult(*[""] * 3, Gear(), 0.0, 0.0, "").row())
+RESULT_FIELDS: tuple[str, ...] = tuple(CaseResult(Case("", "", "", Gear(), 0.0, 0.0, "")).row())
 """Columns of the results table, in order (each a name of the quantity table)."""
 check_names(RESULT_FIELDS, "sweep results")
 
@@ -190,7 +186,6 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
     from .sizing import Candidate, Thresholds, screen, size_from_cosimulation
 
     start = time.perf_counter()
-    inputs = {f.name: getattr(case, f.name) for f in dataclasses.fields(case)}
     try:
         base = RobotParameters(**config.params) if config.params else RobotParameters()
         params = base.replace(mp=base.mp + case.payload)
@@ -209,14 +204,14 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
                                       backend=config.backend, progress=False)
             sizing = size_from_cosimulation(candidate, params, result.columns, thresholds)
         worst = sizing.worst
-        return CaseResult(**inputs, passed=sizing.passed, screening_passed=screened.passed,
+        return CaseResult(case, passed=sizing.passed, screening_passed=screened.passed,
                           failed_checks="; ".join(c.check for c in sizing.failed), rms_torque=worst.rms_torque,
                           peak_torque=worst.peak_torque, peak_voltage=worst.peak_voltage, peak_speed=worst.peak_speed,
                           temperature_winding_peak=worst.temperature_winding_peak,
                           max_tracking_error_settled=worst.max_tracking_error_settled,
                           wall_time=time.perf_counter() - start)
     except (Pupu3Error, ArithmeticError) as error:  # the case's own problem: record it, go on
-        return CaseResult(**inputs, failure=f"{type(error).__name__}: {error}", wall_time=time.perf_counter() - start)
+        return CaseResult(case, failure=f"{type(error).__name__}: {error}", wall_time=time.perf_counter() - start)
 
 
 # ---------------------------------------------------------------------- results on disk
@@ -233,8 +228,8 @@ def write_row(out_dir: str | Path, result: CaseResult) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     row = result.row()
     table = pa.table({name: [row[name]] for name in RESULT_FIELDS}, schema=_schema())
-    final = folder / f"{result.case}.parquet"
-    partial = folder / f".{result.case}.{os.getpid()}.part"
+    final = folder / f"{result.inputs.case}.parquet"
+    partial = folder / f".{result.inputs.case}.{os.getpid()}.part"
     pq.write_table(table, partial)
     os.replace(partial, final)
     return final

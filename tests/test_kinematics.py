@@ -9,25 +9,30 @@ from conftest import move_at, random_parameters, random_reachable_move, relative
 from pupu3_model import example, kinematics
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_rates_match_finite_differences(seed):
-    rng = np.random.default_rng(3000 + seed)
+def _kinematics_and_rates(seed: int, h: float = 1e-4):
+    """A random robot on a random reachable move: its kinematics at the inner sample times, a
+    function giving the 5-point finite difference of any field, and the samples to compare."""
+    rng = np.random.default_rng(seed)
     params = random_parameters(rng)
     move = random_reachable_move(rng, params, dt=0.05)
     start, end, duration, kind = move.position[0], move.position[-1], move.duration, move.name.split()[0]
     times = move.time[1:-1]
-    h = 1e-4
     at = {k: kinematics(params, move_at(times + k * h, start, end, duration, kind)) for k in (-2, -1, 0, 1, 2)}
 
     def derivative(field):
         f = {k: getattr(at[k], field) for k in at}
         return (-f[2] + 8 * f[1] - 8 * f[-1] + f[-2]) / (12 * h)
 
-    now = at[0]
-    if kind == "trapezoidal":
+    if kind == "trapezoidal":  # away from the profile's acceleration jumps
         keep = np.minimum.reduce([np.abs(times - c * duration) for c in (0.25, 0.75)]) > 3 * h
     else:
         keep = slice(None)
+    return at[0], derivative, keep
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_rates_match_finite_differences(seed):
+    now, derivative, keep = _kinematics_and_rates(3000 + seed)
     pairs = [("lambda_", "lambda_dot"), ("lambda_dot", "lambda_ddot"), ("phi21", "phi21_dot"),
              ("phi32", "phi32_dot"), ("phi21_dot", "phi21_ddot"), ("phi32_dot", "phi32_ddot"),
              ("com_position", "com_velocity"), ("com_velocity", "com_acceleration")]
@@ -87,26 +92,14 @@ def test_crosses_turn_as_the_joint_axes_do(seed):
     w x z3 = d(z3)/dt and w x z2 = d(z2)/dt = 0, with the rates taken by finite differences of the
     axes the inverse geometry computes. The platform's joint points keep their offsets from G.
     """
-    rng = np.random.default_rng(4000 + seed)
-    params = random_parameters(rng)
-    move = random_reachable_move(rng, params, dt=0.05)
-    start, end, duration, kind = move.position[0], move.position[-1], move.duration, move.name.split()[0]
-    times = move.time[1:-1]
-    h = 1e-4
-    at = {k: kinematics(params, move_at(times + k * h, start, end, duration, kind)) for k in (-2, -1, 1, 2)}
-    now = kinematics(params, move_at(times, start, end, duration, kind))
-
-    def rate(axis):
-        return (-getattr(at[2], axis) + 8 * getattr(at[1], axis) - 8 * getattr(at[-1], axis)
-                + getattr(at[-2], axis)) / (12 * h)
-
-    dz3, dz2 = rate("z3"), rate("z2")
+    now, derivative, keep = _kinematics_and_rates(4000 + seed)
+    dz3, dz2 = derivative("z3")[keep], derivative("z2")
     np.testing.assert_allclose(dz2, 0.0, atol=1e-9)
     scale = np.max(np.abs(dz3))
     assert scale > 1e-3  # the legs do turn: the check below is not vacuous
     for body in (2, 4):  # the crosses
         omega = now.angular_velocity[:, :, body - 1]
-        np.testing.assert_allclose(np.cross(omega, now.z3), dz3, atol=1e-6 * scale)
+        np.testing.assert_allclose(np.cross(omega, now.z3)[keep], dz3, atol=1e-6 * scale)
         np.testing.assert_allclose(np.cross(omega, now.z2), 0.0, atol=1e-9)
     offsets = now.platform_point - now.trajectory.position[:, None, :]
-    np.testing.assert_allclose(offsets, offsets[:1].repeat(len(times), axis=0), atol=1e-14)
+    np.testing.assert_allclose(offsets, np.broadcast_to(offsets[:1], offsets.shape), atol=1e-14)
