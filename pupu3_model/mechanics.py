@@ -1,0 +1,229 @@
+"""The robot in actuator space: forward kinematics, and ``f10 = M(lambda) lambda_ddot + h``.
+
+What a drive needs to feel the robot. From the nut positions ``lambda`` [m] the forward
+kinematics finds the platform pose (Newton's method on the legs' closure equations
+``|A5_i(G) - A1_i(lambda_i)|^2 = l2^2``, started from the central configuration or a given
+guess, and checked against the inverse geometry so that the branch is the one continuous with the
+central configuration). Differentiating the closure once and twice gives, with
+``d_i = A5_i - A1_i``:
+
+    lambda_dot_i  = d_i . v / (d_i . z1_i)                                 (J v)
+    lambda_ddot_i = (d_i . a + |v - lambda_dot_i z1_i|^2) / (d_i . z1_i)    (J a + q)
+
+so the platform's velocity and acceleration follow from the nuts' by solving with J. The
+actuator forces of the paper's inverse dynamics (eq. 15) are affine in the accelerations, so
+at a pose and velocity
+
+    h        = f10 at lambda_ddot = 0                  (gravity, Coriolis and centripetal terms)
+    M[:, k]  = f10 at lambda_ddot = e_k  -  h          (the actuator-space mass matrix)
+
+each column from the same virtual-work recursion (four evaluations), so that
+``M lambda_ddot + h`` equals the inverse dynamics to rounding. M is symmetric positive definite
+(the kinetic energy is ``1/2 lambda_dot^T M lambda_dot``); the tests check both facts
+independently.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics import InverseDynamicsModel, inverse_dynamics
+from .errors import SingularityError, WorkspaceError
+from .kinematics import DEFAULT_MAX_CONDITION
+from .parameters import RobotParameters
+from .trajectories import Trajectory
+
+_NEWTON_TOLERANCE = 1e-13  # m: the pose's Newton step at convergence
+_NEWTON_ITERATIONS = 50
+
+
+@dataclass(frozen=True)
+class ActuatorState:
+    """The robot at one instant, seen from the actuators (one sample).
+
+    ``position``, ``velocity``, ``acceleration``: the platform centre G [m, m/s, m/s^2], base
+    frame; ``mass_matrix`` M [kg], 3 x 3 nested tuples, legs A, B, C; ``bias`` h [N];
+    ``f10`` [N] the actuator forces of the given nut accelerations, ``M lambda_ddot + h``.
+    """
+
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    acceleration: tuple[float, float, float]
+    mass_matrix: tuple[tuple[float, float, float], ...]
+    bias: tuple[float, float, float]
+    f10: tuple[float, float, float]
+
+
+def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.linalg.solve(a, b[..., None])[..., 0]
+
+
+class ActuatorSpaceModel:
+    """Forward kinematics and actuator-space dynamics of one sample at a time.
+
+    Parameters
+    ----------
+    params : the robot.
+    max_condition : the singularity threshold of the inverse dynamics (a Frobenius condition
+        number), applied to every evaluation.
+    """
+
+    def __init__(self, params: RobotParameters, max_condition: float = DEFAULT_MAX_CONDITION):
+        self.params = params
+        self.inverse = InverseDynamicsModel(params, max_condition)
+        geometry = params.geometry
+        self._rails = np.stack([leg.rail_start for leg in geometry.legs])  # (3, 3) A0 per leg
+        self._z1 = np.stack([leg.z1 for leg in geometry.legs])
+        self._offsets = np.stack([leg.platform_offset for leg in geometry.legs])
+        self._l1 = geometry.l1
+        self._central = np.array([0.0, 0.0, params.h])
+
+    # ------------------------------------------------------------------ kinematics
+    def _closure(self, lam: np.ndarray, position: np.ndarray) -> np.ndarray:
+        """d_i = A5_i - A1_i, (3, 3), for nut positions ``lam`` and platform ``position``."""
+        nuts = self._rails + (lam - self._l1)[:, None] * self._z1
+        return position + self._offsets - nuts
+
+    def forward_kinematics(self, lam, guess=None, time: float | None = None) -> np.ndarray:
+        """Platform position G [m] with the nuts at ``lam`` [m] (legs A, B, C).
+
+        ``guess`` [m] starts Newton's method (default: the central configuration). Raises
+        :class:`WorkspaceError` when no pose of the working branch exists for these nut positions.
+        """
+        lam = np.asarray(lam, dtype=float)
+        position = self._central.copy() if guess is None else np.array(guess, dtype=float)
+        l2_sq = self.params.l2**2
+        where = f"t = {time:.6g} s" if time is not None else "this sample"
+        for _ in range(_NEWTON_ITERATIONS):
+            d = self._closure(lam, position)
+            residual = np.einsum("ij,ij->i", d, d) - l2_sq
+            try:
+                step = np.linalg.solve(2.0 * d, residual)
+            except np.linalg.LinAlgError:
+                break
+            position = position - step
+            if not np.all(np.isfinite(position)):
+                break
+            if float(np.max(np.abs(step))) < _NEWTON_TOLERANCE:
+                back = self.inverse.evaluate_tuple(position, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]
+                if max(abs(b - x) for b, x in zip(back, lam, strict=True)) < 1e-9:
+                    return position
+                break  # converged onto the other branch of some leg
+        raise WorkspaceError(
+            f"nut positions outside the workspace at {where}: no platform pose has lambda ="
+            f" ({lam[0]:.6g}, {lam[1]:.6g}, {lam[2]:.6g}) m", time=time)
+
+    def jacobian(self, lam, position) -> tuple[np.ndarray, np.ndarray]:
+        """J (3 x 3, lambda_dot = J v) at the pose, and the constraint rows d_i . z1_i."""
+        d = self._closure(np.asarray(lam, dtype=float), np.asarray(position, dtype=float))
+        along = np.einsum("ij,ij->i", d, self._z1)
+        return d / along[:, None], along
+
+    def platform_motion(self, lam, lam_dot, lam_ddot, guess=None, time: float | None = None):
+        """Platform position, velocity and acceleration [m, m/s, m/s^2] from the nuts' motion."""
+        lam_dot = np.asarray(lam_dot, dtype=float)
+        position = self.forward_kinematics(lam, guess, time)
+        jac, along = self.jacobian(lam, position)
+        velocity = np.linalg.solve(jac, lam_dot)
+        slip = velocity - lam_dot[:, None] * self._z1  # v - lambda_dot_i z1_i, per leg
+        q = np.einsum("ij,ij->i", slip, slip) / along
+        acceleration = np.linalg.solve(jac, np.asarray(lam_ddot, dtype=float) - q)
+        return position, velocity, acceleration
+
+    # ------------------------------------------------------------------ dynamics
+    def state(self, lam, lam_dot, lam_ddot=(0.0, 0.0, 0.0), guess=None, time: float | None = None) -> ActuatorState:
+        """Pose, M, h and f10 = M lambda_ddot + h at the nut motion (``lam`` [m], ``lam_dot``
+        [m/s], ``lam_ddot`` [m/s^2])."""
+        position, velocity, _ = self.platform_motion(lam, lam_dot, (0.0, 0.0, 0.0), guess, time)
+        jac, along = self.jacobian(lam, position)
+        slip = velocity - np.asarray(lam_dot, dtype=float)[:, None] * self._z1
+        q = np.einsum("ij,ij->i", slip, slip) / along
+        pos, vel = tuple(position.tolist()), tuple(velocity.tolist())
+        # platform accelerations for lambda_ddot = 0 and for each unit nut acceleration
+        accelerations = np.linalg.solve(jac, np.column_stack([-q, *(np.eye(3)[k] - q for k in range(3))]))
+        forces = [self.inverse.evaluate_tuple(pos, vel, tuple(accelerations[:, m]), time)[9:12] for m in range(4)]
+        bias = np.array(forces[0])
+        mass = np.column_stack([np.array(forces[k + 1]) - bias for k in range(3)])
+        lam_ddot = np.asarray(lam_ddot, dtype=float)
+        acceleration = accelerations[:, 0] + np.linalg.solve(jac, lam_ddot)
+        return ActuatorState(position=pos, velocity=vel, acceleration=tuple(acceleration.tolist()),
+                             mass_matrix=tuple(map(tuple, mass.tolist())), bias=tuple(bias.tolist()),
+                             f10=tuple((mass @ lam_ddot + bias).tolist()))
+
+
+@dataclass(frozen=True)
+class ActuatorDynamics:
+    """Actuator-space dynamics along a sampled nut motion: ``mass_matrix`` (N, 3, 3) [kg], ``bias``
+    (N, 3) [N], the platform's ``trajectory`` (positions, velocities, accelerations of G), and
+    ``f10`` (N, 3) [N] = M lambda_ddot + h."""
+
+    trajectory: Trajectory
+    mass_matrix: np.ndarray
+    bias: np.ndarray
+    f10: np.ndarray
+
+
+def actuator_dynamics(params: RobotParameters, time, lam, lam_dot, lam_ddot,
+                      max_condition: float = DEFAULT_MAX_CONDITION) -> ActuatorDynamics:
+    """:meth:`ActuatorSpaceModel.state` over N samples, vectorized: nut motions (N, 3) [m, m/s,
+    m/s^2] at ``time`` (N,) [s]. Forward kinematics by Newton's method on all samples at once."""
+    time = np.asarray(time, dtype=float)
+    lam, lam_dot, lam_ddot = (np.asarray(a, dtype=float).reshape(-1, 3) for a in (lam, lam_dot, lam_ddot))
+    n = len(time)
+    model = ActuatorSpaceModel(params, max_condition)
+    rails, z1, offsets, l1 = model._rails, model._z1, model._offsets, model._l1
+    position = np.broadcast_to(model._central, (n, 3)).copy()
+    nuts = rails[None] + (lam - l1)[:, :, None] * z1[None]  # (N, 3 legs, 3)
+    for _ in range(_NEWTON_ITERATIONS):
+        d = position[:, None, :] + offsets[None] - nuts
+        residual = np.einsum("nij,nij->ni", d, d) - params.l2**2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            try:
+                step = _solve3(2.0 * d, residual)
+            except np.linalg.LinAlgError:
+                break
+        position = position - step
+        if np.all(np.abs(step) < _NEWTON_TOLERANCE):
+            break
+    d = position[:, None, :] + offsets[None] - nuts
+    with np.errstate(invalid="ignore"):
+        lost = ~(np.abs(np.einsum("nij,nij->ni", d, d) - params.l2**2) < 1e-9).all(axis=1)
+    if lost.any():  # Newton found no pose: the nuts are where no platform can be
+        _refuse(time, lam, int(np.argmax(lost)))
+    along = np.einsum("nij,ij->ni", d, z1)
+    jac = d / along[:, :, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        velocity = _solve3(jac, lam_dot)
+        slip = velocity[:, None, :] - lam_dot[:, :, None] * z1[None]
+        q = np.einsum("nij,nij->ni", slip, slip) / along
+    unit = np.concatenate([-q[None], np.eye(3)[:, None, :] - q[None]], axis=0)  # (4, N, 3) nut accelerations
+    accelerations = np.stack([_solve3(jac, unit[m]) for m in range(4)])  # (4, N, 3) platform accelerations
+    stacked = Trajectory(np.arange(4 * n, dtype=float), np.tile(position, (4, 1)), np.tile(velocity, (4, 1)),
+                         accelerations.reshape(4 * n, 3), name="actuator space")
+    try:
+        forces = inverse_dynamics(params, stacked, max_condition=max_condition)
+    except (WorkspaceError, SingularityError) as error:  # say it at the caller's time, not the stack's
+        k = int(error.time) % n if error.time is not None else 0
+        message = re.sub(r"t = \S+ s \(sample \d+\)", f"t = {time[k]:.6g} s (sample {k})", str(error))
+        raise type(error)(message, leg=error.leg, time=float(time[k])) from None
+    bad = ~(np.abs(forces.lambda_[:n] - lam) < 1e-9).all(axis=1)
+    if bad.any():  # converged onto the other branch of some leg
+        _refuse(time, lam, int(np.argmax(bad)))
+    f10 = forces.f10.reshape(4, n, 3)
+    bias = f10[0]
+    mass = np.stack([f10[k + 1] - bias for k in range(3)], axis=-1)  # (N, 3, 3): columns per unit acceleration
+    acceleration = accelerations[0] + _solve3(jac, lam_ddot)
+    return ActuatorDynamics(trajectory=Trajectory(time, position, velocity, acceleration, name="nut motion"),
+                            mass_matrix=mass, bias=bias, f10=np.einsum("nij,nj->ni", mass, lam_ddot) + bias)
+
+
+def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
+    raise WorkspaceError(f"nut positions outside the workspace at t = {time[k]:.6g} s (sample {k}): no"
+                         f" platform pose has lambda = ({', '.join(f'{v:.6g}' for v in lam[k])}) m",
+                         time=float(time[k]))
+
+
+__all__ = ["ActuatorDynamics", "ActuatorSpaceModel", "ActuatorState", "actuator_dynamics"]
