@@ -207,7 +207,7 @@ def actuator_dynamics(params: RobotParameters, time, lam, lam_dot, lam_ddot,
         forces = inverse_dynamics(params, stacked, max_condition=max_condition)
     except (WorkspaceError, SingularityError) as error:  # say it at the caller's time, not the stack's
         k = int(error.time) % n if error.time is not None else 0
-        message = re.sub(r"t = \S+ s \(sample \d+\)", f"t = {time[k]:.6g} s (sample {k})", str(error))
+        message = re.sub(r"t = \S+ s( \(sample \d+\))?", f"t = {time[k]:.6g} s (sample {k})", str(error), count=1)
         raise type(error)(message, leg=error.leg, time=float(time[k])) from None
     bad = ~(np.abs(forces.lambda_[:n] - lam) < 1e-9).all(axis=1)
     if bad.any():  # converged onto the other branch of some leg
