@@ -122,6 +122,8 @@ class Drive:
         self.housing_rise = 0.0
         self.voltage = 0.0
         self.f_load = 0.0
+        self.force = 0.0  # the nut force of the last step, f_load + load_mass lambda_ddot [N]
+        self.nut_acceleration = 0.0  # lambda_ddot averaged over the last step [m/s^2]
         self.energy = Energy()
         self._stored0 = self.stored_energy()
 
@@ -191,20 +193,31 @@ class Drive:
         return motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed
 
     # ------------------------------------------------------------------ step
-    def step(self, u: float, f_load: float, h: float) -> None:
-        """Advance by ``h`` [s] with terminal voltage ``u`` [V] and nut force ``f_load`` [N] held."""
+    def step(self, u: float, f_load: float, h: float, load_mass: float = 0.0) -> None:
+        """Advance by ``h`` [s] with terminal voltage ``u`` [V] and nut force ``f_load`` [N] held.
+
+        ``load_mass`` [kg] is a mass the nut carries that the drive integrates itself: the nut
+        must then receive ``f_load + load_mass lambda_ddot``, and the mass enters the step as the
+        inertia ``load_mass c^2`` reflected through the screw (times its efficiency factor). The
+        coupled co-simulation gives each drive its diagonal entry of the robot's actuator-space
+        mass matrix here, and the rest of the robot's force as ``f_load``.
+        """
         motor = self.motor
         k = motor.torque_constant
+        travel = self.travel_per_radian
         current, speed = self.current, self.speed
         resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
                                          * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
         if speed != 0.0:  # _load_factor written out: this is the per-step path
-            weight = power_flow_weight(f_load, speed)
-            t_load = f_load * (weight * self._forward + (1.0 - weight) * self._backward)
+            weight = power_flow_weight(f_load + load_mass * self.nut_acceleration, speed)
+            factor = weight * self._forward + (1.0 - weight) * self._backward
+            t_load = f_load * factor
         else:
             t_load = self.load_torque(f_load, speed, k * current)
+            factor = t_load / f_load if f_load != 0.0 else self._forward
         t_coulomb = motor.coulomb_friction * math.tanh(speed / COULOMB_SPEED)
-        inductance, inertia, viscous = motor.inductance, self.inertia, motor.viscous_friction
+        inductance, viscous = motor.inductance, motor.viscous_friction
+        inertia = self.inertia + factor * load_mass * travel  # J + the carried mass reflected through the screw
         a, b, c, d = -resistance / inductance, -k / inductance, k / inertia, -viscous / inertia
         phi = expm2(a, b, c, d, h)
         drive = (u / inductance, -(t_load + t_coulomb) / inertia)
@@ -213,16 +226,19 @@ class Drive:
 
         e = self.energy
         copper = resistance * int_ii
-        mechanical = f_load * self.travel_per_radian * int_w
+        carried = load_mass * travel * travel * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to it
+        mechanical = f_load * travel * int_w + carried
         e.electrical += u * int_i
         e.copper += copper
         e.friction += viscous * int_ww + t_coulomb * int_w
         e.mechanical += mechanical
-        e.screw += t_load * int_w - mechanical
+        e.screw += t_load * int_w + factor / travel * carried - mechanical
 
+        self.nut_acceleration = travel * (w1 - speed) / h
         self.current, self.speed = i1, w1
         self.angle += int_w
         self.voltage, self.f_load = u, f_load
+        self.force = f_load + load_mass * self.nut_acceleration
         if self._thermal is not None:
             self._thermal_step(copper / h, h)
 
@@ -239,10 +255,11 @@ class Drive:
         k i [N m], motor speed [rad/s], electrical power u i [W], mechanical power to the nut
         f_load lambda_dot [W], winding temperature [degC].
 
-        The powers use the inputs of the last step, or ``u`` and ``f_load`` when given.
+        The powers use the last step's voltage and nut force (``f_load``, plus the carried mass's
+        share when a ``load_mass`` is given), or ``u`` and ``f_load`` when given.
         """
         u = self.voltage if u is None else u
-        f_load = self.f_load if f_load is None else f_load
+        f_load = self.force if f_load is None else f_load
         lambda_dot = self.travel_per_radian * self.speed
         return (self.position, lambda_dot, self.current, self.motor.torque_constant * self.current, self.speed,
                 u * self.current, f_load * lambda_dot, self.temperature_winding)

@@ -180,3 +180,26 @@ def test_feedforward_is_the_drive_inverse(screw):
     for _ in range(2000):
         drive.step(u, 30.0, 1e-3)
     assert drive.travel_per_radian * drive.speed == pytest.approx(speed, rel=1e-3)
+
+
+def test_a_carried_mass_is_the_reflected_inertia_and_keeps_the_energy_account(screw):
+    """With an ideal screw a nut mass m integrated by the drive is the rotor inertia J + m c^2;
+    with a real one the energy account still closes, the mass's kinetic energy counted as work."""
+    mass = 3.0
+    ideal = screw.replace(efficiency=1.0, back_efficiency=1.0)
+    motor = load_motor("RE30-48V")
+    carrying = Drive(motor, ideal, lambda0=0.02)
+    c = carrying.travel_per_radian
+    heavier = Drive(motor.replace(rotor_inertia=motor.rotor_inertia + mass * c * c), ideal, lambda0=0.02)
+    for k in range(1500):
+        u = 20.0 * math.sin(2 * math.pi * k / 500)
+        carrying.step(u, 15.0, 1e-3, load_mass=mass)
+        heavier.step(u, 15.0, 1e-3)
+        assert carrying.position == pytest.approx(heavier.position, abs=1e-12)
+        assert carrying.current == pytest.approx(heavier.current, abs=1e-9)
+    rough = Drive(motor, screw, lambda0=0.02)
+    for k in range(1500):
+        rough.step(25.0 * math.sin(2 * math.pi * k / 400), 15.0, 1e-3, load_mass=mass)
+    flows = rough.energy
+    assert abs(rough.energy_balance()) <= 1e-9 * (abs(flows.electrical) + flows.copper + abs(flows.mechanical))
+    assert rough.force == pytest.approx(15.0 + mass * rough.nut_acceleration)
