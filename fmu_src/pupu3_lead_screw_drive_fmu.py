@@ -1,14 +1,16 @@
 """FMU ``LeadScrewDrive``: one DC motor + gear + lead screw actuator, an FMI 2.0 co-simulation slave.
 
 A thin adapter over ``motor_models.Drive`` (bundled in the FMU's resources). Inputs: terminal
-voltage ``u`` [V] and ``f_load`` [N], the force the nut must receive (the inverse dynamics'
-``f10``). Outputs: nut position and velocity, motor current, torque and speed, electrical and
-mechanical power, winding temperature. Every numeric motor, screw and gear figure is a parameter
+voltage ``u`` [V], ``f_load`` [N], the force the nut must receive (the inverse dynamics'
+``f10``), and ``load_mass`` [kg], a mass the nut carries that the drive integrates itself (the
+coupled co-simulation's diagonal entry of the robot's mass matrix; 0 otherwise). Outputs: nut
+position and velocity, motor current, torque and speed, electrical and mechanical power,
+winding temperature. Every numeric motor, screw and gear figure is a parameter
 (``motor.resistance``, ``screw.lead``, ``gear.ratio``, ...); 0 marks an unknown optional figure.
 The screw's end fixity and rolled/ground kind only enter the sizing checks, not the dynamics,
 and are not parameters here.
 
-Each fmi2DoStep advances the drive exactly over the step with ``u`` and ``f_load`` held. The
+Each fmi2DoStep advances the drive exactly over the step with its inputs held. The
 state outputs have no direct feedthrough; ``power_electrical`` (u i) and ``power_mechanical``
 (f_load lambda_dot) follow the inputs as set. A NaN or infinite input, or an invalid parameter
 set, is logged with category logStatusError and the step returns fmi2Discard without moving.
@@ -47,12 +49,12 @@ class LeadScrewDrive(Fmi2Slave):
     description = "Brushed DC motor turning a lead screw through a gear: voltage and nut force in, nut motion out"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
     dependencies: ClassVar[dict[str, tuple[str, ...]]] = {
-        **{name: () for name in OUTPUTS}, "power_electrical": ("u",), "power_mechanical": ("f_load",)}
+        **{name: () for name in OUTPUTS}, "power_electrical": ("u",), "power_mechanical": ("f_load", "load_mass")}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._values = drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0)
-        self._inputs = [0.0, 0.0]
+        self._inputs = [0.0, 0.0, 0.0]
         self._drive = None
         self._failure = None
         for name in self._values:
@@ -99,7 +101,8 @@ class LeadScrewDrive(Fmi2Slave):
         drive = self._build()
         if drive is None:
             return (0.0,) * len(OUTPUTS)
-        return drive.outputs(self._inputs[0], self._inputs[1])
+        u, f_load, load_mass = self._inputs
+        return drive.outputs(u, f_load + load_mass * drive.nut_acceleration)
 
     def _set_parameter(self, name, value):
         self._values[name] = float(value)
@@ -135,12 +138,15 @@ class LeadScrewDrive(Fmi2Slave):
         drive = self._build()
         if drive is None:
             return False
-        u, f_load = self._inputs
-        if not (math.isfinite(u) and math.isfinite(f_load)):
-            bad = "u" if not math.isfinite(u) else "f_load"
-            self._fail(f"input {bad} is not finite ({self._inputs[0 if bad == 'u' else 1]!r})"
-                       f" at t = {current_time:.6g} s: the drive does not move")
+        u, f_load, load_mass = self._inputs
+        for name, value in zip(DRIVE_INPUTS, self._inputs, strict=True):
+            if not math.isfinite(value):
+                self._fail(f"input {name} is not finite ({value!r}) at t = {current_time:.6g} s:"
+                           " the drive does not move")
+                return False
+        if load_mass < 0.0:
+            self._fail(f"input load_mass must be >= 0 kg, got {load_mass!r} at t = {current_time:.6g} s")
             return False
         self._failure = None
-        drive.step(u, f_load, step_size)
+        drive.step(u, f_load, step_size, load_mass)
         return True

@@ -15,7 +15,7 @@ SCREW_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("screw.") for name i
 """LeadScrew's numeric fields, as the drive FMU's ``screw.*`` parameters."""
 GEAR_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("gear.") for name in names_with_prefix("gear."))
 """Gear's fields, as the drive FMU's ``gear.*`` parameters."""
-DRIVE_INPUTS: tuple[str, str] = ("u", "f_load")
+DRIVE_INPUTS: tuple[str, str, str] = ("u", "f_load", "load_mass")
 """The drive's inputs, in the order of :meth:`Drive.step`'s arguments and of the FMU's inputs."""
 
 

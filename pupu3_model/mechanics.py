@@ -61,8 +61,22 @@ def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.linalg.solve(a, b[..., None])[..., 0]
 
 
+def _cramer(rows, rhs):
+    """x with rows . x = rhs for a 3 x 3 system in plain floats (None when singular)."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * co0 + b * co1 + c * co2
+    if det == 0.0 or det != det:
+        return None
+    r0, r1, r2 = rhs
+    return ((r0 * co0 + r1 * (c * h - b * i) + r2 * (b * f - c * e)) / det,
+            (r0 * co1 + r1 * (a * i - c * g) + r2 * (c * d - a * f)) / det,
+            (r0 * co2 + r1 * (b * g - a * h) + r2 * (a * e - b * d)) / det)
+
+
 class ActuatorSpaceModel:
-    """Forward kinematics and actuator-space dynamics of one sample at a time.
+    """Forward kinematics and actuator-space dynamics of one sample at a time, in plain floats
+    (the co-simulation's per-step path; :func:`actuator_dynamics` is the vectorized one).
 
     Parameters
     ----------
@@ -75,83 +89,95 @@ class ActuatorSpaceModel:
         self.params = params
         self.inverse = InverseDynamicsModel(params, max_condition)
         geometry = params.geometry
-        self._rails = np.stack([leg.rail_start for leg in geometry.legs])  # (3, 3) A0 per leg
-        self._z1 = np.stack([leg.z1 for leg in geometry.legs])
-        self._offsets = np.stack([leg.platform_offset for leg in geometry.legs])
         self._l1 = geometry.l1
-        self._central = np.array([0.0, 0.0, params.h])
+        self._l2_sq = params.l2**2
+        # per leg: the rail start less l1 along the rail plus G's offset, so that d_i = G + base_i - lambda_i z1_i
+        self._legs = tuple((tuple((leg.platform_offset - leg.rail_start + geometry.l1 * leg.z1).tolist()),
+                            tuple(leg.z1.tolist())) for leg in geometry.legs)
+        self._central = (0.0, 0.0, params.h)
 
     # ------------------------------------------------------------------ kinematics
-    def _closure(self, lam: np.ndarray, position: np.ndarray) -> np.ndarray:
-        """d_i = A5_i - A1_i, (3, 3), for nut positions ``lam`` and platform ``position``."""
-        nuts = self._rails + (lam - self._l1)[:, None] * self._z1
-        return position + self._offsets - nuts
+    def _closure(self, lam, position):
+        """d_i = A5_i - A1_i per leg, and d_i . z1_i."""
+        x, y, z = position
+        out = []
+        for ((bx, by, bz), (ux, uy, uz)), s in zip(self._legs, lam, strict=True):
+            d = (x + bx - s * ux, y + by - s * uy, z + bz - s * uz)
+            out.append((d, d[0] * ux + d[1] * uy + d[2] * uz))
+        return out
 
-    def forward_kinematics(self, lam, guess=None, time: float | None = None) -> np.ndarray:
+    def forward_kinematics(self, lam, guess=None, time: float | None = None, check: bool = True):
         """Platform position G [m] with the nuts at ``lam`` [m] (legs A, B, C).
 
-        ``guess`` [m] starts Newton's method (default: the central configuration). Raises
-        :class:`WorkspaceError` when no pose of the working branch exists for these nut positions.
+        ``guess`` [m] starts Newton's method (default: the central configuration). ``check``
+        confirms the branch against the inverse geometry (a caller continuing from a checked
+        pose may leave it out). Raises :class:`WorkspaceError` when no pose of the working branch
+        exists for these nut positions.
         """
-        lam = np.asarray(lam, dtype=float)
-        position = self._central.copy() if guess is None else np.array(guess, dtype=float)
-        l2_sq = self.params.l2**2
-        where = f"t = {time:.6g} s" if time is not None else "this sample"
+        lam = tuple(float(v) for v in lam)
+        x, y, z = self._central if guess is None else (float(guess[0]), float(guess[1]), float(guess[2]))
+        l2_sq = self._l2_sq
         for _ in range(_NEWTON_ITERATIONS):
-            d = self._closure(lam, position)
-            residual = np.einsum("ij,ij->i", d, d) - l2_sq
-            try:
-                step = np.linalg.solve(2.0 * d, residual)
-            except np.linalg.LinAlgError:
+            closure = self._closure(lam, (x, y, z))
+            rows = [(2.0 * d[0], 2.0 * d[1], 2.0 * d[2]) for d, _ in closure]
+            step = _cramer(rows, [d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - l2_sq for d, _ in closure])
+            if step is None:
                 break
-            position = position - step
-            if not np.all(np.isfinite(position)):
-                break
-            if float(np.max(np.abs(step))) < _NEWTON_TOLERANCE:
-                back = self.inverse.evaluate_tuple(position, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]
-                if max(abs(b - x) for b, x in zip(back, lam, strict=True)) < 1e-9:
-                    return position
-                break  # converged onto the other branch of some leg
+            x, y, z = x - step[0], y - step[1], z - step[2]
+            if not (abs(step[0]) < _NEWTON_TOLERANCE and abs(step[1]) < _NEWTON_TOLERANCE
+                    and abs(step[2]) < _NEWTON_TOLERANCE):
+                if x != x or abs(x) + abs(y) + abs(z) > 1e6:  # diverged
+                    break
+                continue
+            if not check:
+                return (x, y, z)
+            back = self.inverse.evaluate_tuple((x, y, z), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]
+            if max(abs(b - v) for b, v in zip(back, lam, strict=True)) < 1e-9:
+                return (x, y, z)
+            break  # converged onto the other branch of some leg
+        where = f"t = {time:.6g} s" if time is not None else "this sample"
         raise WorkspaceError(
             f"nut positions outside the workspace at {where}: no platform pose has lambda ="
             f" ({lam[0]:.6g}, {lam[1]:.6g}, {lam[2]:.6g}) m", time=time)
 
-    def jacobian(self, lam, position) -> tuple[np.ndarray, np.ndarray]:
-        """J (3 x 3, lambda_dot = J v) at the pose, and the constraint rows d_i . z1_i."""
-        d = self._closure(np.asarray(lam, dtype=float), np.asarray(position, dtype=float))
-        along = np.einsum("ij,ij->i", d, self._z1)
-        return d / along[:, None], along
-
-    def platform_motion(self, lam, lam_dot, lam_ddot, guess=None, time: float | None = None):
+    def platform_motion(self, lam, lam_dot, lam_ddot, guess=None, time: float | None = None, check: bool = True):
         """Platform position, velocity and acceleration [m, m/s, m/s^2] from the nuts' motion."""
-        lam_dot = np.asarray(lam_dot, dtype=float)
-        position = self.forward_kinematics(lam, guess, time)
-        jac, along = self.jacobian(lam, position)
-        velocity = np.linalg.solve(jac, lam_dot)
-        slip = velocity - lam_dot[:, None] * self._z1  # v - lambda_dot_i z1_i, per leg
-        q = np.einsum("ij,ij->i", slip, slip) / along
-        acceleration = np.linalg.solve(jac, np.asarray(lam_ddot, dtype=float) - q)
-        return position, velocity, acceleration
+        position = self.forward_kinematics(lam, guess, time, check)
+        velocity, acceleration, _ = self._rates(lam, lam_dot, (lam_ddot,), position, time)
+        return position, velocity, acceleration[0]
+
+    def _rates(self, lam, lam_dot, nut_accelerations, position, time):
+        """v = J^-1 lambda_dot and a = J^-1 (lambda_ddot - q) for each of ``nut_accelerations``."""
+        closure = self._closure(lam, position)
+        rows = [(d[0] / along, d[1] / along, d[2] / along) for d, along in closure]
+        velocity = _cramer(rows, [float(v) for v in lam_dot])
+        if velocity is None:
+            where = f"t = {time:.6g} s" if time is not None else "this sample"
+            raise SingularityError(f"singular robot Jacobian at {where}: the platform's velocity is not defined by"
+                                   " the nuts'", time=time)
+        q = []
+        for ((_, along), (_, (ux, uy, uz)), s) in zip(closure, self._legs, lam_dot, strict=True):
+            sx, sy, sz = velocity[0] - s * ux, velocity[1] - s * uy, velocity[2] - s * uz
+            q.append((sx * sx + sy * sy + sz * sz) / along)
+        accelerations = [_cramer(rows, [float(a) - b for a, b in zip(acc, q, strict=True)])
+                         for acc in nut_accelerations]
+        return velocity, accelerations, rows
 
     # ------------------------------------------------------------------ dynamics
-    def state(self, lam, lam_dot, lam_ddot=(0.0, 0.0, 0.0), guess=None, time: float | None = None) -> ActuatorState:
+    def state(self, lam, lam_dot, lam_ddot=(0.0, 0.0, 0.0), guess=None, time: float | None = None,
+              check: bool = True) -> ActuatorState:
         """Pose, M, h and f10 = M lambda_ddot + h at the nut motion (``lam`` [m], ``lam_dot``
         [m/s], ``lam_ddot`` [m/s^2])."""
-        position, velocity, _ = self.platform_motion(lam, lam_dot, (0.0, 0.0, 0.0), guess, time)
-        jac, along = self.jacobian(lam, position)
-        slip = velocity - np.asarray(lam_dot, dtype=float)[:, None] * self._z1
-        q = np.einsum("ij,ij->i", slip, slip) / along
-        pos, vel = tuple(position.tolist()), tuple(velocity.tolist())
-        # platform accelerations for lambda_ddot = 0 and for each unit nut acceleration
-        accelerations = np.linalg.solve(jac, np.column_stack([-q, *(np.eye(3)[k] - q for k in range(3))]))
-        forces = [self.inverse.evaluate_tuple(pos, vel, tuple(accelerations[:, m]), time)[9:12] for m in range(4)]
-        bias = np.array(forces[0])
-        mass = np.column_stack([np.array(forces[k + 1]) - bias for k in range(3)])
-        lam_ddot = np.asarray(lam_ddot, dtype=float)
-        acceleration = accelerations[:, 0] + np.linalg.solve(jac, lam_ddot)
-        return ActuatorState(position=pos, velocity=vel, acceleration=tuple(acceleration.tolist()),
-                             mass_matrix=tuple(map(tuple, mass.tolist())), bias=tuple(bias.tolist()),
-                             f10=tuple((mass @ lam_ddot + bias).tolist()))
+        position = self.forward_kinematics(lam, guess, time, check)
+        units = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+        velocity, accelerations, _ = self._rates(lam, lam_dot, (*units, lam_ddot), position, time)
+        forces = [self.inverse.evaluate_tuple(position, velocity, accelerations[m], time)[9:12] for m in range(4)]
+        bias = forces[0]
+        mass = tuple(tuple(forces[k + 1][i] - bias[i] for k in range(3)) for i in range(3))
+        lam_ddot = tuple(float(v) for v in lam_ddot)
+        f10 = tuple(sum(mass[i][k] * lam_ddot[k] for k in range(3)) + bias[i] for i in range(3))
+        return ActuatorState(position=tuple(position), velocity=tuple(velocity), acceleration=tuple(accelerations[4]),
+                             mass_matrix=mass, bias=tuple(bias), f10=f10)
 
 
 @dataclass(frozen=True)
@@ -173,9 +199,12 @@ def actuator_dynamics(params: RobotParameters, time, lam, lam_dot, lam_ddot,
     time = np.asarray(time, dtype=float)
     lam, lam_dot, lam_ddot = (np.asarray(a, dtype=float).reshape(-1, 3) for a in (lam, lam_dot, lam_ddot))
     n = len(time)
-    model = ActuatorSpaceModel(params, max_condition)
-    rails, z1, offsets, l1 = model._rails, model._z1, model._offsets, model._l1
-    position = np.broadcast_to(model._central, (n, 3)).copy()
+    geometry = params.geometry
+    rails = np.stack([leg.rail_start for leg in geometry.legs])  # (3, 3): A0 per leg
+    z1 = np.stack([leg.z1 for leg in geometry.legs])
+    offsets = np.stack([leg.platform_offset for leg in geometry.legs])
+    l1 = geometry.l1
+    position = np.broadcast_to(np.array([0.0, 0.0, params.h]), (n, 3)).copy()
     nuts = rails[None] + (lam - l1)[:, :, None] * z1[None]  # (N, 3 legs, 3)
     for _ in range(_NEWTON_ITERATIONS):
         d = position[:, None, :] + offsets[None] - nuts

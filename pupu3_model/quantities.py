@@ -88,6 +88,8 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("power_electrical", "W", "electrical input power u i of {leg}", True),
         ("power_mechanical", "W", "mechanical power delivered to the nut of {leg}, f_load lambda_dot", True),
         ("temperature_winding", "degC", "winding temperature of the motor of {leg}", True),
+        ("load_mass", "kg", "mass the nut of {leg} carries and its drive integrates itself: its diagonal entry of the"
+         " robot's actuator-space mass matrix in the coupled co-simulation, else 0", True),
         ("lambda0", "m", "initial nut position of the drive (it starts at rest there)"),
         ("lambda_ref", "m", "reference nut position of {leg} (the inverse dynamics' lambda of the motion)", True),
         ("error", "m", "tracking error of {leg}: lambda_ref - lambda", True),

@@ -51,13 +51,15 @@ def test_timeseries_columns_and_consistency(runs):
 
 
 @pytest.mark.parametrize("name", ["vertical", "horizontal"])
-def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(runs, name):
-    """Rebuild every leg's columns independently: the reference from the inverse dynamics of the
-    motion, the drive's motion by feeding a fresh drive the recorded voltage and load. Their
-    difference is the tracking error the time series reports; the drive's energy balances."""
-    result = runs[name]["python"]
-    columns, config = result.columns, result.config
+def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(name):
+    """With the reference load, rebuild every leg's columns independently: the reference from
+    the inverse dynamics of the motion, the drive's motion by feeding a fresh drive the recorded
+    voltage and load. Their difference is the tracking error the time series reports; the
+    drive's energy balances."""
     params = RobotParameters()
+    result = run_cosimulation(params, example(name, params, dt=1e-3), CosimConfig(load="reference"),
+                              backend="python", progress=False)
+    columns, config = result.columns, result.config
     reference = inverse_dynamics(params, example(name, params, dt=config.dt))
     h = config.dt
     for j, leg in enumerate(LEGS):

@@ -1,18 +1,27 @@
-"""The fixed-step co-simulation master: inverse dynamics -> PID loops -> three lead-screw drives.
+"""The fixed-step co-simulation master: the robot, a PID loop per leg, three lead-screw drives.
 
-Coupling, at each communication point t_k = t0 + k h:
+At each communication point t_k = t0 + k h:
 
-1. the reference trajectory's sample at t_k goes into the inverse dynamics, which returns (direct
-   feedthrough, same instant) the reference nut motion lambda_ref, lambda_dot_ref,
-   lambda_ddot_ref and the force f10 each nut must receive;
-2. each leg's PID compares lambda_ref(t_k) with the drive's measured nut position at t_k (its
-   state, no delay), adds the feedforward voltage and returns u_k;
-3. each drive gets u_k and f_load = f10(t_k), and every component steps from t_k to t_{k+1}.
+1. the reference trajectory's sample at t_k goes into the controller's inverse dynamics (the
+   robot the controller believes in), which returns (direct feedthrough, same instant) the
+   reference nut motion lambda_ref, lambda_dot_ref, lambda_ddot_ref and the force f10 it
+   expects each nut to need;
+2. each leg's PID compares lambda_ref(t_k) with its drive's nut position at t_k (its state, no
+   delay), adds the feedforward voltage of that expected force and returns u_k;
+3. the load each drive feels: with ``load="coupled"`` (the default) the robot itself, solved
+   at the drives' actual nut motion (forward kinematics, then the actuator-space dynamics
+   f10 = M lambda_ddot + h, docs/drives.md): each drive integrates its nut with its own diagonal
+   mass M_jj inside its exact step, and receives the rest, f10_j - M_jj lambda_ddot_j, held over
+   the step; with ``load="reference"`` the reference's f10, as if the robot followed the
+   reference exactly;
+4. every component steps from t_k to t_{k+1} with u_k and its load held.
 
-The delays this implies: u and f_load are held over the step (zero-order hold: on average
-half a step late); the measurement is not delayed. A row of the time series at t holds the
-drives' state at t and the voltage applied just before t, so power_electrical = u current there;
-the first row (t0) has the drives at rest with no voltage applied yet.
+So u and the load's rest are held over the step (zero-order hold); the measurement is not
+delayed. The nut accelerations in step 3 are those of the step just finished, (lambda_dot(t_k) -
+lambda_dot(t_{k-1})) / h, zero at the start from rest. A row of the time series at t holds the
+drives' state at t, the forces of the actual motion at t (f10 and the joint forces) and the
+voltage applied just before t, so power_electrical = u current there; the first row has the
+drives at rest with no voltage applied yet.
 
 Two backends run the same loop: ``"fmu"`` through the FMUs and fmpy, ``"python"`` with the
 packages stepped directly (no FMI). They give the same numbers.
@@ -36,9 +45,15 @@ from pupu3_model.trajectories import time_grid
 from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
 
 REFERENCE_OUTPUTS = tuple(
-    f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10") for leg in LEGS)
-PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "u", "current", "torque", "speed", "power_electrical",
-                   "power_mechanical", "temperature_winding")
+    f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10", "f21", "f32", "f43", "f54")
+    for leg in LEGS)
+LOADS = ("coupled", "reference")
+MASS_UPDATE_STEPS = 10
+"""The coupled plant refreshes the drives' diagonal masses M_jj every this many steps: they only
+split the force between the drive's implicit part and the exchanged rest (the sum is exact for
+any split), so a slowly varying M_jj need not be recomputed at every step."""
+PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "f21", "f32", "f43", "f54", "u", "current", "torque",
+                   "speed", "power_electrical", "power_mechanical", "temperature_winding")
 """Per-leg columns of the time series (each with the leg's suffix), in order."""
 
 
@@ -48,6 +63,9 @@ class CosimConfig:
 
     ``dt`` [s] is the communication step and the controller period. ``crossover_hz`` None picks
     the highest crossover the drive allows (see ``design_pid``). ``current_limit`` [A] or None.
+    ``load`` is ``"coupled"`` (the robot's mechanics at the actual motion) or ``"reference"``
+    (the reference's forces). ``controller_params`` is the robot the controller believes in
+    (its reference forces and feedforward; default: the plant's).
     """
 
     motor: DCMotor = field(default_factory=lambda: load_motor(DEFAULT_MOTOR))
@@ -58,6 +76,12 @@ class CosimConfig:
     phase_margin_deg: float = 60.0
     feedforward: bool = True
     current_limit: float | None = None
+    load: str = "coupled"
+    controller_params: RobotParameters | None = None
+
+    def __post_init__(self) -> None:
+        if self.load not in LOADS:
+            raise ValueError(f"load must be one of {', '.join(LOADS)}, got {self.load!r}")
 
 
 @dataclass
@@ -76,8 +100,7 @@ class _PythonInverseDynamics:
         self.model = InverseDynamicsModel(params)
 
     def evaluate(self, inputs, time):
-        out = self.model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], time)
-        return out[:12]  # lambda, lambda_dot, lambda_ddot, f10 of A, B, C: REFERENCE_OUTPUTS
+        return self.model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], time)  # REFERENCE_OUTPUTS
 
     def step(self, time, h):
         pass
@@ -103,6 +126,48 @@ class _FmuInverseDynamics:
         self.slave.close()
 
 
+class _ReferenceLoad:
+    """The load of ``load="reference"``: each drive receives the reference's f10, no mass."""
+
+    masses = (0.0, 0.0, 0.0)
+
+    def forces(self, ref, lam, lam_dot, lam_ddot, time):
+        return ref[9:24]  # f10, f21, f32, f43, f54 of A, B, C
+
+    def close(self):
+        pass
+
+
+class _PythonMechanics:
+    """The load of ``load="coupled"``: the robot solved at the drives' actual nut motion.
+
+    ``forces`` returns f10 and the joint forces (A, B, C per family) of the actual motion, and
+    keeps ``masses``, the diagonal of M, refreshed every :data:`MASS_UPDATE_STEPS` calls.
+    """
+
+    def __init__(self, params: RobotParameters, start: tuple[float, float, float]):
+        from pupu3_model.mechanics import ActuatorSpaceModel
+
+        self.model = ActuatorSpaceModel(params)
+        self.pose = tuple(float(v) for v in start)
+        self.masses = (0.0, 0.0, 0.0)
+        self._calls = 0
+
+    def forces(self, ref, lam, lam_dot, lam_ddot, time):
+        model = self.model
+        first = self._calls == 0  # from the motion's checked start on, each pose continues the last
+        if self._calls % MASS_UPDATE_STEPS == 0:
+            mass = model.state(lam, lam_dot, guess=self.pose, time=time, check=first).mass_matrix
+            self.masses = (mass[0][0], mass[1][1], mass[2][2])
+        self._calls += 1
+        position, velocity, acceleration = model.platform_motion(lam, lam_dot, lam_ddot, self.pose, time, check=first)
+        self.pose = position
+        return model.inverse.evaluate_tuple(position, velocity, acceleration, time)[9:24]
+
+    def close(self):
+        pass
+
+
 class _PythonDrive:
     def __init__(self, motor, screw, gear, lambda0):
         self.drive = Drive(motor, screw, gear, lambda0)
@@ -110,8 +175,8 @@ class _PythonDrive:
     def outputs(self):
         return self.drive.outputs()
 
-    def step(self, u, f_load, time, h):
-        self.drive.step(u, f_load, h)
+    def step(self, u, f_load, load_mass, time, h):
+        self.drive.step(u, f_load, h, load_mass)
 
     def close(self):
         pass
@@ -126,8 +191,8 @@ class _FmuDrive:
         self._set, self.outputs = self.slave.real_setter(DRIVE_INPUTS), self.slave.real_getter(DRIVE_OUTPUTS)
         self._step = self.slave.stepper()
 
-    def step(self, u, f_load, time, h):
-        self._set((u, f_load))
+    def step(self, u, f_load, load_mass, time, h):
+        self._set((u, f_load, load_mass))
         self._step(time, h)
 
     def close(self):
@@ -167,8 +232,9 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     if backend not in ("fmu", "python"):
         raise ValueError(f"backend must be 'fmu' or 'python', got {backend!r}")
 
+    believed = config.controller_params or params
     first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
-    lambda0 = first[0:3]
+    lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
     design_drive = Drive(config.motor, config.screw, config.gear)
     design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h)
     motor = config.motor
@@ -177,11 +243,15 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
 
     components = []
     try:
+        if config.load == "coupled":
+            plant = _PythonMechanics(params, tuple(motion.position[0]))
+        else:
+            plant = _ReferenceLoad()
         if backend == "fmu":
             from pupu3.fmi import built_fmu, process_fmu_dir
 
             fmu_dir = process_fmu_dir() if fmu_dir is None else fmu_dir
-            reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), params, inputs[0])
+            reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), believed, inputs[0])
             components.append(reference)
             drive_path = built_fmu("LeadScrewDrive", fmu_dir)
             drives = []
@@ -190,9 +260,9 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                                         f"drive_{leg}"))
                 components.append(drives[-1])
         else:
-            reference = _PythonInverseDynamics(params)
+            reference = _PythonInverseDynamics(believed)
             drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j]) for j in range(3)]
-        table = _loop(times, inputs, h, reference, drives, controllers, config, progress)
+        table = _loop(times, inputs, h, reference, plant, drives, controllers, config, progress)
     finally:
         for component in reversed(components):
             component.close()
@@ -208,34 +278,41 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 
 
-def _loop(times, inputs, h, reference, drives, controllers, config, progress):
+def _loop(times, inputs, h, reference, plant, drives, controllers, config, progress):
     n = len(times)
-    rows = []  # one tuple per step: the 11 per-leg columns of A, then B, then C
+    rows = []  # one tuple per step: the per-leg columns of A, then B, then C
     feedforward = config.feedforward
     voltage_demand = Drive(config.motor, config.screw, config.gear).voltage_demand  # the feedforward's inverse model
     states = [d.outputs() for d in drives]
     applied = [0.0, 0.0, 0.0]
+    lam_ddot = [0.0, 0.0, 0.0]  # the nuts' accelerations over the step just finished (at rest before the start)
     updates = [c.update for c in controllers]
     bar = _progress(n, progress)
     for k in range(n):
         t = float(times[k])
         ref = reference.evaluate(inputs[k], t)
+        lam = [states[j][0] for j in range(3)]
+        lam_dot = [states[j][1] for j in range(3)]
+        forces = plant.forces(ref, lam, lam_dot, lam_ddot, t)  # f10, f21, f32, f43, f54 of A, B, C
         commands = []
         row = []
         for j in range(3):
             state = states[j]
-            lam_ref, f10 = ref[j], ref[9 + j]
-            ff = voltage_demand(f10, ref[3 + j], ref[6 + j]) if feedforward else 0.0
+            lam_ref = ref[j]
+            ff = voltage_demand(ref[9 + j], ref[3 + j], ref[6 + j]) if feedforward else 0.0
             commands.append(updates[j](lam_ref, state[0], ff, state[4]))
-            row.extend((lam_ref, state[0], lam_ref - state[0], f10, applied[j], *state[2:8]))
+            row.extend((lam_ref, state[0], lam_ref - state[0], forces[j], forces[3 + j], forces[6 + j],
+                        forces[9 + j], forces[12 + j], applied[j], *state[2:8]))
         rows.append(row)
         if k + 1 == n:
             break
         reference.step(t, h)
+        masses = plant.masses
         for j in range(3):
             drive = drives[j]
-            drive.step(commands[j], ref[9 + j], t, h)
+            drive.step(commands[j], forces[j] - masses[j] * lam_ddot[j], masses[j], t, h)
             states[j] = drive.outputs()
+            lam_ddot[j] = (states[j][1] - lam_dot[j]) / h
         applied = commands
         if bar is not None and k % 100 == 0:
             bar.update(min(100, n - 1 - bar.n))
