@@ -1,0 +1,61 @@
+"""The coupled co-simulation against the monolithic ODE of the same robot and drives (Radau)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from monolithic import monolithic
+
+from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, Gear, load_motor, load_screw
+from pupu3.cosim import CosimConfig, run_cosimulation
+from pupu3_model import LEGS, RobotParameters, Trajectory, example
+
+WINDOW = 0.1  # s of the paper's 3 s vertical motion: the reference costs ~0.2 s per millisecond
+SETTLED = 0.02  # s: from here on the start from rest is behind both solutions
+
+
+def _leg_columns(columns, family):
+    return np.column_stack([columns[f"{family}_{leg}"] for leg in LEGS])
+
+
+@pytest.fixture(scope="module")
+def comparisons():
+    """For steps of 1 and 0.5 ms: |co-simulation - monolithic| of nut positions over the motion's
+    excursion and of currents over the motion's peak current, with their times."""
+    params, motor, screw = RobotParameters(), load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW)
+    out = {}
+    for dt in (1e-3, 5e-4):
+        whole = example("vertical", params, dt=dt)
+        n = round(WINDOW / dt) + 1
+        part = Trajectory(whole.time[:n], whole.position[:n], whole.velocity[:n], whole.acceleration[:n],
+                          name="vertical, first 0.1 s")
+        positions, currents = monolithic(params, part, motor, screw, Gear(), dt, rtol=1e-8, atol=1e-10)
+        cosim = run_cosimulation(params, part, CosimConfig(dt=dt), backend="python", progress=False).columns
+        full = run_cosimulation(params, whole, CosimConfig(dt=dt), backend="python", progress=False).columns
+        excursion = np.ptp(_leg_columns(full, "lambda"), axis=0).max()
+        peak = np.abs(_leg_columns(full, "current")).max()
+        out[dt] = {"time": part.time,
+                   "position": np.abs(_leg_columns(cosim, "lambda") - positions).max(axis=1) / excursion,
+                   "current": np.abs(_leg_columns(cosim, "current") - currents).max(axis=1) / peak}
+    return out
+
+
+@pytest.mark.slow
+def test_coupled_cosimulation_agrees_with_the_monolithic_solution(comparisons):
+    coarse, fine = comparisons[1e-3], comparisons[5e-4]
+    assert coarse["position"].max() < 1e-3
+    settled_coarse = coarse["current"][coarse["time"] >= SETTLED].max()
+    settled_fine = fine["current"][fine["time"] >= SETTLED].max()
+    assert settled_coarse < 1e-3
+    assert settled_fine <= 0.5 * settled_coarse  # first order in the step: the gap at least halves
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the drive's start from rest (a static holding rule, then held load and"
+                                       " friction over the first step) differs from the continuous model by ~2e-3 of"
+                                       " the peak current at 5-12 ms, not shrinking with the step: the drive-numerics"
+                                       " item of the coupled co-simulation issue")
+def test_currents_agree_from_the_start_from_rest(comparisons):
+    coarse, fine = comparisons[1e-3], comparisons[5e-4]
+    assert coarse["current"].max() < 1e-3
+    assert fine["current"].max() <= 0.5 * coarse["current"].max()
