@@ -3,9 +3,10 @@
     python benchmarks/bench_cosim.py
 
 The paper's 3 s vertical example at 1 ms steps with the default drive (RE30-48V on R12-05).
-Prints the wall time of the loop through the FMUs (fmpy, pythonfmu), of the same system stepped
-without FMI, and of trivial FMUs (same variables, no work) called in the same pattern. Targets:
-the FMU co-simulation at least 5x faster than real time, and within 2x of pure Python.
+Prints the wall time of the loop through the FMUs (fmpy, pythonfmu) and of the same system
+stepped without FMI, with the reference load and with the robot in the loop (coupled), and of
+trivial FMUs (same variables, no work) called in the same pattern. Targets: coupled through the
+FMUs at least 4x real time and at most 1.3x the reference load; FMUs within 2x of pure Python.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from pythonfmu import FmuBuilder
 
 from fmu_src.builder import build_all
 from motor_models import OUTPUTS
-from pupu3.cosim.master import REFERENCE_OUTPUTS, run_cosimulation
+from pupu3.cosim import CosimConfig, run_cosimulation
+from pupu3.cosim.master import REFERENCE_OUTPUTS
 from pupu3.fmi import Slave
 from pupu3_model import MOTION_INPUTS, RobotParameters, example
 
@@ -68,19 +70,25 @@ def main() -> None:
         trivial_reference = FmuBuilder.build_FMU(HERE / "trivial_fmu.py", dest=scratch)
         trivial_drive = FmuBuilder.build_FMU(HERE / "trivial_drive_fmu.py", dest=scratch)
         run_cosimulation(params, motion, backend="fmu", fmu_dir=scratch, progress=False)  # warm up
-        through_fmus = best(lambda: run_cosimulation(params, motion, backend="fmu", fmu_dir=scratch, progress=False))
-        in_python = best(lambda: run_cosimulation(params, motion, backend="python", progress=False))
+        walls = {}
+        for load in ("reference", "coupled"):
+            config = CosimConfig(load=load)
+            walls["through the FMUs (fmpy)", load] = best(lambda config=config: run_cosimulation(
+                params, motion, config, backend="fmu", fmu_dir=scratch, progress=False))
+            walls["pure Python (no FMI)", load] = best(lambda config=config: run_cosimulation(
+                params, motion, config, backend="python", progress=False))
         bare = best(lambda: bare_loop(trivial_reference, trivial_drive, len(motion), h))
     simulated = motion.duration
-    print(f"3 s vertical example, {len(motion)} steps of {h * 1e3:g} ms, RE30-48V on R12-05,"
-          " 3 drives + inverse dynamics")
-    print(f"{'run':<34} {'wall [s]':>9} {'x real time':>12}")
-    for name, seconds in (("through the FMUs (fmpy)", through_fmus), ("pure Python (no FMI)", in_python),
-                          ("bare FMI overhead (trivial FMUs)", bare)):
-        print(f"{name:<34} {seconds:>9.3f} {simulated / seconds:>12.1f}")
-    print(f"FMUs / pure Python: {through_fmus / in_python:.2f} (target <= 2); "
-          f"real-time factor {simulated / through_fmus:.1f} (target >= 5)")
-
+    print(f"3 s vertical example, {len(motion)} steps of {h * 1e3:g} ms, RE30-48V on R12-05, 3 drives")
+    print(f"{'run':<34} {'load':<10} {'wall [s]':>9} {'x real time':>12}")
+    for (name, load), seconds in walls.items():
+        print(f"{name:<34} {load:<10} {seconds:>9.3f} {simulated / seconds:>12.1f}")
+    print(f"{'bare FMI overhead (trivial FMUs)':<34} {'':<10} {bare:>9.3f} {simulated / bare:>12.1f}")
+    fmu = "through the FMUs (fmpy)"
+    print(f"coupled / reference through the FMUs: {walls[fmu, 'coupled'] / walls[fmu, 'reference']:.2f}"
+          f" (target <= 1.3); coupled through the FMUs {simulated / walls[fmu, 'coupled']:.1f}x real time"
+          f" (target >= 4); FMUs / pure Python (reference load) "
+          f"{walls[fmu, 'reference'] / walls['pure Python (no FMI)', 'reference']:.2f} (target <= 2)")
 
 if __name__ == "__main__":
     main()

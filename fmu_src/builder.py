@@ -44,6 +44,9 @@ class FmuSource:
 FMUS: tuple[FmuSource, ...] = (
     FmuSource("PUPU3InverseDynamics", HERE / "pupu3_inverse_dynamics_fmu.py", ("pupu3_model",),
               "Inverse dynamics of the 3-PUU robot: platform motion in, nut motion and actuator/joint forces out."),
+    FmuSource("PUPU3Mechanics", HERE / "pupu3_mechanics_fmu.py", ("pupu3_model",),
+              "The 3-PUU robot in actuator space: nut motions in; platform pose, the forces of that actual motion,"
+              " the mass matrix M and the bias h (f10 = M lambda_ddot + h) out."),
     FmuSource("LeadScrewDrive", HERE / "pupu3_lead_screw_drive_fmu.py", ("pupu3_model", "motor_models"),
               "One actuator: DC motor, gear and lead screw; terminal voltage and nut force in, nut motion,"
               " current, torque, speed, powers and winding temperature out."),

@@ -87,8 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     cosim = commands.add_parser(
         "cosim", help="co-simulate the three lead-screw drives with their PID loops (fmpy, FMUs)",
-        description="Fixed-step co-simulation through the FMUs: inverse dynamics -> PID -> drives. Writes"
-                    " DIR/timeseries.csv, DIR/summary.json and PNG plots.")
+        description="Fixed-step co-simulation through the FMUs: the robot's mechanics, a PID loop per leg, three"
+                    " drives (docs/drives.md). Writes DIR/timeseries.csv, DIR/summary.json and PNG plots.")
     _add_motion_arguments(cosim)
     cosim.add_argument("--motor", default=None, metavar="ID", help="catalog motor (default RE30-48V)")
     cosim.add_argument("--screw", default=None, metavar="ID", help="catalog screw (default R12-05)")
@@ -98,6 +98,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="communication step and controller period (default 0.001 s)")
     cosim.add_argument("--backend", choices=("fmu", "python"), default="fmu",
                        help="through the FMUs (default) or the same models stepped without FMI")
+    cosim.add_argument("--load", choices=("coupled", "reference"), default="coupled",
+                       help="what the drives feel: the robot at its actual motion (default) or the reference's forces")
+    cosim.add_argument("--controller-params", type=Path, metavar="FILE.toml",
+                       help="the robot the controller believes in, for its reference forces and feedforward"
+                            " (default: the robot of --params)")
     cosim.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
     cosim.set_defaults(run=run_cosim)
 
@@ -153,8 +158,9 @@ def run_cosim(args: argparse.Namespace) -> None:
     from .report.plots import plot_cosimulation
 
     params, trajectory = load_motion(args, args.dt)
+    believed = RobotParameters.from_toml(args.controller_params) if args.controller_params else None
     config = CosimConfig(motor=load_motor(args.motor or DEFAULT_MOTOR), screw=load_screw(args.screw or DEFAULT_SCREW),
-                         gear=Gear(ratio=args.gear), dt=args.dt)
+                         gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed)
     result = run_cosimulation(params, trajectory, config, backend=args.backend)
     plot_cosimulation(result, args.out)
     write_json(args.out / "summary.json", result.summary)

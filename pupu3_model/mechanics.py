@@ -109,9 +109,10 @@ class ActuatorSpaceModel:
     def forward_kinematics(self, lam, guess=None, time: float | None = None, check: bool = True):
         """Platform position G [m] with the nuts at ``lam`` [m] (legs A, B, C).
 
-        ``guess`` [m] starts Newton's method (default: the central configuration). ``check``
-        confirms the branch against the inverse geometry (a caller continuing from a checked
-        pose may leave it out). Raises :class:`WorkspaceError` when no pose of the working branch
+        ``guess`` [m] starts Newton's method (default: the central configuration). The pose must
+        lie on the working branch of every leg (``d_i . z1_i < 0``); ``check`` also confirms it
+        against the inverse geometry, an extra evaluation a caller continuing from a checked pose
+        may leave out. Raises :class:`WorkspaceError` when no pose of the working branch
         exists for these nut positions.
         """
         lam = tuple(float(v) for v in lam)
@@ -129,6 +130,9 @@ class ActuatorSpaceModel:
                 if x != x or abs(x) + abs(y) + abs(z) > 1e6:  # diverged
                     break
                 continue
+            # the working branch of the inverse geometry has d_i . z1_i = -sqrt(discriminant) < 0 on every leg
+            if not all(along < 0.0 for _, along in self._closure(lam, (x, y, z))):
+                break
             if not check:
                 return (x, y, z)
             back = self.inverse.evaluate_tuple((x, y, z), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]

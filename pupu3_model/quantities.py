@@ -74,6 +74,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("f32", "N", "{leg}: force of cross 2 on the leg rod along joint axis z3 (eq. 17)", True),
         ("f43", "N", "{leg}: force of the leg rod on cross 4 along joint axis z4 = -z3 (eq. 18)", True),
         ("f54", "N", "{leg}: force of cross 4 on the platform along joint axis z5 = -z2 (eq. 19)", True),
+        ("bias", "N", "h of {leg}: the actuator force f10 at zero nut accelerations (gravity, Coriolis and"
+         " centripetal terms), f10 = M lambda_ddot + h", True),
+        *[(f"mass_{row}{col}", "kg", f"actuator-space mass matrix M, row {row}, column {col}: the force on nut {row}"
+           f" per unit acceleration of nut {col}") for row in LEGS for col in LEGS],
         ("phi21", "rad", "{leg}: rotation of cross 2 about z2 relative to the nut, 0 in the central configuration",
          True),
         ("phi32", "rad", "{leg}: rotation of the leg rod about z3 relative to cross 2, 0 in the central"

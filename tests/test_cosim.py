@@ -174,3 +174,27 @@ def test_the_example_script_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "phase margin" in done.stdout
     assert (tmp_path / "vertical_currents.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_heavier_robot_than_the_controller_believes_is_felt_only_when_coupled(tmp_path):
+    """The controller believes the paper's robot, the plant carries 4 kg more on its platform:
+    with the robot in the loop the drives draw more current and track worse; with the reference
+    load the heavier plant cannot act at all, so both runs equal the believed robot's."""
+    believed = tmp_path / "believed.toml"
+    believed.write_text("mp = 3.982\n")
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text("mp = 7.982\n")
+    summaries = {}
+    for load in ("coupled", "reference"):
+        for plant in (believed, heavy):
+            out = tmp_path / f"{load}-{plant.stem}"
+            done = subprocess.run([sys.executable, "-m", "pupu3", "cosim", "--example", "vertical", "--dt", "0.002",
+                                   "--backend", "python", "--load", load, "--params", str(plant),
+                                   "--controller-params", str(believed), "--out", str(out)],
+                                  capture_output=True, text=True, check=False)
+            assert done.returncode == 0, done.stderr
+            summaries[load, plant.stem] = json.loads((out / "summary.json").read_text())["legs"]["A"]
+    coupled_heavy, coupled_light = summaries["coupled", "heavy"], summaries["coupled", "believed"]
+    assert coupled_heavy["rms_current"] > 1.2 * coupled_light["rms_current"]
+    assert coupled_heavy["max_tracking_error_settled"] > coupled_light["max_tracking_error_settled"]
+    assert summaries["reference", "heavy"] == summaries["reference", "believed"]

@@ -283,7 +283,8 @@ def test_build_script_writes_the_fmus(tmp_path):
     done = subprocess.run([sys.executable, str(root / "build_fmu.py"), "--out", str(tmp_path / "fmus")],
                           capture_output=True, text=True, cwd=tmp_path, check=False)
     assert done.returncode == 0, done.stderr
-    assert {p.name for p in (tmp_path / "fmus").iterdir()} == {f"{MODEL}.fmu", "LeadScrewDrive.fmu"}
+    assert {p.name for p in (tmp_path / "fmus").iterdir()} == {f"{MODEL}.fmu", "LeadScrewDrive.fmu",
+                                                              "PUPU3Mechanics.fmu"}
 
 
 def test_stationary_input_in_a_trajectory_object(fmu, paper):
@@ -291,3 +292,45 @@ def test_stationary_input_in_a_trajectory_object(fmu, paper):
     still = Trajectory(np.zeros(1), np.array([[0.01, 0.0, 0.3]]), np.zeros((1, 3)), np.zeros((1, 3)))
     out = run_inverse_dynamics_fmu(fmu, still)
     assert out["f21_C"][0] == pytest.approx(inverse_dynamics(paper, still).f21_C[0], abs=1e-12)
+
+
+def _nut_inputs(forces, k):
+    names = [f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot") for leg in "ABC"]
+    values = [*forces.lambda_[k], *forces.lambda_dot[k], *forces.lambda_ddot[k]]
+    return dict(zip(names, values, strict=True))
+
+
+def test_mechanics_fmu_equals_the_library(fmu_dir, paper):
+    """Fed the nut motion of the horizontal example, PUPU3Mechanics gives back the platform's
+    motion, the recursion's forces and the library's M and h."""
+    from pupu3_model.mechanics import actuator_dynamics
+
+    motion = example("horizontal", paper, dt=0.1)
+    forces = inverse_dynamics(paper, motion)
+    expected = actuator_dynamics(paper, motion.time, forces.lambda_, forces.lambda_dot, forces.lambda_ddot)
+    masses = [f"mass_{row}{col}" for row in "ABC" for col in "ABC"]
+    with Slave(fmu_dir / "PUPU3Mechanics.fmu", "mechanics") as slave:
+        slave.initialize(0.0, _nut_inputs(forces, 0))
+        for k in range(len(motion)):
+            slave.set(_nut_inputs(forces, k))
+            got = slave.get([*MOTION_INPUTS, "f10_A", "f10_B", "f10_C", "f32_C", *masses, "bias_B"])
+            np.testing.assert_allclose([got[n] for n in MOTION_INPUTS], motion.samples()[k], rtol=0, atol=1e-8)
+            np.testing.assert_allclose([got["f10_A"], got["f10_B"], got["f10_C"]], forces.f10[k], rtol=0, atol=1e-9)
+            assert got["f32_C"] == pytest.approx(forces.f32_C[k], abs=1e-9)
+            np.testing.assert_allclose([got[n] for n in masses], expected.mass_matrix[k].ravel(), rtol=0, atol=1e-9)
+            assert got["bias_B"] == pytest.approx(expected.bias[k, 1], abs=1e-9)
+            slave.step(float(motion.time[k]), 0.1)
+
+
+def test_mechanics_fmu_refuses_nuts_no_pose_can_take(fmu_dir, paper):
+    forces = inverse_dynamics(paper, example("vertical", paper, dt=1.0))
+    with Slave(fmu_dir / "PUPU3Mechanics.fmu", "mechanics") as slave:
+        slave.initialize(0.0, _nut_inputs(forces, 0))
+        slave.set({"lambda_A": 0.35, "lambda_B": -0.3, "lambda_C": 0.1})
+        assert all(np.isfinite(v) for v in slave.get(["x", "f10_A", "mass_AA"]).values())
+        with pytest.raises(FmuError, match="discard"):
+            slave.step(0.0, 0.01)
+        assert any("WorkspaceError" in m.message and m.category == "logStatusError" for m in slave.messages)
+        slave.set(_nut_inputs(forces, 1))  # a valid motion again: the instance recovers
+        slave.step(0.0, 0.01)
+        assert slave.get(["f10_B"])["f10_B"] == pytest.approx(forces.f10_B[1], abs=1e-9)

@@ -156,16 +156,46 @@ class _PythonMechanics:
     def forces(self, ref, lam, lam_dot, lam_ddot, time):
         model = self.model
         first = self._calls == 0  # from the motion's checked start on, each pose continues the last
-        if self._calls % MASS_UPDATE_STEPS == 0:
-            mass = model.state(lam, lam_dot, guess=self.pose, time=time, check=first).mass_matrix
-            self.masses = (mass[0][0], mass[1][1], mass[2][2])
-        self._calls += 1
         position, velocity, acceleration = model.platform_motion(lam, lam_dot, lam_ddot, self.pose, time, check=first)
         self.pose = position
+        if self._calls % MASS_UPDATE_STEPS == 0:
+            mass = model.state(lam, lam_dot, guess=position, time=time, check=False).mass_matrix
+            self.masses = (mass[0][0], mass[1][1], mass[2][2])
+        self._calls += 1
         return model.inverse.evaluate_tuple(position, velocity, acceleration, time)[9:24]
 
     def close(self):
         pass
+
+
+class _FmuMechanics:
+    """:class:`_PythonMechanics` through the ``PUPU3Mechanics`` FMU: the same numbers."""
+
+    def __init__(self, path: Path, params: RobotParameters, lam0, forces_of, h: float):
+        from pupu3.fmi import Slave
+
+        self._h = h
+        nut = [f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot") for leg in LEGS]
+        self.slave = Slave(path, "mechanics", params.scalars())
+        self.slave.initialize(0.0, dict(zip(nut, [*lam0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
+        self._set = self.slave.real_setter(nut)
+        self._get_forces = self.slave.real_getter(forces_of)
+        self._get_masses = self.slave.real_getter([f"mass_{leg}{leg}" for leg in LEGS])
+        self._step = self.slave.stepper()
+        self.masses = (0.0, 0.0, 0.0)
+        self._calls = 0
+
+    def forces(self, ref, lam, lam_dot, lam_ddot, time):
+        self._set([*lam, *lam_dot, *lam_ddot])
+        if self._calls % MASS_UPDATE_STEPS == 0:
+            self.masses = tuple(self._get_masses())
+        self._calls += 1
+        forces = self._get_forces()
+        self._step(time, self._h)
+        return forces
+
+    def close(self):
+        self.slave.close()
 
 
 class _PythonDrive:
@@ -241,16 +271,21 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                  motor.torque_constant) for _ in LEGS]
 
+    if config.load == "coupled":
+        coupling_contraction(params, design_drive, lambda0)  # refuses a split that would not converge
     components = []
     try:
-        if config.load == "coupled":
+        plant = _ReferenceLoad()
+        if config.load == "coupled" and backend == "python":
             plant = _PythonMechanics(params, tuple(motion.position[0]))
-        else:
-            plant = _ReferenceLoad()
         if backend == "fmu":
             from pupu3.fmi import built_fmu, process_fmu_dir
 
             fmu_dir = process_fmu_dir() if fmu_dir is None else fmu_dir
+            if config.load == "coupled":
+                forces_of = [f"{family}_{leg}" for family in ("f10", "f21", "f32", "f43", "f54") for leg in LEGS]
+                plant = _FmuMechanics(built_fmu("PUPU3Mechanics", fmu_dir), params, lambda0, forces_of, h)
+                components.append(plant)
             reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), believed, inputs[0])
             components.append(reference)
             drive_path = built_fmu("LeadScrewDrive", fmu_dir)
@@ -276,6 +311,29 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         settling_time=SETTLING_TIME, controller=ControllerSummary.of(design, config.feedforward, config.current_limit),
         legs=summarize(columns, config.motor.supply_voltage))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
+
+
+def coupling_contraction(params: RobotParameters, drive: Drive, lam) -> float:
+    """The factor by which the coupled scheme's exchanged accelerations contract per step.
+
+    Each drive integrates M_jj with its own inertia J / c^2 (reflected to the nut [kg]); the
+    off-diagonal terms act with the accelerations of the step before, an explicit iteration
+    on the accelerations whose factor is the spectral radius of D^-1 M_off, D = diag(M) + J / c^2,
+    at the nuts' positions ``lam`` [m] (at rest). Below 1 the scheme is stable; at 1 or more it
+    would diverge and is refused (ParameterError).
+    """
+    from pupu3_model import ParameterError
+    from pupu3_model.mechanics import ActuatorSpaceModel
+
+    mass = np.array(ActuatorSpaceModel(params).state(lam, (0.0, 0.0, 0.0)).mass_matrix)
+    diagonal = np.diag(mass) + drive.inertia / drive.travel_per_radian**2
+    rho = float(np.max(np.abs(np.linalg.eigvals((mass - np.diag(np.diag(mass))) / diagonal[:, None]))))
+    if not rho < 1.0:
+        raise ParameterError(f"the coupled co-simulation would not converge with this drive on this robot: the"
+                             f" legs' coupling contracts by {rho:.2f} per step (needs < 1; the drive's reflected"
+                             f" inertia {drive.inertia / drive.travel_per_radian**2:.3g} kg is too small against"
+                             " the robot's); use --load reference")
+    return rho
 
 
 def _loop(times, inputs, h, reference, plant, drives, controllers, config, progress):

@@ -1,0 +1,154 @@
+"""FMU ``PUPU3Mechanics``: the 3-PUU robot seen from its actuators, an FMI 2.0 co-simulation slave.
+
+A thin adapter over ``pupu3_model.mechanics`` (bundled in the FMU's resources). Inputs are the
+nut motions ``lambda_*``, ``lambda_dot_*``, ``lambda_ddot_*`` (legs A, B, C); outputs what a drive
+needs to feel the robot: the platform's pose, velocity and acceleration (``x .. az``), the
+actuator and joint forces of that actual motion (``f10_* .. f54_*``), the actuator-space mass
+matrix (``mass_AA .. mass_CC``) and the bias ``bias_*``, with ``f10 = M lambda_ddot + h``.
+
+Outputs have direct feedthrough, computed when read; the forward kinematics continues from the
+pose of the last evaluation (the first from the central configuration, checked against the
+inverse geometry). M is computed only when one of its entries is read. Nut positions no pose can
+take, a singular pose, a NaN input or an invalid parameter set is logged at once (category
+logStatusError); the outputs keep their last valid values (never NaN) and the next fmi2DoStep
+returns fmi2Discard. Valid inputs afterwards give valid outputs again.
+"""
+
+from typing import ClassVar
+
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, Pupu3Error, RobotParameters, __version__
+from pupu3_model.mechanics import ActuatorSpaceModel
+from pupu3_model.parameters import SCALAR_FIELDS
+from pupu3_model.quantities import description
+
+NUT_INPUTS = tuple(f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot") for leg in LEGS)
+FORCES = tuple(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS)
+MASSES = tuple(f"mass_{row}{col}" for row in LEGS for col in LEGS)
+BIASES = tuple(f"bias_{leg}" for leg in LEGS)
+OUTPUTS = (*MOTION_INPUTS, *FORCES, *MASSES, *BIASES)
+
+
+def _dependencies(output: str) -> tuple[str, ...]:
+    positions, speeds = NUT_INPUTS[:3], NUT_INPUTS[:6]
+    if output in ("x", "y", "z") or output in MASSES:
+        return positions
+    if output in ("vx", "vy", "vz") or output in BIASES:
+        return speeds
+    return NUT_INPUTS
+
+
+class PUPU3Mechanics(Fmi2Slave):
+    author = "pupu3 developers"
+    license = "MIT"
+    version = __version__
+    description = "The 3-PUU robot in actuator space: nut motions in, pose, forces, M and h out"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
+    dependencies: ClassVar[dict[str, tuple[str, ...]]] = {name: _dependencies(name) for name in OUTPUTS}
+    """Output -> the inputs it depends on directly (read by the builder for ModelStructure)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._parameters = RobotParameters().scalars()
+        self._inputs = [0.0] * len(NUT_INPUTS)
+        self._motion = (0.0, 0.0, RobotParameters().h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._forces = (0.0,) * len(FORCES)
+        self._mass = (0.0,) * len(MASSES) + (0.0,) * len(BIASES)
+        self._model = None
+        self._pose = None  # the last pose found: the next forward kinematics starts there
+        self._stale = self._mass_stale = True
+        self._failure = None
+        self._time = 0.0
+        for name in SCALAR_FIELDS:
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                initial=Fmi2Initial.exact, description=description(name),
+                getter=lambda name=name: self._parameters[name],
+                setter=lambda value, name=name: self._set_parameter(name, value)))
+        for index, name in enumerate(NUT_INPUTS):
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                description=description(name), getter=lambda index=index: self._inputs[index],
+                setter=lambda value, index=index: self._set_input(index, value)))
+        for index, name in enumerate(OUTPUTS):
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                initial=Fmi2Initial.calculated, description=description(name),
+                getter=lambda index=index: self._output(index)))
+
+    def _set_parameter(self, name, value):
+        self._parameters[name] = float(value)
+        self._model, self._pose = None, None
+        self._stale = self._mass_stale = True
+
+    def _set_input(self, index, value):
+        self._inputs[index] = float(value)
+        self._stale = self._mass_stale = True
+
+    def _output(self, index):
+        if index < len(MOTION_INPUTS) + len(FORCES):
+            if self._stale:
+                self._refresh()
+            values = self._motion + self._forces
+            return values[index]
+        if self._mass_stale:
+            self._refresh_mass()
+        return self._mass[index - len(MOTION_INPUTS) - len(FORCES)]
+
+    def _fail(self, error):
+        message = f"{type(error).__name__}: {error}"
+        if message != self._failure:
+            self.log(message, Fmi2Status.error, "logStatusError")
+        self._failure = message
+
+    def _ensure_model(self):
+        if self._model is None:
+            self._model = ActuatorSpaceModel(RobotParameters(**self._parameters))
+        return self._model
+
+    def _refresh(self):
+        self._stale = False
+        try:
+            model = self._ensure_model()
+            lam, lam_dot, lam_ddot = self._inputs[0:3], self._inputs[3:6], self._inputs[6:9]
+            position, velocity, acceleration = model.platform_motion(
+                lam, lam_dot, lam_ddot, self._pose, self._time, check=self._pose is None)
+            out = model.inverse.evaluate_tuple(position, velocity, acceleration, self._time)
+            self._pose = position
+            self._motion = (*position, *velocity, *acceleration)
+            self._forces = out[9:24]
+            self._failure = None
+        except (Pupu3Error, ArithmeticError, ValueError) as error:  # the user's input: say so, keep the last
+            self._fail(error)
+
+    def _refresh_mass(self):
+        self._mass_stale = False
+        if self._stale:
+            self._refresh()
+        if self._failure is not None:
+            return
+        try:
+            state = self._ensure_model().state(self._inputs[0:3], self._inputs[3:6], guess=self._pose,
+                                               time=self._time, check=False)
+            self._mass = (*(value for row in state.mass_matrix for value in row), *state.bias)
+        except (Pupu3Error, ArithmeticError, ValueError) as error:
+            self._fail(error)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._time = start_time
+
+    def exit_initialization_mode(self):
+        if self._stale:
+            self._refresh()
+
+    def do_step(self, current_time, step_size):
+        self._time = current_time
+        if self._stale:
+            self._refresh()
+        if self._failure is not None:
+            return False  # fmi2Discard: the inputs of this step could not be evaluated
+        self._time = current_time + step_size
+        return True
