@@ -100,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="through the FMUs (default) or the same models stepped without FMI")
     cosim.add_argument("--load", choices=("coupled", "reference"), default="coupled",
                        help="what the drives feel: the robot at its actual motion (default) or the reference's forces")
+    cosim.add_argument("--voltages", type=Path, metavar="FILE.csv",
+                       help="drive the robot open loop: columns t,u_A,u_B,u_C [s, V], each held to the next row")
     cosim.add_argument("--controller-params", type=Path, metavar="FILE.toml",
                        help="the robot the controller believes in, for its reference forces and feedforward"
                             " (default: the robot of --params)")
@@ -158,9 +160,13 @@ def run_cosim(args: argparse.Namespace) -> None:
     from .report.plots import plot_cosimulation
 
     params, trajectory = load_motion(args, args.dt)
+    from .cosim.voltages import read_voltages
+
     believed = RobotParameters.from_toml(args.controller_params) if args.controller_params else None
+    voltages = read_voltages(args.voltages) if args.voltages else None
     config = CosimConfig(motor=load_motor(args.motor or DEFAULT_MOTOR), screw=load_screw(args.screw or DEFAULT_SCREW),
-                         gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed)
+                         gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
+                         voltages=voltages)
     result = run_cosimulation(params, trajectory, config, backend=args.backend)
     plot_cosimulation(result, args.out)
     write_json(args.out / "summary.json", result.summary)

@@ -179,6 +179,62 @@ def example(name: str, params: RobotParameters | None = None, dt: float = 0.01,
     return straight_move(start, end, duration, dt=dt, kind="cosine", name=label)
 
 
+def read_table(path: str | Path, required: tuple[str, ...], all_or_none: tuple[str, ...] = (),
+               what: str = "trajectory", min_rows: int = 2) -> tuple[tuple[str, ...], np.ndarray]:
+    """Read a CSV table with a header: the ``required`` columns and, if any is there, all of
+    ``all_or_none``, in any order (other columns ignored). Returns the columns read and their
+    values (rows, columns). The first required column is time: it must increase strictly.
+
+    Raises :class:`TrajectoryError` naming the file, the line and the column of the first
+    problem: missing file, empty file, missing column, a value that is not a finite number.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="") as handle:
+            rows = list(csv.reader(handle))
+    except FileNotFoundError:
+        raise TrajectoryError(f"{what} file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise TrajectoryError(f"cannot read {what} file {path}: {exc}") from None
+    rows = [row for row in rows if any(cell.strip() for cell in row)]
+    if not rows:
+        raise TrajectoryError(f"{path}: the file is empty (expected a header {','.join(required)})")
+    header = [cell.strip() for cell in rows[0]]
+    missing = [col for col in required if col not in header]
+    if missing:
+        raise TrajectoryError(f"{path}: missing column(s) {', '.join(missing)} in the header line {','.join(header)!r}")
+    present = [col for col in all_or_none if col in header]
+    if present and len(present) != len(all_or_none):
+        absent = [col for col in all_or_none if col not in header]
+        raise TrajectoryError(f"{path}: columns {', '.join(all_or_none)} must be all present or all absent;"
+                              f" missing {', '.join(absent)}")
+    wanted = tuple(required) + (tuple(all_or_none) if present else ())
+    index = {col: header.index(col) for col in wanted}
+    data = np.empty((len(rows) - 1, len(wanted)))
+    for line_no, row in enumerate(rows[1:], start=2):
+        for j, col in enumerate(wanted):
+            try:
+                data[line_no - 2, j] = float(row[index[col]])
+            except IndexError:
+                raise TrajectoryError(f"{path} line {line_no}: no value in column {col!r}") from None
+            except ValueError:
+                raise TrajectoryError(
+                    f"{path} line {line_no}, column {col!r}: {row[index[col]]!r} is not a number") from None
+    if data.shape[0] < min_rows:
+        needed = {1: "one row of values is", 2: "two samples are"}.get(min_rows, f"{min_rows} rows are")
+        raise TrajectoryError(f"{path}: at least {needed} needed, found {data.shape[0]}")
+    bad = ~np.isfinite(data)
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        raise TrajectoryError(f"{path} line {k + 2}, column {wanted[j]!r}: value is not finite")
+    steps = np.diff(data[:, 0])
+    if (steps <= 0.0).any():
+        k = int(np.argmax(steps <= 0.0)) + 1
+        raise TrajectoryError(f"{path} line {k + 2}: {required[0]} = {data[k, 0]:.9g} s does not increase past"
+                              f" {data[k - 1, 0]:.9g} s")
+    return wanted, data
+
+
 def read_csv(path: str | Path) -> Trajectory:
     """Read a sampled trajectory with columns ``t,x,y,z`` and optionally ``vx..az``.
 
@@ -191,48 +247,9 @@ def read_csv(path: str | Path) -> Trajectory:
     from scipy.interpolate import CubicSpline
 
     path = Path(path)
-    try:
-        with path.open(newline="") as handle:
-            rows = list(csv.reader(handle))
-    except FileNotFoundError:
-        raise TrajectoryError(f"trajectory file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryError(f"cannot read trajectory file {path}: {exc}") from None
-    rows = [row for row in rows if any(cell.strip() for cell in row)]
-    if not rows:
-        raise TrajectoryError(f"{path}: the file is empty (expected a header t,x,y,z)")
-    header = [cell.strip() for cell in rows[0]]
-    missing = [col for col in CSV_POSITION_COLUMNS if col not in header]
-    if missing:
-        raise TrajectoryError(f"{path}: missing column(s) {', '.join(missing)} in the header line {','.join(header)!r}")
-    present = [col for col in CSV_DERIVATIVE_COLUMNS if col in header]
-    if present and len(present) != len(CSV_DERIVATIVE_COLUMNS):
-        absent = [col for col in CSV_DERIVATIVE_COLUMNS if col not in header]
-        raise TrajectoryError(
-            f"{path}: derivative columns must be all present or all absent; missing {', '.join(absent)}")
-    wanted = CSV_POSITION_COLUMNS + (CSV_DERIVATIVE_COLUMNS if present else ())
-    index = {col: header.index(col) for col in wanted}
-    data = np.empty((len(rows) - 1, len(wanted)))
-    for line_no, row in enumerate(rows[1:], start=2):
-        for j, col in enumerate(wanted):
-            try:
-                data[line_no - 2, j] = float(row[index[col]])
-            except IndexError:
-                raise TrajectoryError(f"{path} line {line_no}: no value in column {col!r}") from None
-            except ValueError:
-                raise TrajectoryError(
-                    f"{path} line {line_no}, column {col!r}: {row[index[col]]!r} is not a number") from None
-    if data.shape[0] < 2:
-        raise TrajectoryError(f"{path}: at least two samples are needed, found {data.shape[0]}")
-    bad = ~np.isfinite(data)
-    if bad.any():
-        k, j = np.argwhere(bad)[0]
-        raise TrajectoryError(f"{path} line {k + 2}, column {wanted[j]!r}: value is not finite")
+    wanted, data = read_table(path, CSV_POSITION_COLUMNS, CSV_DERIVATIVE_COLUMNS)
+    present = len(wanted) > len(CSV_POSITION_COLUMNS)
     time, position = data[:, 0], data[:, 1:4]
-    steps = np.diff(time)
-    if (steps <= 0.0).any():
-        k = int(np.argmax(steps <= 0.0)) + 1
-        raise TrajectoryError(f"{path} line {k + 2}: t = {time[k]:.9g} s does not increase past {time[k - 1]:.9g} s")
     if present:
         velocity, acceleration = data[:, 4:7], data[:, 7:10]
     else:

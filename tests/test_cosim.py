@@ -198,3 +198,45 @@ def test_a_heavier_robot_than_the_controller_believes_is_felt_only_when_coupled(
     assert coupled_heavy["rms_current"] > 1.2 * coupled_light["rms_current"]
     assert coupled_heavy["max_tracking_error_settled"] > coupled_light["max_tracking_error_settled"]
     assert summaries["reference", "heavy"] == summaries["reference", "believed"]
+
+
+def test_open_loop_voltages_replay_the_closed_loop_on_the_coupled_robot(tmp_path):
+    """The voltages a closed loop applied, given back open loop (each held from its row's time to
+    the next), drive the coupled robot along the same nut motion with the same currents."""
+    params = RobotParameters()
+    motion = example("horizontal", params, dt=2e-3)
+    closed = run_cosimulation(params, motion, CosimConfig(dt=2e-3), backend="python", progress=False).columns
+    voltages = tmp_path / "u.csv"
+    rows = ["t,u_A,u_B,u_C"] + [",".join(repr(float(v)) for v in (closed["t"][k], *(closed[f"u_{leg}"][k + 1]
+                                                                               for leg in LEGS)))
+                                for k in range(len(closed["t"]) - 1)]
+    voltages.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "open"
+    done = subprocess.run([sys.executable, "-m", "pupu3", "cosim", "--example", "horizontal", "--dt", "0.002",
+                           "--backend", "python", "--voltages", str(voltages), "--out", str(out)],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    column = {name: table[:, i] for i, name in enumerate(header)}
+    for leg in LEGS:
+        np.testing.assert_allclose(column[f"lambda_{leg}"], closed[f"lambda_{leg}"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(column[f"current_{leg}"], closed[f"current_{leg}"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(column[f"lambda_ref_{leg}"], closed[f"lambda_ref_{leg}"], rtol=0, atol=1e-15)
+    assert json.loads((out / "summary.json").read_text())["controller"] is None
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("t,u_A,u_B,u_C\n0,1,1,60\n", "u_C = 60 V at t = 0 s exceeds the motor's supply of 48 V"),
+    ("t,u_A,u_B,u_C\n0.5,1,1,1\n", "after the motion's start"),
+    ("t,u_A,u_B\n0,1,1\n", "missing column(s) u_C"),
+    ("t,u_A,u_B,u_C\n0,1,x,1\n", "line 2, column 'u_B': 'x' is not a number"),
+])
+def test_bad_voltage_files_are_refused_in_one_line(tmp_path, text, words):
+    voltages = tmp_path / "u.csv"
+    voltages.write_text(text)
+    done = subprocess.run([sys.executable, "-m", "pupu3", "cosim", "--example", "vertical", "--backend", "python",
+                           "--voltages", str(voltages), "--out", str(tmp_path / "x")],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and words in done.stderr and len(done.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()

@@ -43,6 +43,7 @@ from pupu3_model import LEGS, MOTION_INPUTS, InverseDynamicsModel, RobotParamete
 from pupu3_model.trajectories import time_grid
 
 from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
+from .voltages import VoltageSchedule
 
 REFERENCE_OUTPUTS = tuple(
     f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10", "f21", "f32", "f43", "f54")
@@ -65,7 +66,8 @@ class CosimConfig:
     the highest crossover the drive allows (see ``design_pid``). ``current_limit`` [A] or None.
     ``load`` is ``"coupled"`` (the robot's mechanics at the actual motion) or ``"reference"``
     (the reference's forces). ``controller_params`` is the robot the controller believes in
-    (its reference forces and feedforward; default: the plant's).
+    (its reference forces and feedforward; default: the plant's). ``voltages`` drives the
+    plant open loop with these terminal voltages instead of the controllers.
     """
 
     motor: DCMotor = field(default_factory=lambda: load_motor(DEFAULT_MOTOR))
@@ -78,6 +80,7 @@ class CosimConfig:
     current_limit: float | None = None
     load: str = "coupled"
     controller_params: RobotParameters | None = None
+    voltages: VoltageSchedule | None = None
 
     def __post_init__(self) -> None:
         if self.load not in LOADS:
@@ -271,6 +274,8 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                  motor.torque_constant) for _ in LEGS]
 
+    if config.voltages is not None:
+        config.voltages.check(float(times[0]), motor.supply_voltage)
     if config.load == "coupled":
         coupling_contraction(params, design_drive, lambda0)  # refuses a split that would not converge
     components = []
@@ -308,7 +313,9 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
             columns[f"{name}_{leg}"] = table[name][:, j]
     summary = CosimSummary(
         trajectory=motion.name, motor=config.motor.name, screw=config.screw.name, gear=config.gear, dt=config.dt,
-        settling_time=SETTLING_TIME, controller=ControllerSummary.of(design, config.feedforward, config.current_limit),
+        settling_time=SETTLING_TIME,
+        controller=None if config.voltages is not None else ControllerSummary.of(design, config.feedforward,
+                                                                                 config.current_limit),
         legs=summarize(columns, config.motor.supply_voltage))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 
@@ -349,6 +356,7 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, config, progr
     for k in range(n):
         t = float(times[k])
         ref = reference.evaluate(inputs[k], t)
+        open_loop = config.voltages.at(t) if config.voltages is not None else None
         lam = [states[j][0] for j in range(3)]
         lam_dot = [states[j][1] for j in range(3)]
         forces = plant.forces(ref, lam, lam_dot, lam_ddot, t)  # f10, f21, f32, f43, f54 of A, B, C
@@ -357,8 +365,11 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, config, progr
         for j in range(3):
             state = states[j]
             lam_ref = ref[j]
-            ff = voltage_demand(ref[9 + j], ref[3 + j], ref[6 + j]) if feedforward else 0.0
-            commands.append(updates[j](lam_ref, state[0], ff, state[4]))
+            if open_loop is not None:
+                commands.append(open_loop[j])
+            else:
+                ff = voltage_demand(ref[9 + j], ref[3 + j], ref[6 + j]) if feedforward else 0.0
+                commands.append(updates[j](lam_ref, state[0], ff, state[4]))
             row.extend((lam_ref, state[0], lam_ref - state[0], forces[j], forces[3 + j], forces[6 + j],
                         forces[9 + j], forces[12 + j], applied[j], *state[2:8]))
         rows.append(row)

@@ -102,7 +102,7 @@ class CosimSummary:
     gear: Gear
     dt: float
     settling_time: float
-    controller: ControllerSummary
+    controller: ControllerSummary | None  # None: driven open loop by given voltages
     legs: Mapping[str, LegSummary]
 
     def worst(self, figure: str) -> float | None:
