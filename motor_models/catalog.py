@@ -1,10 +1,21 @@
-"""The motor and screw catalogs shipped with the package (``data/*.toml``), loaded by id."""
+"""Motor and screw catalogs: the built-in ones (``data/*.toml``) and the user's, loaded by id.
+
+A user's catalog (``pupu3 cosim|size|sweep --catalog FILE.toml``) has tables ``[motors.<id>]``
+and ``[screws.<id>]`` with the keys of the built-in files (SI units; docs/sources.md). Its entries
+add to the built-in ones, or replace one of the same id. Any derived figure may be given and
+then overrides the derivation (the screw's ``inertia``, the motor's ``coulomb_friction``);
+``coulomb_friction = 0`` and ``viscous_friction = 0`` mean none. Every entry is validated as the
+built-in ones are, and all problems of a file are reported at once.
+"""
 
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
+from pathlib import Path
 
 from pupu3_model.errors import ParameterError
 
@@ -16,6 +27,8 @@ DEFAULT_MOTOR = "RE30-48V"
 DEFAULT_SCREW = "R12-05"
 """... on a HIWIN R12-05 ball screw (12 mm, 5 mm lead)."""
 
+_KINDS = {"motors": DCMotor, "screws": LeadScrew}
+
 
 @cache
 def _table(name: str) -> dict:
@@ -23,34 +36,108 @@ def _table(name: str) -> dict:
         return tomllib.load(handle)
 
 
-def motor_ids() -> list[str]:
-    """Ids of the catalog's motors, in file order."""
-    return list(_table("motors.toml"))
-
-
-def screw_ids() -> list[str]:
-    """Ids of the catalog's screws, in file order."""
-    return list(_table("screws.toml"))
-
-
-def _build(kind, table_name, ids, item_id, **overrides):
-    table = _table(table_name)
-    if item_id not in table:
-        raise ParameterError(f"unknown {kind} {item_id!r} (catalog: {', '.join(ids())})")
-    fields = {**table[item_id], **overrides}
-    cls = DCMotor if kind == "motor" else LeadScrew
+def _build(kind: str, item_id: str, fields: Mapping, where: str):
+    cls = _KINDS[kind]
     known = set(cls.__dataclass_fields__) - {"name"}
     unknown = sorted(set(fields) - known)
     if unknown:
-        raise ParameterError(f"{table_name} [{item_id}]: unknown field(s) {', '.join(unknown)}")
-    return cls(name=item_id, **fields)
+        raise ParameterError(f"{where} [{kind}.{item_id}]: unknown field(s) {', '.join(unknown)}"
+                             f" (known: {', '.join(sorted(known))})")
+    try:
+        return cls(name=item_id, **fields)
+    except TypeError as exc:  # a missing required figure
+        raise ParameterError(f"{where} [{kind}.{item_id}]: {exc}") from None
+    except ParameterError as exc:
+        raise ParameterError([f"{where} [{kind}.{item_id}]: {p}" for p in exc.problems]) from None
+
+
+@dataclass(frozen=True)
+class Catalog:
+    """Motors and screws by id: the built-in entries, and those of a user's file on top."""
+
+    motors: Mapping[str, dict] = field(default_factory=lambda: dict(_table("motors.toml")))
+    screws: Mapping[str, dict] = field(default_factory=lambda: dict(_table("screws.toml")))
+    source: str = "the built-in catalog"
+
+    def motor_ids(self) -> list[str]:
+        return list(self.motors)
+
+    def screw_ids(self) -> list[str]:
+        return list(self.screws)
+
+    def motor(self, motor_id: str, **overrides) -> DCMotor:
+        """Motor ``motor_id``, validated; ``overrides`` change figures."""
+        if motor_id not in self.motors:
+            raise ParameterError(f"unknown motor {motor_id!r} (catalog: {', '.join(self.motors)})")
+        return _build("motors", motor_id, {**self.motors[motor_id], **overrides}, self.source)
+
+    def screw(self, screw_id: str, **overrides) -> LeadScrew:
+        """Screw ``screw_id``, validated; ``overrides`` change figures."""
+        if screw_id not in self.screws:
+            raise ParameterError(f"unknown screw {screw_id!r} (catalog: {', '.join(self.screws)})")
+        return _build("screws", screw_id, {**self.screws[screw_id], **overrides}, self.source)
+
+
+def load_catalog(path: str | Path | None) -> Catalog:
+    """The built-in catalog with the entries of ``path`` added or replacing (None: built-in only).
+
+    Raises :class:`ParameterError` naming the file and listing every problem: not TOML, a table
+    other than ``motors`` and ``screws``, an entry that is not a table, an unknown field, a
+    figure out of range.
+    """
+    builtin = Catalog()
+    if path is None:
+        return builtin
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ParameterError(f"catalog file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"cannot read catalog file {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
+    problems = [f"unknown table [{key}] (known: motors, screws)" for key in data if key not in _KINDS]
+    tables = {"motors": dict(builtin.motors), "screws": dict(builtin.screws)}
+    for kind in _KINDS:
+        entries = data.get(kind, {})
+        if not isinstance(entries, dict):
+            problems.append(f"[{kind}] must be a table of entries")
+            continue
+        for item_id, fields in entries.items():
+            if not isinstance(fields, dict):
+                problems.append(f"[{kind}.{item_id}] must be a table of figures")
+                continue
+            try:
+                _build(kind, item_id, fields, str(path))
+            except ParameterError as exc:
+                problems.extend(exc.problems)
+                continue
+            tables[kind][item_id] = dict(fields)
+    if problems:
+        raise ParameterError(problems, source=str(path) if not all(p.startswith(str(path)) for p in problems)
+                             else None)
+    return Catalog(motors=tables["motors"], screws=tables["screws"], source=str(path))
+
+
+_BUILTIN = Catalog()
+
+
+def motor_ids() -> list[str]:
+    """Ids of the built-in catalog's motors, in file order."""
+    return _BUILTIN.motor_ids()
+
+
+def screw_ids() -> list[str]:
+    """Ids of the built-in catalog's screws, in file order."""
+    return _BUILTIN.screw_ids()
 
 
 def load_motor(motor_id: str, **overrides) -> DCMotor:
-    """The catalog's motor ``motor_id``, validated; ``overrides`` change figures."""
-    return _build("motor", "motors.toml", motor_ids, motor_id, **overrides)
+    """The built-in catalog's motor ``motor_id``, validated; ``overrides`` change figures."""
+    return _BUILTIN.motor(motor_id, **overrides)
 
 
 def load_screw(screw_id: str, **overrides) -> LeadScrew:
-    """The catalog's screw ``screw_id``, validated; ``overrides`` change figures."""
-    return _build("screw", "screws.toml", screw_ids, screw_id, **overrides)
+    """The built-in catalog's screw ``screw_id``, validated; ``overrides`` change figures."""
+    return _BUILTIN.screw(screw_id, **overrides)

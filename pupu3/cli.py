@@ -55,6 +55,12 @@ def _ratio_list(text: str) -> list[float]:
     return [_positive_float(part) for part in text.split(",") if part.strip()]
 
 
+def _add_catalog_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--catalog", type=Path, metavar="FILE.toml",
+                        help="motors and screws to add to the built-in catalog or replace by id ([motors.<id>],"
+                             " [screws.<id>]; docs/sources.md)")
+
+
 def _add_motion_arguments(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--example", choices=EXAMPLES, help="one of the paper's two 3 s motions")
@@ -105,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     cosim.add_argument("--controller-params", type=Path, metavar="FILE.toml",
                        help="the robot the controller believes in, for its reference forces and feedforward"
                             " (default: the robot of --params)")
+    _add_catalog_argument(cosim)
     cosim.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
     cosim.set_defaults(run=run_cosim)
 
@@ -121,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--dwell", type=float, default=0.0, metavar="SECONDS",
                       help="holding time at the end pose between repeated cycles (RMS and temperature)")
     size.add_argument("--confirm", type=int, default=3, metavar="N", help="co-simulate at least N finalists")
+    _add_catalog_argument(size)
     size.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
     size.set_defaults(run=run_size)
 
@@ -134,6 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--report", type=Path, metavar="DIR", help="write DIR/sweep_report.html from DIR's results")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster (default: a local one)")
     sweep.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores)")
+    _add_catalog_argument(sweep)
     sweep.add_argument("--out", type=Path, metavar="DIR", help="result folder (with --config)")
     sweep.set_defaults(run=run_sweep_command)
 
@@ -153,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run_cosim(args: argparse.Namespace) -> None:
-    from motor_models import Gear, load_motor, load_screw
+    from motor_models import Gear, load_catalog
 
     from .cosim import DEFAULT_MOTOR, DEFAULT_SCREW, CosimConfig, run_cosimulation
     from .io import write_csv, write_json
@@ -164,7 +173,9 @@ def run_cosim(args: argparse.Namespace) -> None:
 
     believed = RobotParameters.from_toml(args.controller_params) if args.controller_params else None
     voltages = read_voltages(args.voltages) if args.voltages else None
-    config = CosimConfig(motor=load_motor(args.motor or DEFAULT_MOTOR), screw=load_screw(args.screw or DEFAULT_SCREW),
+    catalog = load_catalog(args.catalog)
+    config = CosimConfig(motor=catalog.motor(args.motor or DEFAULT_MOTOR),
+                         screw=catalog.screw(args.screw or DEFAULT_SCREW),
                          gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
                          voltages=voltages)
     result = run_cosimulation(params, trajectory, config, backend=args.backend)
@@ -180,7 +191,7 @@ def run_cosim(args: argparse.Namespace) -> None:
 
 
 def run_size(args: argparse.Namespace) -> None:
-    from motor_models import Gear, load_motor, load_screw, motor_ids, screw_ids
+    from motor_models import Gear, load_catalog
 
     from .report.sizing_report import write_selection
     from .sizing import Candidate, Thresholds, select
@@ -188,8 +199,9 @@ def run_size(args: argparse.Namespace) -> None:
     if args.dwell < 0:
         raise UserError(f"--dwell must be >= 0 s, got {args.dwell}")
     params, trajectory = load_motion(args, args.dt)
-    motors = [load_motor(i) for i in (args.motors or motor_ids())]
-    screws = [load_screw(i) for i in (args.screws or screw_ids())]
+    catalog = load_catalog(args.catalog)
+    motors = [catalog.motor(i) for i in (args.motors or catalog.motor_ids())]
+    screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
     candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
     selection = select(params, trajectory, candidates, Thresholds(dwell=args.dwell), dt=args.dt,
                        confirm=max(1, args.confirm))
@@ -208,7 +220,7 @@ def run_sweep_command(args: argparse.Namespace) -> None:
         return
     if args.out is None:
         raise UserError("--config needs --out DIR")
-    config = SweepConfig.from_toml(args.config)
+    config = SweepConfig.from_toml(args.config, catalog=args.catalog)
     rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers)
     failed = sum(1 for r in rows if r["failure"])
     print(f"{len(rows)} of {len(config.cases())} cases in {args.out}/results ({sum(r['passed'] for r in rows)} pass"

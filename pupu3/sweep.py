@@ -108,11 +108,15 @@ class SweepConfig:
     backend: str = "python"
     dwell: float = 0.0
     params: dict = field(default_factory=dict)
+    catalog: str | None = None  # a user's catalog file (resolved), on top of the built-in one
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> SweepConfig:
-        """Read ``[sweep]`` of a TOML file; unknown keys and bad values raise ParameterError."""
-        from motor_models import motor_ids, screw_ids
+    def from_toml(cls, path: str | Path, catalog: str | Path | None = None) -> SweepConfig:
+        """Read ``[sweep]`` of a TOML file; unknown keys and bad values raise ParameterError.
+
+        ``catalog`` (a user's catalog file) overrides the file's own ``catalog`` key.
+        """
+        from motor_models import load_catalog
 
         path = Path(path)
         try:
@@ -130,8 +134,13 @@ class SweepConfig:
             raise ParameterError([f"unknown key {k!r} in [sweep] (known: {', '.join(sorted(known))})" for k in unknown],
                                  source=str(path))
         values = dict(sweep)
-        values.setdefault("motors", motor_ids())
-        values.setdefault("screws", screw_ids())
+        if catalog is not None:
+            values["catalog"] = str(Path(catalog).resolve())
+        elif "catalog" in values:
+            values["catalog"] = str((path.parent / values["catalog"]).resolve())
+        known_catalog = load_catalog(values.get("catalog"))
+        values.setdefault("motors", known_catalog.motor_ids())
+        values.setdefault("screws", known_catalog.screw_ids())
         if "params" in values:
             robot = RobotParameters.from_toml(path.parent / values["params"])
             values["params"] = {name: getattr(robot, name) for name in robot.__dataclass_fields__}
@@ -147,10 +156,11 @@ class SweepConfig:
         return config
 
     def validate(self, source: str | None = None) -> None:
-        from motor_models import motor_ids, screw_ids
+        from motor_models import load_catalog
 
-        problems = [f"unknown motor {m!r}" for m in self.motors if m not in motor_ids()]
-        problems += [f"unknown screw {s!r}" for s in self.screws if s not in screw_ids()]
+        catalog = load_catalog(self.catalog)
+        problems = [f"unknown motor {m!r}" for m in self.motors if m not in catalog.motor_ids()]
+        problems += [f"unknown screw {s!r}" for s in self.screws if s not in catalog.screw_ids()]
         problems += [f"gear ratio must be positive, got {g!r}" for g in self.gears if not g > 0]
         problems += [f"payload must be >= 0 kg, got {p!r}" for p in self.payloads if not p >= 0]
         problems += [f"duration must be positive, got {d!r}" for d in self.durations if not d > 0]
@@ -170,6 +180,8 @@ class SweepConfig:
                       "duration": float(duration), "trajectory": trajectory}
             settings = {"dt": self.dt, "cosimulate": self.cosimulate, "backend": self.backend, "dwell": self.dwell,
                         "params": self.params}
+            if self.catalog is not None:  # the figures, not the file's name, make the case (ids stay without one)
+                settings["catalog"] = hashlib.sha1(Path(self.catalog).read_bytes()).hexdigest()
             key = json.dumps({**inputs, **settings}, sort_keys=True, default=str)
             out.append(Case(case=hashlib.sha1(key.encode()).hexdigest()[:16], motor=motor, screw=screw,
                             gear=Gear(ratio=float(gear)), payload=float(payload), duration=float(duration),
@@ -179,7 +191,7 @@ class SweepConfig:
 
 def run_case(case: Case, config: SweepConfig) -> CaseResult:
     """Size one case; never raises for a case's own failure (the result carries it)."""
-    from motor_models import load_motor, load_screw
+    from motor_models import load_catalog
     from pupu3_model import example, inverse_dynamics, read_csv
 
     from .cosim import CosimConfig, on_grid, run_cosimulation
@@ -194,7 +206,8 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
         else:
             motion = read_csv(case.trajectory)
         motion = on_grid(motion, config.dt)
-        candidate = Candidate(load_motor(case.motor), load_screw(case.screw), case.gear)
+        catalog = load_catalog(config.catalog)
+        candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear)
         thresholds = Thresholds(dwell=config.dwell)
         screened = screen(candidate, params, inverse_dynamics(params, motion), thresholds)
         sizing = screened
