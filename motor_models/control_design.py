@@ -70,15 +70,35 @@ class PidDesign:
     plant: object = field(compare=False, repr=False)
     controller: object = field(compare=False, repr=False)
     loop: object = field(compare=False, repr=False)
+    discrete: object = field(compare=False, repr=False)
     integral: tuple = field(compare=False, repr=False)
     derivative: tuple = field(compare=False, repr=False)
 
 
-def position_plant(drive: Drive):
-    """Transfer function from terminal voltage [V] to nut position [m] (ideal efficiencies)."""
+def position_plant(drive: Drive, load_mass: float = 0.0):
+    """Transfer function from terminal voltage [V] to nut position [m] (ideal efficiencies), the
+    nut carrying ``load_mass`` [kg]."""
     import control
 
-    return control.ss2tf(drive.linear_model()[0, 0])
+    return control.ss2tf(drive.linear_model(load_mass)[0, 0])
+
+
+def sampled_margins(controller, plant, period: float) -> LoopMargins:
+    """Margins of the sampled loop: the discrete ``controller`` times ``plant`` held (ZOH)."""
+    import control
+
+    loop = controller * control.sample_system(plant, period, method="zoh")
+    with warnings.catch_warnings():  # it may say that it falls back to the frequency-response method
+        warnings.simplefilter("ignore", UserWarning)
+        gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop)
+    return LoopMargins(gain_margin=float(gm), phase_margin_deg=float(pm), crossover_hz=float(w_gc) / (2 * math.pi),
+                       phase_crossover_hz=float(w_pc) / (2 * math.pi))
+
+
+def loop_margins(design: PidDesign, drive: Drive, load_mass: float) -> LoopMargins:
+    """The designed controller's margins on ``drive`` carrying ``load_mass`` [kg]: how the loop
+    designed at one pose fares where the robot's reflected mass is another."""
+    return sampled_margins(design.discrete, position_plant(drive, load_mass), design.period)
 
 
 AUTO_CROSSOVERS_HZ = (25.0, 20.0, 16.0, 12.5, 10.0, 8.0, 6.3, 5.0, 4.0, 3.2, 2.5, 2.0, 1.6, 1.25, 1.0, 0.8, 0.63, 0.5)
@@ -86,7 +106,8 @@ AUTO_CROSSOVERS_HZ = (25.0, 20.0, 16.0, 12.5, 10.0, 8.0, 6.3, 5.0, 4.0, 3.2, 2.5
 
 
 def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg: float = 60.0,
-               period: float = 1e-3, derivative_filter: float = 10.0, integral_ratio: float = 0.2) -> PidDesign:
+               period: float = 1e-3, derivative_filter: float = 10.0, integral_ratio: float = 0.2,
+               load_mass: float = 0.0) -> PidDesign:
     """Design the position PID of ``drive`` for a gain crossover and phase margin.
 
     Parameters
@@ -97,6 +118,7 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
     period : controller period [s] (the co-simulation's communication step).
     derivative_filter : N, the derivative's filter ratio (Tf = Td / N).
     integral_ratio : 1 / (crossover Ti): the integral's zero sits this fraction below crossover.
+    load_mass : mass the nut carries [kg] (the robot's reflected mass at the design pose).
 
     Raises
     ------
@@ -108,7 +130,8 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
         last = None
         for candidate in AUTO_CROSSOVERS_HZ:
             try:
-                return design_pid(drive, candidate, phase_margin_deg, period, derivative_filter, integral_ratio)
+                return design_pid(drive, candidate, phase_margin_deg, period, derivative_filter, integral_ratio,
+                                  load_mass)
             except DesignError as error:
                 last = error
         raise last
@@ -120,7 +143,7 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
     if w_c * period > 0.5 * math.pi:
         raise DesignError(f"crossover {crossover_hz:g} Hz is too close to the Nyquist frequency of the "
                           f"{period * 1e3:g} ms controller period (keep it below {0.25 / period:g} Hz)")
-    plant = position_plant(drive)
+    plant = position_plant(drive, load_mass)
     response = complex(plant(1j * w_c))
     phase_plant = math.atan2(response.imag, response.real)
     if phase_plant > 0:  # unwrap: the position plant lags by 90 deg or more
@@ -163,13 +186,9 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
         derivative = control.tf([0.0], [1.0], period)
     controller_d = control.tf([kp], [1.0], period) + integral + derivative
     loop = controller_d * control.sample_system(plant, period, method="zoh")
-    with warnings.catch_warnings():  # it may say that it falls back to the frequency-response method
-        warnings.simplefilter("ignore", UserWarning)
-        gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop)
-    margins = LoopMargins(gain_margin=float(gm), phase_margin_deg=float(pm), crossover_hz=float(w_gc) / (2 * math.pi),
-                          phase_crossover_hz=float(w_pc) / (2 * math.pi))
+    margins = sampled_margins(controller_d, plant, period)
     return PidDesign(kp=kp, ki=ki, kd=kd, tf=tf_, period=period, crossover=w_c, phase_margin=phase_margin_deg,
-                     margins=margins, plant=plant, controller=controller, loop=loop,
+                     margins=margins, plant=plant, controller=controller, loop=loop, discrete=controller_d,
                      integral=_first_order(integral), derivative=_first_order(derivative))
 
 

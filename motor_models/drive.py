@@ -265,17 +265,19 @@ class Drive:
                 u * self.current, f_load * lambda_dot, self.temperature_winding)
 
     # ------------------------------------------------------------------ linear model
-    def linear_model(self):
+    def linear_model(self, load_mass: float = 0.0):
         """The drive's linear part as a python-control state-space system.
 
         States (i [A], w [rad/s], lambda [m]); inputs (u [V], f_load [N]); outputs (lambda,
         i, w). Coulomb friction and the efficiencies are ideal (dropped, eta = 1), viscous
-        friction and the winding at 25 degC are kept.
+        friction and the winding at 25 degC are kept. ``load_mass`` [kg] is a mass the nut carries
+        (the robot's, in the coupled co-simulation): it adds ``load_mass c^2`` to the inertia.
         """
         import control
 
         m = self.motor
-        k, inductance, inertia, c = m.torque_constant, m.inductance, self.inertia, self.travel_per_radian
+        c = self.travel_per_radian
+        k, inductance, inertia = m.torque_constant, m.inductance, self.inertia + load_mass * c * c
         a = [[-m.resistance / inductance, -k / inductance, 0.0],
              [k / inertia, -m.viscous_friction / inertia, 0.0],
              [0.0, c, 0.0]]

@@ -162,6 +162,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("phase_margin_deg", "deg", "phase margin of the sampled loop"),
         ("gain_margin", "1", "gain margin of the sampled loop (ratio)"),
         ("phase_crossover_hz", "Hz", "phase crossover frequency of the sampled loop"),
+        ("margins_start", "", "the sampled loop's margins at the motion's first pose (worst leg), the robot's"
+         " reflected mass there in the plant"),
+        ("margins_middle", "", "the same at the middle pose of the motion"),
+        ("margins_end", "", "the same at the last pose of the motion"),
         ("feedforward", "", "whether the controller adds the drive's inverse-model voltage"),
         ("current_limit", "A", "current limit of the controller (null: none)"),
         ("legs", "", "figures per leg, by leg name"),

@@ -9,7 +9,9 @@ of the whole robot, with lambda_ddot = c w_dot, so that the three mechanical equ
 
 are solved together for w_dot at every evaluation (l_j the screw's torque per newton: forward
 or back-driving efficiency, blended by the power flow's sign, found by a fixed point). The same
-discrete PID runs at the same instants on the ODE's own state; between them the voltage is held.
+discrete PID (designed, as the co-simulation's, on the drive carrying the robot's mean diagonal
+mass at the start pose) runs at the same instants on the ODE's own state; between them the
+voltage is held.
 """
 
 from __future__ import annotations
@@ -32,7 +34,10 @@ def monolithic(params, motion, motor, screw, gear, dt: float, rtol: float = 1e-1
     mechanics = ActuatorSpaceModel(params)
     reference = InverseDynamicsModel(params)
     model = Drive(motor, screw, gear)  # only for the controller: design and feedforward, as any controller
-    design = design_pid(model, None, 60.0, dt)
+    samples = motion.samples()
+    lam0 = np.array(reference.evaluate_tuple(samples[0, :3], samples[0, 3:6], samples[0, 6:9])[:3])
+    start_mass = np.diag(np.array(mechanics.state(lam0, (0.0, 0.0, 0.0)).mass_matrix))
+    design = design_pid(model, None, 60.0, dt, load_mass=float(np.mean(start_mass)))  # the same controller
     pids = [PidController(design, motor.supply_voltage) for _ in LEGS]
     c = screw.lead / (2 * math.pi * gear.ratio)
     forward = c / (screw.efficiency * gear.efficiency)
@@ -40,8 +45,6 @@ def monolithic(params, motion, motor, screw, gear, dt: float, rtol: float = 1e-1
     inertia = motor.rotor_inertia + gear.inertia + screw.inertia / gear.ratio**2
     k, inductance, b = motor.torque_constant, motor.inductance, motor.viscous_friction
     ta, tb, tc, td, c_w = thermal_matrix(motor)
-    samples = motion.samples()
-    lam0 = np.array(reference.evaluate_tuple(samples[0, :3], samples[0, 3:6], samples[0, 6:9])[:3])
     pose = [tuple(motion.position[0])]
 
     def rhs(_t, y, u):

@@ -203,3 +203,34 @@ def test_a_carried_mass_is_the_reflected_inertia_and_keeps_the_energy_account(sc
     flows = rough.energy
     assert abs(rough.energy_balance()) <= 1e-9 * (abs(flows.electrical) + flows.copper + abs(flows.mechanical))
     assert rough.force == pytest.approx(15.0 + mass * rough.nut_acceleration)
+
+
+def test_the_loop_is_designed_on_the_mass_the_nut_carries(screw):
+    """A loop designed on the rotor alone loses crossover and phase once the nut carries the
+    robot's mass; designed with that mass it meets its targets on it. Checked with python-control
+    on the plant written out here: k / (s ((L s + R)(J' s + b) + k^2)) times c, J' = J + m c^2."""
+    import control
+
+    from motor_models.control_design import loop_margins
+
+    motor, mass, period = load_motor("RE30-48V"), 23.8, 1e-3  # about M_jj at the central pose
+    drive = Drive(motor, screw)
+    c = drive.travel_per_radian
+    s = control.tf("s")
+    inertia = drive.inertia + mass * c * c
+    plant = c * motor.torque_constant / (s * ((motor.inductance * s + motor.resistance) * (inertia * s
+                                                                                           + motor.viscous_friction)
+                                              + motor.torque_constant**2))
+
+    def margins(design):
+        loop = design.discrete * control.sample_system(plant, period, method="zoh")
+        _, pm, _, _, w_gc, _ = control.stability_margins(loop)
+        return w_gc / (2 * math.pi), pm
+
+    alone = design_pid(drive, 16.0, 60.0, period)
+    crossover, phase = margins(alone)
+    assert crossover < 15.0 and phase < 58.0  # the heavier plant: lower crossover, less phase
+    carrying = design_pid(drive, 16.0, 60.0, period, load_mass=mass)
+    crossover, phase = margins(carrying)
+    assert crossover == pytest.approx(16.0, rel=0.02) and phase == pytest.approx(60.0, abs=1.5)
+    assert loop_margins(carrying, drive, mass).phase_margin_deg == pytest.approx(phase, abs=1e-6)

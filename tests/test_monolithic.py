@@ -11,7 +11,7 @@ from pupu3.cosim import CosimConfig, run_cosimulation
 from pupu3_model import LEGS, RobotParameters, Trajectory, example
 
 WINDOW = 0.1  # s of the paper's 3 s vertical motion: the reference costs ~0.2 s per millisecond
-SETTLED = 0.02  # s: from here on the start from rest is behind both solutions
+SETTLED = 0.03  # s: 3 / (2 pi 16 Hz), the start-pose loop's settling: the start from rest has decayed by then
 
 
 def _leg_columns(columns, family):

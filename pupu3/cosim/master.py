@@ -37,7 +37,7 @@ import numpy as np
 
 from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
-from motor_models.control_design import PidController, PidDesign, design_pid
+from motor_models.control_design import PidController, PidDesign, design_pid, loop_margins
 from motor_models.quantities import DRIVE_INPUTS, drive_parameters
 from pupu3_model import LEGS, MOTION_INPUTS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
 from pupu3_model.trajectories import time_grid
@@ -269,7 +269,15 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
     lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
     design_drive = Drive(config.motor, config.screw, config.gear)
-    design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h)
+    # the plant the controller believes in: with the robot in the loop, each drive carries its
+    # diagonal mass of M; designed at the start pose, checked at the middle and end poses
+    poses = (0, len(times) // 2, len(times) - 1)
+    masses = [_believed_masses(believed, inputs[k], float(times[k])) if config.load == "coupled" else (0.0,) * 3
+              for k in poses]
+    design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
+                        load_mass=float(np.mean(masses[0])))
+    pose_margins = [min((loop_margins(design, design_drive, m) for m in pose), key=lambda lm: lm.phase_margin_deg)
+                    for pose in masses]
     motor = config.motor
     controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                  motor.torque_constant) for _ in LEGS]
@@ -314,10 +322,19 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     summary = CosimSummary(
         trajectory=motion.name, motor=config.motor.name, screw=config.screw.name, gear=config.gear, dt=config.dt,
         settling_time=SETTLING_TIME,
-        controller=None if config.voltages is not None else ControllerSummary.of(design, config.feedforward,
-                                                                                 config.current_limit),
+        controller=None if config.voltages is not None else ControllerSummary.of(
+            design, config.feedforward, config.current_limit, *pose_margins),
         legs=summarize(columns, config.motor.supply_voltage))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
+
+
+def _believed_masses(params: RobotParameters, sample, time: float) -> tuple[float, float, float]:
+    """The diagonal of M [kg] at the reference's pose ``sample`` (x .. az), at rest."""
+    from pupu3_model.mechanics import ActuatorSpaceModel
+
+    lam = InverseDynamicsModel(params).evaluate_tuple(sample[0:3], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]
+    mass = ActuatorSpaceModel(params).state(lam, (0.0, 0.0, 0.0), guess=sample[0:3], time=time).mass_matrix
+    return (mass[0][0], mass[1][1], mass[2][2])
 
 
 def coupling_contraction(params: RobotParameters, drive: Drive, lam) -> float:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motor_models import Gear
-from motor_models.control_design import PidDesign
+from motor_models.control_design import LoopMargins, PidDesign
 from pupu3_model import LEGS
 
 SETTLING_TIME = 0.05
@@ -77,19 +77,38 @@ class ControllerSummary:
     phase_crossover_hz: float | None
     feedforward: bool
     current_limit: float | None
+    margins_start: PoseMargins
+    margins_middle: PoseMargins
+    margins_end: PoseMargins
 
     @classmethod
-    def of(cls, design: PidDesign, feedforward: bool, current_limit: float | None) -> ControllerSummary:
+    def of(cls, design: PidDesign, feedforward: bool, current_limit: float | None, start: LoopMargins,
+           middle: LoopMargins, end: LoopMargins) -> ControllerSummary:
         margins = design.margins
-
-        def finite(value: float) -> float | None:
-            return value if math.isfinite(value) else None
-
         return cls(kp=design.kp, ki=design.ki, kd=design.kd, tf=design.tf,
                    crossover_hz_target=design.crossover / (2 * math.pi), phase_margin_deg_target=design.phase_margin,
                    crossover_hz=margins.crossover_hz, phase_margin_deg=margins.phase_margin_deg,
-                   gain_margin=finite(margins.gain_margin), phase_crossover_hz=finite(margins.phase_crossover_hz),
-                   feedforward=feedforward, current_limit=current_limit)
+                   gain_margin=_finite(margins.gain_margin), phase_crossover_hz=_finite(margins.phase_crossover_hz),
+                   feedforward=feedforward, current_limit=current_limit, margins_start=PoseMargins.of(start),
+                   margins_middle=PoseMargins.of(middle), margins_end=PoseMargins.of(end))
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class PoseMargins:
+    """The sampled loop's margins at one pose of the motion (the worst leg's, by phase margin),
+    the robot's reflected mass there in the plant; None where infinite or undefined."""
+
+    crossover_hz: float | None
+    phase_margin_deg: float | None
+    gain_margin: float | None
+
+    @classmethod
+    def of(cls, margins: LoopMargins) -> PoseMargins:
+        return cls(_finite(margins.crossover_hz), _finite(margins.phase_margin_deg), _finite(margins.gain_margin))
 
 
 @dataclass(frozen=True)
