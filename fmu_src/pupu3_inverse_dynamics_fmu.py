@@ -27,7 +27,7 @@ from pupu3_model import (
     RobotParameters,
     __version__,
 )
-from pupu3_model.parameters import SCALAR_FIELDS
+from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
 from pupu3_model.quantities import description
 
 INPUTS = MOTION_INPUTS
@@ -60,7 +60,7 @@ class PUPU3InverseDynamics(Fmi2Slave):
         self._stale = True
         self._failure = None
         self._time = 0.0
-        for name in SCALAR_FIELDS:
+        for name in (*SCALAR_FIELDS, *LIMIT_FIELDS):
             self.register_variable(Real(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                 initial=Fmi2Initial.exact, description=description(name),

@@ -22,7 +22,7 @@ from pythonfmu.enums import Fmi2Status
 
 from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, Pupu3Error, RobotParameters, __version__
 from pupu3_model.mechanics import ActuatorSpaceModel
-from pupu3_model.parameters import SCALAR_FIELDS
+from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
 from pupu3_model.quantities import description
 
 NUT_INPUTS = tuple(f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot") for leg in LEGS)
@@ -62,7 +62,7 @@ class PUPU3Mechanics(Fmi2Slave):
         self._stale = self._mass_stale = True
         self._failure = None
         self._time = 0.0
-        for name in SCALAR_FIELDS:
+        for name in (*SCALAR_FIELDS, *LIMIT_FIELDS):
             self.register_variable(Real(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                 initial=Fmi2Initial.exact, description=description(name),

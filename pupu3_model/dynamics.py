@@ -22,7 +22,7 @@ import numpy as np
 
 from ._engine import leg_forces, leg_motion, platform_forces
 from .errors import SingularityError, TrajectoryError, WorkspaceError
-from .kinematics import DEFAULT_MAX_CONDITION, leg_column, setup, singularity_error, solve_motion
+from .kinematics import DEFAULT_MAX_CONDITION, leg_column, limits_error, setup, singularity_error, solve_motion
 from .parameters import LEGS, RobotParameters
 from .trajectories import MOTION_INPUTS, Trajectory
 
@@ -187,6 +187,8 @@ class InverseDynamicsModel:
         self.params = params
         self.max_condition = max_condition
         self._setup = setup(params)
+        self._limited = not (params.stroke_min == -math.inf and params.stroke_max == math.inf
+                             and params.max_joint_angle == math.inf)  # the unlimited robot skips the check
 
     def evaluate(self, position: tuple[float, float, float], velocity: tuple[float, float, float],
                  acceleration: tuple[float, float, float], time: float | None = None) -> SampleOutputs:
@@ -218,6 +220,12 @@ class InverseDynamicsModel:
         # LegMotion field 1 is the condition number of Q_i
         if ma is None or not (ma[1] <= max_condition and mb[1] <= max_condition and mc[1] <= max_condition):
             self._raise_for_legs(pos, vel, acc, time)
+        if self._limited:
+            # LegMotion fields 2, 9, 10, 11: s = lambda - l1 and the rod r
+            error = limits_error(self.params, (ma[2], mb[2], mc[2]), (ma[9], mb[9], mc[9]), (ma[10], mb[10], mc[10]),
+                                 (ma[11], mb[11], mc[11]), time)
+            if error is not None:
+                raise error
         az = acc[2]
         try:
             f10, f21, f32, f43, f54, cond_sq = platform_forces(

@@ -80,6 +80,9 @@ def solve_motion(params: RobotParameters, position: np.ndarray, velocity: np.nda
     with np.errstate(invalid="ignore", divide="ignore"):
         motion = LegMotion._make(leg_motion(s.stacked, pos, vel, acc, np.sqrt))
     check_motion(motion.disc, motion.cond, time, max_condition)
+    error = limits_error(params, motion.s, motion.rx, motion.ry, motion.rz, time)
+    if error is not None:
+        raise error
     return s, motion
 
 
@@ -100,6 +103,40 @@ def check_motion(disc: np.ndarray, cond: np.ndarray, time: np.ndarray | None, ma
     i = int(np.argmax(singular[:, k]))
     raise singularity_error(LEGS[i], float(cond[i, k]), _where(time, k), None if time is None else float(time[k]),
                             max_condition)
+
+
+def limits_error(params: RobotParameters, s, rx, ry, rz, time, sample: int | None = None) -> WorkspaceError | None:
+    """The error for the first leg outside its rail's stroke or bending its U-joints past
+    ``max_joint_angle``, or None. ``s`` is lambda - l1 and ``r`` the rod A1 -> A4 in the leg's
+    frame (the engine's), per leg: sequences of three floats, or (3, N) arrays with ``time``
+    (N,) and the earliest bad sample reported."""
+    if params.stroke_min == -math.inf and params.stroke_max == math.inf and params.max_joint_angle == math.inf:
+        return None
+    geometry = params.geometry
+    central = geometry.legs[0].w_central  # in each leg's own frame, every leg's central rod direction
+    lam = np.asarray(s, dtype=float) + geometry.l1
+    cos = (np.asarray(rx) * central[0] + np.asarray(ry) * central[1] + np.asarray(rz) * central[2]) / params.l2
+    angle = np.arccos(np.clip(cos, -1.0, 1.0))
+    bad_stroke = (lam < params.stroke_min) | (lam > params.stroke_max)
+    bad_angle = angle > params.max_joint_angle
+    bad = bad_stroke | bad_angle
+    if not bad.any():
+        return None
+    if bad.ndim == 1:
+        j, k, at = int(np.argmax(bad)), None, time
+    else:
+        k = int(np.argmax(bad.any(axis=0)))
+        j, at = int(np.argmax(bad[:, k])), None if time is None else float(time[k])
+    where = _where(time, k) if k is not None else (f"t = {time:.6g} s" if time is not None else "this sample")
+    lam_j = float(lam[j] if k is None else lam[j, k])
+    if (bad_stroke[j] if k is None else bad_stroke[j, k]):
+        stroke = f"[{params.stroke_min:g}, {params.stroke_max:g}] m"
+        return WorkspaceError(f"pose outside the workspace at {where}: leg {LEGS[j]}'s nut would be at lambda ="
+                              f" {lam_j:.6g} m, outside its rail's stroke {stroke}", leg=LEGS[j], time=at)
+    angle_j = float(angle[j] if k is None else angle[j, k])
+    return WorkspaceError(f"pose outside the workspace at {where}: leg {LEGS[j]}'s U-joints would bend by"
+                          f" {angle_j:.4g} rad, more than max_joint_angle = {params.max_joint_angle:g} rad",
+                          leg=LEGS[j], time=at)
 
 
 def singularity_error(leg: str, condition: float, where: str, time: float | None,

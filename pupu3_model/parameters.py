@@ -31,6 +31,10 @@ SCALAR_FIELDS: tuple[str, ...] = (
     "r", "l0", "l2", "h", "theta", "nu", "g", "m1", "m2", "m3", "m4", "mp",
 )
 INERTIA_FIELDS: tuple[str, ...] = ("J1", "J2", "J3", "J4", "Jp")
+LIMIT_FIELDS: tuple[str, ...] = ("stroke_min", "stroke_max", "max_joint_angle")
+NO_LIMIT = 1e6
+"""A limit this large or larger (in its unit) means none: the FMUs, whose parameters must have
+finite start values, write "no limit" as this number; :class:`RobotParameters` keeps infinity."""
 
 Tensor = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
@@ -116,6 +120,15 @@ class RobotParameters:
         zero for the platform. The nut and the platform only translate, so J1 and Jp never
         enter the dynamics; they are kept so that every moving body has its tensor.
 
+    stroke_min, stroke_max : float
+        The nuts' travel on their rails [m], lambda within [stroke_min, stroke_max] (default: no
+        limit). A pose that needs a nut outside is refused with :class:`WorkspaceError`.
+    max_joint_angle : float
+        The largest bend of the U-joints [rad] (default: no limit): the angle of each leg rod from
+        its direction in the central configuration, where the joints are mounted straight; it
+        is the same at both U-joints of a leg, nut and platform only translating. A pose that
+        bends a leg's joints further is refused with :class:`WorkspaceError`.
+
     Raises
     ------
     ParameterError
@@ -141,9 +154,22 @@ class RobotParameters:
     J3: Tensor | None = field(default=None)
     J4: Tensor | None = field(default=None)
     Jp: Tensor | None = field(default=None)
+    stroke_min: float = -math.inf
+    stroke_max: float = math.inf
+    max_joint_angle: float = math.inf
 
     def __post_init__(self) -> None:
         problems: list[str] = []
+        for name in LIMIT_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
+                problems.append(f"{name} must be a number (or absent: no limit), got {value!r}")
+                continue
+            object.__setattr__(self, name, math.copysign(math.inf, value) if abs(value) >= NO_LIMIT else float(value))
+        if not problems and not self.stroke_min < self.stroke_max:
+            problems.append(f"stroke_min must be below stroke_max, got {self.stroke_min!r} and {self.stroke_max!r} m")
+        if not problems and not self.max_joint_angle > 0.0:
+            problems.append(f"max_joint_angle must be positive [rad], got {self.max_joint_angle!r}")
         for name in SCALAR_FIELDS:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -216,11 +242,12 @@ class RobotParameters:
     @classmethod
     def from_mapping(cls, data: dict[str, Any], source: str | None = None) -> RobotParameters:
         """Build from a mapping of field names to values; unknown keys are an error."""
-        known = set(SCALAR_FIELDS) | set(INERTIA_FIELDS)
+        known = set(SCALAR_FIELDS) | set(INERTIA_FIELDS) | set(LIMIT_FIELDS)
         unknown = sorted(set(data) - known)
         if unknown:
             raise ParameterError(
-                [f"unknown key {key!r} (known keys: {', '.join(SCALAR_FIELDS + INERTIA_FIELDS)})" for key in unknown],
+                [f"unknown key {key!r} (known keys: {', '.join(SCALAR_FIELDS + INERTIA_FIELDS + LIMIT_FIELDS)})"
+                 for key in unknown],
                 source=source,
             )
         try:
@@ -233,8 +260,10 @@ class RobotParameters:
         return dataclasses.replace(self, **changes)
 
     def scalars(self) -> dict[str, float]:
-        """The scalar parameters by name (the FMU's parameters)."""
-        return {name: getattr(self, name) for name in SCALAR_FIELDS}
+        """The scalar parameters by name, the FMUs' parameters: the limits too, "no limit" as
+        plus or minus :data:`NO_LIMIT`."""
+        limits = {name: max(-NO_LIMIT, min(NO_LIMIT, getattr(self, name))) for name in LIMIT_FIELDS}
+        return {**{name: getattr(self, name) for name in SCALAR_FIELDS}, **limits}
 
     # ------------------------------------------------------------------ derived quantities
     def inertia(self, name: str) -> np.ndarray:

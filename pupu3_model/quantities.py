@@ -59,6 +59,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("m3", "kg", "mass of each leg rod (body 3)"),
         ("m4", "kg", "mass of each cross of U-joint 2 (body 4)"),
         ("mp", "kg", "mass of the platform, payload included (body 5)"),
+        ("stroke_min", "m", "lowest nut position lambda on the rails (absent, or -1e6 in the FMUs: no limit)"),
+        ("stroke_max", "m", "highest nut position lambda on the rails (absent, or 1e6 in the FMUs: no limit)"),
+        ("max_joint_angle", "rad", "largest bend of the U-joints: each leg rod's angle from its direction in the"
+         " central configuration (absent, or 1e6 in the FMUs: no limit)"),
         ("J1", "kg.m2", "inertia tensor of the nut about its centre of mass (base axes, leg A, central configuration)"),
         ("J2", "kg.m2", "inertia tensor of cross 2 about its centre of mass (same axes)"),
         ("J3", "kg.m2", "inertia tensor of the leg rod about its centre of mass (same axes)"),

@@ -151,3 +151,32 @@ def test_no_nan_ever_comes_out(paper):
             assert np.all(np.isfinite(out))
             finite += 1
     assert finite > 20 and refused > 20
+
+
+def test_rail_strokes_and_joint_angles_are_refused_in_every_path(paper):
+    """Limits the paper's robot does not have: the vertical motion lifts the nuts to about
+    0.27 m and bends the joints; a shorter stroke or a stiffer joint refuses it, naming the leg
+    and the time, in the vectorized, the single-sample and the actuator-space paths."""
+    from pupu3_model.mechanics import ActuatorSpaceModel
+
+    motion = example("vertical", paper, dt=0.1)
+    free = inverse_dynamics(paper, motion)
+    top = float(np.max(free.lambda_))
+    angles = np.degrees(np.arccos(np.clip(np.einsum("nlj,lj->nl", kinematics(paper, motion).w,
+                                                    np.stack([leg.w_central for leg in paper.geometry.legs])), -1, 1)))
+    short = paper.replace(stroke_max=0.5 * top)
+    stiff = paper.replace(max_joint_angle=np.radians(0.5 * angles.max()))
+    for limited, words in ((short, "outside its rail's stroke"), (stiff, "U-joints would bend")):
+        with pytest.raises(WorkspaceError, match=words) as info:
+            inverse_dynamics(limited, motion)
+        assert info.value.leg == "A" and info.value.time is not None and 0.0 < info.value.time <= 3.0
+        k = round(info.value.time / 0.1)
+        with pytest.raises(WorkspaceError, match=words):
+            InverseDynamicsModel(limited).evaluate(motion.position[k], motion.velocity[k], motion.acceleration[k])
+        with pytest.raises(WorkspaceError, match=words):
+            model = ActuatorSpaceModel(limited)
+            motion_k = model.platform_motion(free.lambda_[k], free.lambda_dot[k], free.lambda_ddot[k])
+            model.inverse.evaluate_tuple(*motion_k)
+    assert inverse_dynamics(paper.replace(stroke_max=1.01 * top), motion).f10.shape == (len(motion), 3)
+    with pytest.raises(ParameterError, match="stroke_min must be below stroke_max"):
+        paper.replace(stroke_min=0.2, stroke_max=0.1)

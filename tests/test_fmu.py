@@ -16,7 +16,7 @@ import pytest
 
 from pupu3.fmi import FmuError, Slave, run_inverse_dynamics_fmu
 from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, RobotParameters, Trajectory, example, inverse_dynamics
-from pupu3_model.parameters import SCALAR_FIELDS
+from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
 
 MODEL = "PUPU3InverseDynamics"
 
@@ -47,7 +47,7 @@ def test_model_description_is_complete(fmu):
     units = {u.get("name") for u in root.find("UnitDefinitions")}
     variables = root.find("ModelVariables").findall("ScalarVariable")
     by_name = {v.get("name"): v for v in variables}
-    assert set(by_name) == set(SCALAR_FIELDS) | set(MOTION_INPUTS) | set(OUTPUT_COLUMNS)
+    assert set(by_name) == set(SCALAR_FIELDS) | set(LIMIT_FIELDS) | set(MOTION_INPUTS) | set(OUTPUT_COLUMNS)
     for variable in variables:
         assert variable.get("description"), variable.get("name")
         assert variable.find("Real").get("unit") in units, variable.get("name")
@@ -139,6 +139,8 @@ def _at_rest(position):
     ({**_at_rest((0.0, 0.0, 0.4)), "az": float("inf")}, {}, ["az", "not finite"]),
     (_at_rest((0.0, 0.0, 0.4)), {"l2": -0.3}, ["ParameterError", "l2"]),
     (_at_rest((0.0, 0.0, 0.4)), {"theta": 2.0}, ["ParameterError", "theta"]),
+    (_at_rest((0.0, 0.0, 0.2)), {"stroke_max": 0.05}, ["WorkspaceError", "leg A", "stroke [-inf, 0.05] m"]),
+    (_at_rest((0.0, 0.0, 0.2)), {"max_joint_angle": 0.05}, ["WorkspaceError", "U-joints would bend"]),
 ])
 def test_bad_input_is_logged_and_discarded_never_nan(fmu, inputs, parameters, words):
     with Slave(fmu, "bad", parameters) as slave:
