@@ -47,6 +47,7 @@ COULOMB_SPEED = 0.5
 """[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
 POWER_FLOW_SPEED = 2.0
 """[rad/s] the motor speed over which the screw's forward and back-driving torques blend (tanh)."""
+_SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
 
 
 
@@ -203,36 +204,39 @@ class Drive:
         mass matrix here, and the rest of the robot's force as ``f_load``.
         """
         motor = self.motor
-        k = motor.torque_constant
         travel = self.travel_per_radian
         current, speed = self.current, self.speed
         resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
                                          * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
-        if speed != 0.0:  # _load_factor written out: this is the per-step path
-            weight = power_flow_weight(f_load + load_mass * self.nut_acceleration, speed)
-            factor = weight * self._forward + (1.0 - weight) * self._backward
-            t_load = f_load * factor
-        else:
-            t_load = self.load_torque(f_load, speed, k * current)
-            factor = t_load / f_load if f_load != 0.0 else self._forward
-        t_coulomb = motor.coulomb_friction * math.tanh(speed / COULOMB_SPEED)
-        inductance, viscous = motor.inductance, motor.viscous_friction
-        inertia = self.inertia + factor * load_mass * travel  # J + the carried mass reflected through the screw
-        a, b, c, d = -resistance / inductance, -k / inductance, k / inertia, -viscous / inertia
-        phi = expm2(a, b, c, d, h)
-        drive = (u / inductance, -(t_load + t_coulomb) / inertia)
-        (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed), drive)
-        (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, h, equilibrium, y0, y1)
+        # The speed-dependent torques (the screw's power-flow blend, Coulomb friction) change within
+        # a fraction of a millisecond near zero speed: held over the step they make the speed
+        # chatter. Linearized about the step's start speed, their slopes (never negative: both
+        # resist faster motion) join the viscous damping inside the exact step, stable at any step.
+        # A step that does not stay clear of the band where they change (long against its time
+        # constant) runs as sub-steps of at most _SUBSTEP, each linearized at its own start.
+        flow = f_load + load_mass * self.nut_acceleration
+        pieces = 1
+        while True:
+            sub = h / pieces
+            state = (current, speed)
+            totals = [0.0] * 8  # int_i, int_w, int_ii, int_ww, friction, screw, carried, mechanical
+            for _ in range(pieces):
+                state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, sub)
+                totals = [x + y for x, y in zip(totals, part, strict=True)]
+            i1, w1 = state
+            far = speed * w1 > 0.0 and min(abs(speed), abs(w1)) > 5.0 * POWER_FLOW_SPEED
+            if far or sub <= _SUBSTEP or speed == w1 == 0.0:
+                break
+            pieces = math.ceil(h / _SUBSTEP)
+        int_i, int_w, int_ii, _, friction, screw_loss, _, mechanical = totals
 
         e = self.energy
         copper = resistance * int_ii
-        carried = load_mass * travel * travel * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to it
-        mechanical = f_load * travel * int_w + carried
         e.electrical += u * int_i
         e.copper += copper
-        e.friction += viscous * int_ww + t_coulomb * int_w
+        e.friction += friction
         e.mechanical += mechanical
-        e.screw += t_load * int_w + factor / travel * carried - mechanical
+        e.screw += screw_loss
 
         self.nut_acceleration = travel * (w1 - speed) / h
         self.current, self.speed = i1, w1
@@ -241,6 +245,43 @@ class Drive:
         self.force = f_load + load_mass * self.nut_acceleration
         if self._thermal is not None:
             self._thermal_step(copper / h, h)
+
+    def _linearized(self, u, f_load, flow, load_mass, resistance, state, h):
+        """One exact step of the linear part with the speed-dependent torques linearized at the
+        start speed; returns the end (current, speed) and the step's integrals and energies:
+        int i, int w, int i^2, int w^2, friction, screw loss, carried kinetic energy, mechanical."""
+        motor = self.motor
+        k, travel = motor.torque_constant, self.travel_per_radian
+        current, speed = state
+        if speed != 0.0:  # _load_factor written out: this is the per-step path
+            weight = power_flow_weight(flow, speed)
+            factor = weight * self._forward + (1.0 - weight) * self._backward
+            sigma = 1.0 if flow > 0.0 else -1.0
+            load_slope = max(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
+                             * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
+            t_load = f_load * factor
+        else:
+            t_load = self.load_torque(f_load, 0.0, k * current)
+            factor = t_load / f_load if f_load != 0.0 else self._forward
+            load_slope = 0.0
+        spread = math.tanh(speed / COULOMB_SPEED)
+        coulomb_slope = motor.coulomb_friction / COULOMB_SPEED * (1.0 - spread * spread)  # sech^2 without overflow
+        t_coulomb = motor.coulomb_friction * spread
+        inductance, viscous = motor.inductance, motor.viscous_friction
+        inertia = self.inertia + factor * load_mass * travel  # J + the carried mass reflected through the screw
+        slope = coulomb_slope + load_slope
+        a, b, c, d = -resistance / inductance, -k / inductance, k / inertia, -(viscous + slope) / inertia
+        phi = expm2(a, b, c, d, h)
+        drive = (u / inductance, -(t_load + t_coulomb - slope * speed) / inertia)
+        (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed), drive)
+        (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, h, equilibrium, y0, y1)
+        carried = load_mass * travel * travel * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to it
+        mechanical = f_load * travel * int_w + carried
+        # each linearized torque T0 + g (w - w0) does (T0 - g w0) int(w) + g int(w^2) of work
+        friction = viscous * int_ww + (t_coulomb - coulomb_slope * speed) * int_w + coulomb_slope * int_ww
+        screw_loss = ((t_load - load_slope * speed) * int_w + load_slope * int_ww + factor / travel * carried
+                      - mechanical)
+        return (i1, w1), (int_i, int_w, int_ii, int_ww, friction, screw_loss, carried, mechanical)
 
     def _thermal_step(self, power: float, h: float) -> None:
         if self._thermal_h != h:

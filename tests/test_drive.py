@@ -234,3 +234,46 @@ def test_the_loop_is_designed_on_the_mass_the_nut_carries(screw):
     crossover, phase = margins(carrying)
     assert crossover == pytest.approx(16.0, rel=0.02) and phase == pytest.approx(60.0, abs=1.5)
     assert loop_margins(carrying, drive, mass).phase_margin_deg == pytest.approx(phase, abs=1e-6)
+
+
+@pytest.mark.parametrize("h", [1e-3, 2e-3, 1e-2])
+def test_no_chatter_near_zero_speed_at_any_step(h):
+    """A self-locking Tr12x3 at 60 N under the constant voltage that holds 0.5 rad/s: the exact
+    solution (solve_ivp, Radau, of the same ODE) settles there without turning back; so must
+    the drive's step, at 1, 2 and 10 ms (held speed-dependent torques made it swing between
+    -9 and 32 rad/s at 10 ms)."""
+    from scipy.integrate import solve_ivp
+
+    from motor_models.drive import COULOMB_SPEED, POWER_FLOW_SPEED
+
+    motor = load_motor("RE30-48V", copper_temperature_coefficient=0.0)
+    screw = load_screw("Tr12x3")
+    force, target = 60.0, 0.5
+    drive = Drive(motor, screw)
+    c = drive.travel_per_radian
+    forward, backward = c / screw.efficiency, c * screw.back_efficiency
+
+    def torque(w):
+        weight = 0.5 * (1.0 + math.tanh(w / POWER_FLOW_SPEED))
+        return (force * (weight * forward + (1.0 - weight) * backward) + motor.viscous_friction * w
+                + motor.coulomb_friction * math.tanh(w / COULOMB_SPEED))
+
+    u = motor.resistance * torque(target) / motor.torque_constant + motor.torque_constant * target
+
+    def rhs(_t, y):
+        i, w = y
+        return [(u - motor.resistance * i - motor.torque_constant * w) / motor.inductance,
+                (motor.torque_constant * i - torque(w)) / drive.inertia]
+
+    exact = solve_ivp(rhs, (0.0, 0.3), [0.0, 0.0], method="Radau", rtol=1e-10, atol=1e-12, dense_output=True)
+    speeds = []
+    for _ in range(round(0.3 / h)):
+        drive.step(u, force, h)
+        speeds.append(drive.speed)
+    speeds = np.array(speeds)
+    times = h * np.arange(1, len(speeds) + 1)
+    reference = exact.sol(times)[1]
+    late = times >= 0.05
+    assert np.all(reference[late] > 0.0) and np.all(speeds[late] > 0.0)  # neither turns back
+    np.testing.assert_allclose(speeds[late], reference[late], rtol=0, atol=0.02 * target)
+    assert speeds[-1] == pytest.approx(target, rel=1e-3)
