@@ -223,8 +223,12 @@ def test_the_loop_is_designed_on_the_mass_the_nut_carries(screw):
                                               + motor.torque_constant**2))
 
     def margins(design):
+        import warnings
+
         loop = design.discrete * control.sample_system(plant, period, method="zoh")
-        _, pm, _, _, w_gc, _ = control.stability_margins(loop)
+        with warnings.catch_warnings():  # python-control's notice that it uses the frequency response
+            warnings.simplefilter("ignore", UserWarning)
+            _, pm, _, _, w_gc, _ = control.stability_margins(loop)
         return w_gc / (2 * math.pi), pm
 
     alone = design_pid(drive, 16.0, 60.0, period)
