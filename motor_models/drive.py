@@ -215,19 +215,15 @@ class Drive:
         # A step that does not stay clear of the band where they change (long against its time
         # constant) runs as sub-steps of at most _SUBSTEP, each linearized at its own start.
         flow = f_load + load_mass * self.nut_acceleration
-        pieces = 1
-        while True:
-            sub = h / pieces
-            state = (current, speed)
-            totals = [0.0] * 8  # int_i, int_w, int_ii, int_ww, friction, screw, carried, mechanical
-            for _ in range(pieces):
-                state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, sub)
-                totals = [x + y for x, y in zip(totals, part, strict=True)]
-            i1, w1 = state
-            far = speed * w1 > 0.0 and min(abs(speed), abs(w1)) > 5.0 * POWER_FLOW_SPEED
-            if far or sub <= _SUBSTEP or speed == w1 == 0.0:
-                break
+        (i1, w1), totals = self._linearized(u, f_load, flow, load_mass, resistance, (current, speed), h)
+        far = speed * w1 > 0.0 and min(abs(speed), abs(w1)) > 5.0 * POWER_FLOW_SPEED
+        if not (far or h <= _SUBSTEP or speed == w1 == 0.0):
             pieces = math.ceil(h / _SUBSTEP)
+            state, totals = (current, speed), (0.0,) * 8
+            for _ in range(pieces):
+                state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, h / pieces)
+                totals = tuple(x + y for x, y in zip(totals, part, strict=True))
+            i1, w1 = state
         int_i, int_w, int_ii, _, friction, screw_loss, _, mechanical = totals
 
         e = self.energy

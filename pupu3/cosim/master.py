@@ -276,8 +276,10 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
               for k in poses]
     design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
                         load_mass=float(np.mean(masses[0])))
-    pose_margins = [min((loop_margins(design, design_drive, m) for m in pose), key=lambda lm: lm.phase_margin_deg)
-                    for pose in masses]
+    known = {float(np.mean(masses[0])): design.margins} if config.load == "reference" else {}
+    for mass in {m for pose in masses for m in pose} - set(known):  # python-control is slow: once per mass
+        known[mass] = loop_margins(design, design_drive, mass)
+    pose_margins = [min((known[m] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
     motor = config.motor
     controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                  motor.torque_constant) for _ in LEGS]
