@@ -240,3 +240,14 @@ def test_bad_voltage_files_are_refused_in_one_line(tmp_path, text, words):
                           capture_output=True, text=True, check=False)
     assert done.returncode == 2 and words in done.stderr and len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_a_motion_shorter_than_the_settling_time_runs_and_says_so(tmp_path):
+    csv = tmp_path / "short.csv"
+    csv.write_text("t,x,y,z\n" + "".join(f"{0.01 * k},0,0,{0.4 - 1e-4 * k * k}\n" for k in range(5)))
+    done = subprocess.run([sys.executable, "-m", "pupu3", "cosim", "--trajectory", str(csv), "--backend", "python",
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "not measured (the motion ends before 50 ms)" in done.stdout
+    legs = json.loads((tmp_path / "out" / "summary.json").read_text())["legs"]
+    assert all(leg["max_tracking_error_settled"] is None and leg["max_tracking_error"] >= 0.0 for leg in legs.values())
