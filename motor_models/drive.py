@@ -107,7 +107,8 @@ class Drive:
         self.inertia = motor.rotor_inertia + g.inertia + screw.inertia / g.ratio**2
         """J [kg m^2]: rotating inertia at the motor shaft."""
         self._forward = self.travel_per_radian / (screw.efficiency * g.efficiency)
-        self._backward = self.travel_per_radian * screw.back_efficiency * g.efficiency
+        # lowering on a self-locking screw is driven too (a negative efficiency: LeadScrew.lowering_efficiency)
+        self._backward = self.travel_per_radian * screw.lowering_efficiency * g.efficiency
         # thermal model d(rise)/dt = A rise + (P / C_w, 0), winding and housing above ambient
         self._thermal = thermal_matrix(motor) if motor.thermal_known else None
         self._thermal_h = None

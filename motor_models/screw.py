@@ -77,6 +77,21 @@ class LeadScrew:
         return self.back_efficiency == 0.0
 
     @property
+    def lowering_efficiency(self) -> float:
+        """The torque per unit of ideal torque when the load moves with its force: the
+        back-driving efficiency, or for a self-locking screw the negative
+        ``tan(lambda - rho') / tan(lambda)`` (lead angle lambda, friction angle rho' from the
+        forward efficiency ``tan(lambda) / tan(lambda + rho')``, single-start thread with pitch
+        diameter d - lead / 2): the motor must then drive the nut with ``F (d2/2) tan(rho' -
+        lambda)`` to lower it."""
+        if not self.self_locking:
+            return self.back_efficiency
+        tan_lead = self.lead / (math.pi * (self.diameter - 0.5 * self.lead))
+        lead_angle = math.atan(tan_lead)
+        friction_angle = math.atan(tan_lead / self.efficiency) - lead_angle
+        return math.tan(lead_angle - friction_angle) / tan_lead
+
+    @property
     def critical_speed(self) -> float:
         """Critical (whirling) speed [rad/s], HIWIN: n_k = 2.71e8 f_n d_k / l^2 rpm (mm)."""
         f_n = END_FIXITY[self.end_fixity][1]

@@ -255,7 +255,7 @@ def test_no_chatter_near_zero_speed_at_any_step(h):
     force, target = 60.0, 0.5
     drive = Drive(motor, screw)
     c = drive.travel_per_radian
-    forward, backward = c / screw.efficiency, c * screw.back_efficiency
+    forward, backward = c / screw.efficiency, c * screw.lowering_efficiency  # the model: lowering is driven
 
     def torque(w):
         weight = 0.5 * (1.0 + math.tanh(w / POWER_FLOW_SPEED))
@@ -281,3 +281,24 @@ def test_no_chatter_near_zero_speed_at_any_step(h):
     assert np.all(reference[late] > 0.0) and np.all(speeds[late] > 0.0)  # neither turns back
     np.testing.assert_allclose(speeds[late], reference[late], rtol=0, atol=0.02 * target)
     assert speeds[-1] == pytest.approx(target, rel=1e-3)
+
+
+def test_lowering_on_a_self_locking_screw_costs_its_friction_torque():
+    """A Tr12x3 lowering 60 N at constant speed: the motor must drive the nut down with
+    F (d2/2) tan(rho' - lambda) plus its own friction, from the thread's geometry (pitch
+    diameter 10.5 mm, lead angle atan(P / (pi d2)), friction angle from the forward efficiency)."""
+    motor = load_motor("RE30-48V", copper_temperature_coefficient=0.0)
+    screw = load_screw("Tr12x3")
+    drive = Drive(motor, screw, lambda0=0.1)
+    force, nut_speed = 60.0, -0.012  # m/s: lowering at 25 rad/s, clear of the power-flow blend
+    u = feedforward_voltage(drive, force, nut_speed, 0.0)
+    for _ in range(3000):
+        drive.step(u, force, 1e-3)
+    d2 = 0.012 - 0.003 / 2
+    lead_angle = math.atan(0.003 / (math.pi * d2))
+    friction_angle = math.atan(math.tan(lead_angle) / screw.efficiency) - lead_angle
+    lowering = force * d2 / 2 * math.tan(friction_angle - lead_angle)
+    assert drive.travel_per_radian * drive.speed == pytest.approx(nut_speed, rel=1e-3)
+    torque = motor.torque_constant * drive.current
+    assert torque == pytest.approx(-(lowering + motor.coulomb_friction), rel=1e-3)
+    assert lowering > 0.02  # a real cost: about 0.021 N m, where a back-driving model gave none
