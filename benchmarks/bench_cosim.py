@@ -21,9 +21,8 @@ from pythonfmu import FmuBuilder
 from fmu_src.builder import build_all
 from motor_models import OUTPUTS
 from pupu3.cosim import CosimConfig, run_cosimulation
-from pupu3.cosim.master import REFERENCE_OUTPUTS
 from pupu3.fmi import Slave
-from pupu3_model import MOTION_INPUTS, RobotParameters, example
+from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, RobotParameters, example
 
 HERE = Path(__file__).resolve().parent
 
@@ -44,7 +43,7 @@ def bare_loop(reference: Path, drive: Path, steps: int, h: float) -> None:
     drives = [Slave(drive, f"bare_drive_{i}") for i in range(3)]
     for d in drives:
         d.initialize(0.0)
-    set_in, get_out, step = ids.real_setter(MOTION_INPUTS), ids.real_getter(REFERENCE_OUTPUTS), ids.stepper()
+    set_in, get_out, step = ids.real_setter(MOTION_INPUTS), ids.real_getter(OUTPUT_COLUMNS), ids.stepper()
     calls = [(d.real_setter(("u", "f_load")), d.real_getter(OUTPUTS), d.stepper()) for d in drives]
     row = [0.0] * 9
     for k in range(steps):

@@ -21,11 +21,10 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, Pupu3Error, RobotParameters, __version__
-from pupu3_model.mechanics import ActuatorSpaceModel
+from pupu3_model.mechanics import NUT_INPUTS, ActuatorSpaceModel
 from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
 from pupu3_model.quantities import description
 
-NUT_INPUTS = tuple(f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot") for leg in LEGS)
 FORCES = tuple(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS)
 MASSES = tuple(f"mass_{row}{col}" for row in LEGS for col in LEGS)
 BIASES = tuple(f"bias_{leg}" for leg in LEGS)

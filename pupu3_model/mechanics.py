@@ -30,12 +30,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import InverseDynamicsModel, inverse_dynamics
+from .dynamics import KINEMATIC_FAMILIES, InverseDynamicsModel, inverse_dynamics
 from .errors import SingularityError, WorkspaceError
 from .kinematics import DEFAULT_MAX_CONDITION
-from .parameters import RobotParameters
+from .parameters import LEGS, RobotParameters
 from .trajectories import Trajectory
 
+NUT_INPUTS: tuple[str, ...] = tuple(f"{family}_{leg}" for family in KINEMATIC_FAMILIES for leg in LEGS)
+"""The nut motions that set the robot's state in actuator space: lambda, lambda_dot and
+lambda_ddot of legs A, B, C (the mechanics FMU's inputs, in this order)."""
 _NEWTON_TOLERANCE = 1e-13  # m: the pose's Newton step at convergence
 _NEWTON_ITERATIONS = 50
 
@@ -259,4 +262,4 @@ def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
                          time=float(time[k]))
 
 
-__all__ = ["ActuatorDynamics", "ActuatorSpaceModel", "ActuatorState", "actuator_dynamics"]
+__all__ = ["NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel", "ActuatorState", "actuator_dynamics"]

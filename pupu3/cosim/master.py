@@ -39,15 +39,21 @@ from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, Lea
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
 from motor_models.control_design import PidController, PidDesign, design_pid, loop_margins
 from motor_models.quantities import DRIVE_INPUTS, drive_parameters
-from pupu3_model import LEGS, MOTION_INPUTS, InverseDynamicsModel, RobotParameters, Trajectory, TrajectoryError
+from pupu3_model import (
+    FORCE_FAMILIES,
+    LEGS,
+    MOTION_INPUTS,
+    OUTPUT_COLUMNS,
+    InverseDynamicsModel,
+    RobotParameters,
+    Trajectory,
+    TrajectoryError,
+)
 from pupu3_model.trajectories import time_grid
 
 from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
 from .voltages import VoltageSchedule
 
-REFERENCE_OUTPUTS = tuple(
-    f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot", "f10", "f21", "f32", "f43", "f54")
-    for leg in LEGS)
 LOADS = ("coupled", "reference")
 MASS_UPDATE_STEPS = 10
 """The coupled plant refreshes the drives' diagonal masses M_jj every this many steps: they only
@@ -103,7 +109,7 @@ class _PythonInverseDynamics:
         self.model = InverseDynamicsModel(params)
 
     def evaluate(self, inputs, time):
-        return self.model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], time)  # REFERENCE_OUTPUTS
+        return self.model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], time)  # OUTPUT_COLUMNS
 
     def step(self, time, h):
         pass
@@ -118,7 +124,7 @@ class _FmuInverseDynamics:
 
         self.slave = Slave(path, "inverse_dynamics", params.scalars())
         self.slave.initialize(0.0, dict(zip(MOTION_INPUTS, first_inputs, strict=True)))
-        self._set, self._get = self.slave.real_setter(MOTION_INPUTS), self.slave.real_getter(REFERENCE_OUTPUTS)
+        self._set, self._get = self.slave.real_setter(MOTION_INPUTS), self.slave.real_getter(OUTPUT_COLUMNS)
         self.step = self.slave.stepper()
 
     def evaluate(self, inputs, time):
@@ -174,15 +180,15 @@ class _PythonMechanics:
 class _FmuMechanics:
     """:class:`_PythonMechanics` through the ``PUPU3Mechanics`` FMU: the same numbers."""
 
-    def __init__(self, path: Path, params: RobotParameters, lam0, forces_of, h: float):
+    def __init__(self, path: Path, params: RobotParameters, lam0, h: float):
         from pupu3.fmi import Slave
+        from pupu3_model.mechanics import NUT_INPUTS
 
         self._h = h
-        nut = [f"{family}_{leg}" for family in ("lambda", "lambda_dot", "lambda_ddot") for leg in LEGS]
         self.slave = Slave(path, "mechanics", params.scalars())
-        self.slave.initialize(0.0, dict(zip(nut, [*lam0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
-        self._set = self.slave.real_setter(nut)
-        self._get_forces = self.slave.real_getter(forces_of)
+        self.slave.initialize(0.0, dict(zip(NUT_INPUTS, [*lam0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
+        self._set = self.slave.real_setter(NUT_INPUTS)
+        self._get_forces = self.slave.real_getter([f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS])
         self._get_masses = self.slave.real_getter([f"mass_{leg}{leg}" for leg in LEGS])
         self._step = self.slave.stepper()
         self.masses = (0.0, 0.0, 0.0)
@@ -266,17 +272,18 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         raise ValueError(f"backend must be 'fmu' or 'python', got {backend!r}")
 
     believed = config.controller_params or params
+    coupled = config.load == "coupled"
     first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
     lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
     design_drive = Drive(config.motor, config.screw, config.gear)
     # the plant the controller believes in: with the robot in the loop, each drive carries its
     # diagonal mass of M; designed at the start pose, checked at the middle and end poses
     poses = (0, len(times) // 2, len(times) - 1)
-    masses = [_believed_masses(believed, inputs[k], float(times[k])) if config.load == "coupled" else (0.0,) * 3
+    masses = [_believed_masses(believed, inputs[k], float(times[k])) if coupled else (0.0,) * 3
               for k in poses]
     design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
                         load_mass=float(np.mean(masses[0])))
-    known = {float(np.mean(masses[0])): design.margins} if config.load == "reference" else {}
+    known = {float(np.mean(masses[0])): design.margins}
     for mass in {m for pose in masses for m in pose} - set(known):  # python-control is slow: once per mass
         known[mass] = loop_margins(design, design_drive, mass)
     pose_margins = [min((known[m] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
@@ -286,20 +293,17 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
 
     if config.voltages is not None:
         config.voltages.check(float(times[0]), motor.supply_voltage)
-    if config.load == "coupled":
+    if coupled:
         coupling_contraction(params, design_drive, lambda0)  # refuses a split that would not converge
     components = []
     try:
         plant = _ReferenceLoad()
-        if config.load == "coupled" and backend == "python":
-            plant = _PythonMechanics(params, tuple(motion.position[0]))
         if backend == "fmu":
             from pupu3.fmi import built_fmu, process_fmu_dir
 
             fmu_dir = process_fmu_dir() if fmu_dir is None else fmu_dir
-            if config.load == "coupled":
-                forces_of = [f"{family}_{leg}" for family in ("f10", "f21", "f32", "f43", "f54") for leg in LEGS]
-                plant = _FmuMechanics(built_fmu("PUPU3Mechanics", fmu_dir), params, lambda0, forces_of, h)
+            if coupled:
+                plant = _FmuMechanics(built_fmu("PUPU3Mechanics", fmu_dir), params, lambda0, h)
                 components.append(plant)
             reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), believed, inputs[0])
             components.append(reference)
@@ -310,6 +314,8 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                                         f"drive_{leg}"))
                 components.append(drives[-1])
         else:
+            if coupled:
+                plant = _PythonMechanics(params, tuple(motion.position[0]))
             reference = _PythonInverseDynamics(believed)
             drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j]) for j in range(3)]
         table = _loop(times, inputs, h, reference, plant, drives, controllers, config, progress)
