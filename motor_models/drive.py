@@ -50,7 +50,6 @@ POWER_FLOW_SPEED = 2.0
 _SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
 
 
-
 def power_flow_weight(f_load, speed):
     """Share of the forward efficiency in the screw's load torque, float or array alike.
 
@@ -123,7 +122,6 @@ class Drive:
         self.winding_rise = 0.0  # K above ambient
         self.housing_rise = 0.0
         self.voltage = 0.0
-        self.f_load = 0.0
         self.force = 0.0  # the nut force of the last step, f_load + load_mass lambda_ddot [N]
         self.nut_acceleration = 0.0  # lambda_ddot averaged over the last step [m/s^2]
         self.energy = Energy()
@@ -220,12 +218,12 @@ class Drive:
         far = speed * w1 > 0.0 and min(abs(speed), abs(w1)) > 5.0 * POWER_FLOW_SPEED
         if not (far or h <= _SUBSTEP or speed == w1 == 0.0):
             pieces = math.ceil(h / _SUBSTEP)
-            state, totals = (current, speed), (0.0,) * 8
+            state, totals = (current, speed), (0.0,) * 6
             for _ in range(pieces):
                 state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, h / pieces)
                 totals = tuple(x + y for x, y in zip(totals, part, strict=True))
             i1, w1 = state
-        int_i, int_w, int_ii, _, friction, screw_loss, _, mechanical = totals
+        int_i, int_w, int_ii, friction, screw_loss, mechanical = totals
 
         e = self.energy
         copper = resistance * int_ii
@@ -238,7 +236,7 @@ class Drive:
         self.nut_acceleration = travel * (w1 - speed) / h
         self.current, self.speed = i1, w1
         self.angle += int_w
-        self.voltage, self.f_load = u, f_load
+        self.voltage = u
         self.force = f_load + load_mass * self.nut_acceleration
         if self._thermal is not None:
             self._thermal_step(copper / h, h)
@@ -246,7 +244,7 @@ class Drive:
     def _linearized(self, u, f_load, flow, load_mass, resistance, state, h):
         """One exact step of the linear part with the speed-dependent torques linearized at the
         start speed; returns the end (current, speed) and the step's integrals and energies:
-        int i, int w, int i^2, int w^2, friction, screw loss, carried kinetic energy, mechanical."""
+        int i, int w, int i^2, friction, screw loss, mechanical work."""
         motor = self.motor
         k, travel = motor.torque_constant, self.travel_per_radian
         current, speed = state
@@ -278,7 +276,7 @@ class Drive:
         friction = viscous * int_ww + (t_coulomb - coulomb_slope * speed) * int_w + coulomb_slope * int_ww
         screw_loss = ((t_load - load_slope * speed) * int_w + load_slope * int_ww + factor / travel * carried
                       - mechanical)
-        return (i1, w1), (int_i, int_w, int_ii, int_ww, friction, screw_loss, carried, mechanical)
+        return (i1, w1), (int_i, int_w, int_ii, friction, screw_loss, mechanical)
 
     def _thermal_step(self, power: float, h: float) -> None:
         if self._thermal_h != h:

@@ -187,8 +187,7 @@ class InverseDynamicsModel:
         self.params = params
         self.max_condition = max_condition
         self._setup = setup(params)
-        self._limited = not (params.stroke_min == -math.inf and params.stroke_max == math.inf
-                             and params.max_joint_angle == math.inf)  # the unlimited robot skips the check
+        self._limited = params.limits_given  # read once: the unlimited robot skips the check per sample
 
     def evaluate(self, position: tuple[float, float, float], velocity: tuple[float, float, float],
                  acceleration: tuple[float, float, float], time: float | None = None) -> SampleOutputs:

@@ -110,7 +110,7 @@ def limits_error(params: RobotParameters, s, rx, ry, rz, time, sample: int | Non
     ``max_joint_angle``, or None. ``s`` is lambda - l1 and ``r`` the rod A1 -> A4 in the leg's
     frame (the engine's), per leg: sequences of three floats, or (3, N) arrays with ``time``
     (N,) and the earliest bad sample reported."""
-    if params.stroke_min == -math.inf and params.stroke_max == math.inf and params.max_joint_angle == math.inf:
+    if not params.limits_given:
         return None
     geometry = params.geometry
     central = geometry.legs[0].w_central  # in each leg's own frame, every leg's central rod direction

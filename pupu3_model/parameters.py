@@ -255,6 +255,11 @@ class RobotParameters:
         except ParameterError as exc:
             raise ParameterError(exc.problems, source=source) from None
 
+    @property
+    def limits_given(self) -> bool:
+        """Whether any of the rail strokes or the joint angle is limited."""
+        return not (self.stroke_min == -math.inf and self.stroke_max == math.inf and self.max_joint_angle == math.inf)
+
     def replace(self, **changes: Any) -> RobotParameters:
         """A copy with some fields changed (validated like a new instance)."""
         return dataclasses.replace(self, **changes)
