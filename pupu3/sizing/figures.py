@@ -183,11 +183,12 @@ def holding_torque(candidate: Candidate, f_load: float) -> float:
 
 def screw_torque(candidate: Candidate, f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
     """Torque at the screw shaft the load asks for [N m]: F lead / (2 pi eta) where the motor
-    drives the load, F lead eta_back / (2 pi) where the load drives it, blended as the drive does
+    drives the load, F lead eta_low / (2 pi) where the load moves with its force (eta_low the
+    screw's lowering efficiency: negative for a self-locking screw), blended as the drive does
     (:func:`motor_models.drive.power_flow_weight`)."""
     screw = candidate.screw
     weight = power_flow_weight(f_load, motor_speed)
-    return f_load * screw.lead / (2 * math.pi) * (weight / screw.efficiency + (1 - weight) * screw.back_efficiency)
+    return f_load * screw.lead / (2 * math.pi) * (weight / screw.efficiency + (1 - weight) * screw.lowering_efficiency)
 
 
 def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current: np.ndarray, speed: np.ndarray,
