@@ -26,6 +26,9 @@ import motor_models
 import pupu3_model
 from pupu3_model.quantities import quantity
 
+from .guard.build import BINARIES as GUARD_BINARIES
+from .guard.build import LIBRARY
+
 HERE = Path(__file__).resolve().parent
 ROOT_PACKAGES = {"pupu3_model": Path(pupu3_model.__file__).resolve().parent,
                  "motor_models": Path(motor_models.__file__).resolve().parent}
@@ -161,6 +164,18 @@ def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True), listing
 
 
+def _guarded_binary(member: str, model_identifier: str) -> tuple[str, Path] | None:
+    """For PythonFMU's binary ``binaries/<platform>/<id>.<ext>``: its new name and the guard's file."""
+    parts = member.split("/")
+    if len(parts) != 3 or parts[0] != "binaries" or Path(parts[2]).stem != model_identifier:
+        return None
+    platform, suffix = parts[1], Path(parts[2]).suffix
+    guard = GUARD_BINARIES / platform / LIBRARY.get(platform, "")
+    if platform not in LIBRARY or not guard.is_file():
+        raise RuntimeError(f"no pupu3 FMI guard for {platform} in {GUARD_BINARIES} (python -m fmu_src.guard.build)")
+    return f"binaries/{platform}/{model_identifier}_pythonfmu{suffix}", guard
+
+
 def _build_isolated(script: Path, dest: Path, project_files: list[Path]) -> Path:
     """pythonfmu's ``FmuBuilder.build_FMU``, leaving ``sys.path`` and ``sys.modules`` as they were.
 
@@ -202,8 +217,15 @@ def build_fmu(source: FmuSource, out_dir: Path) -> Path:
             partial = out_dir / f".{source.model_name}.fmu.part"
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
                 for item in archive.infolist():
-                    if item.filename != "modelDescription.xml":
+                    if item.filename == "modelDescription.xml":
+                        continue
+                    guarded = _guarded_binary(item.filename, source.model_name)
+                    if guarded is None:
                         fmu.writestr(item, archive.read(item.filename))
+                    else:  # PythonFMU's binary moves aside; the guard takes its name (fmu_src/guard)
+                        inner_name, guard = guarded
+                        fmu.writestr(inner_name, archive.read(item.filename))
+                        fmu.write(guard, item.filename)
                 fmu.writestr("modelDescription.xml", xml_text)
                 for document in sorted((scratch / "documentation").iterdir()):
                     fmu.write(document, f"documentation/{document.name}")

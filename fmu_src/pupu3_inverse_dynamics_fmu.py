@@ -6,12 +6,19 @@ units and signs of the ``pupu3 dynamics`` CSV columns.
 
 Outputs have direct feedthrough: they are computed from the inputs as they are read, so after
 the inputs for time t are set the outputs are those of time t (initialization mode included),
-with no one-step lag. A bad input (a pose out of the workspace or near a singularity, a NaN or
-infinite value) or an invalid parameter set is logged at once with category logStatusError; the
-outputs keep their last valid values (never NaN) and the next fmi2DoStep returns fmi2Discard.
-The instance stays usable: valid inputs afterwards give valid outputs again.
+with no one-step lag.
+
+Refusals (each logged with its reason, whatever the host's logging settings; docs/fmus.md):
+- fmi2SetReal of a NaN or infinite parameter, or of a parameter after initialization: fmi2Error,
+  the old value stays. An invalid parameter set: fmi2Error from fmi2ExitInitializationMode and
+  from every later call that needs the model, until the parameters are corrected.
+- inputs the model cannot evaluate (a pose out of the workspace or near a singularity, a NaN,
+  infinite or out-of-range input): fmi2Discard from the fmi2GetReal and fmi2DoStep that need
+  them; the outputs keep their last valid values (never NaN). Valid inputs afterwards give valid
+  outputs again.
 """
 
+import math
 from operator import itemgetter
 from typing import ClassVar
 
@@ -23,6 +30,7 @@ from pupu3_model import (
     MOTION_INPUTS,
     OUTPUT_COLUMNS,
     InverseDynamicsModel,
+    ParameterError,
     Pupu3Error,
     RobotParameters,
     __version__,
@@ -58,7 +66,8 @@ class PUPU3InverseDynamics(Fmi2Slave):
         self._values = (0.0,) * len(OUTPUT_COLUMNS)
         self._model = None
         self._stale = True
-        self._failure = None
+        self._failure = None  # (message, status) while the inputs or parameters cannot be evaluated
+        self._initialized = False
         self._time = 0.0
         for name in (*SCALAR_FIELDS, *LIMIT_FIELDS):
             self.register_variable(Real(
@@ -92,21 +101,41 @@ class PUPU3InverseDynamics(Fmi2Slave):
             return
         setters = self._setters
         for vr, value in zip(vrs, values, strict=True):
+            if vr not in setters:
+                self._refuse(f"value reference {vr} is not a variable this FMU lets you set", Fmi2Status.error)
+                return
             setters[vr](value)
 
     def get_real(self, vrs):
         if self._stale:
             self._refresh()
+        if self._failure is not None:
+            self._refuse(*self._failure)
         if vrs != self._last_request:
             index, getters = self._output_index, self._getters
             if all(vr in index for vr in vrs):
                 self._last_request, self._last_pick = vrs, itemgetter(*(index[vr] for vr in vrs))
             else:
+                unknown = [vr for vr in vrs if vr not in getters]
+                if unknown:
+                    self._refuse(f"value reference {unknown[0]} is not a variable of this FMU", Fmi2Status.error)
+                    return [0.0] * len(vrs)
                 return [float(getters[vr]()) for vr in vrs]
         picked = self._last_pick(self._values)
         return list(picked) if len(vrs) > 1 else [picked]
 
+    def _refuse(self, message, status):
+        """Log why this call fails: the pupu3 FMI guard (fmu_src/guard) returns the status logged."""
+        self.log(message, status)
+
     def _set_parameter(self, name, value):
+        if self._initialized:
+            self._refuse(f"parameter {name} is fixed once initialization is over: reset the instance to"
+                         " change it", Fmi2Status.error)
+            return
+        if not math.isfinite(value):
+            self._refuse(f"parameter {name} must be finite, got {value!r}", Fmi2Status.error)
+            return
         self._parameters[name] = float(value)
         self._model = None
         self._stale = True
@@ -128,11 +157,10 @@ class PUPU3InverseDynamics(Fmi2Slave):
             inputs = self._inputs
             self._values = self._model.evaluate_tuple(inputs[0:3], inputs[3:6], inputs[6:9], self._time)
             self._failure = None
-        except Pupu3Error as error:  # the user's input: say so, keep the last valid outputs
-            message = f"{type(error).__name__}: {error}"
-            if message != self._failure:
-                self.log(message, Fmi2Status.error, "logStatusError")
-            self._failure = message
+        except ParameterError as error:
+            self._failure = (f"invalid parameters: {error}", Fmi2Status.error)
+        except Pupu3Error as error:  # the inputs: say so, keep the last valid outputs
+            self._failure = (f"{type(error).__name__}: {error}", Fmi2Status.discard)
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._time = start_time
@@ -140,12 +168,18 @@ class PUPU3InverseDynamics(Fmi2Slave):
     def exit_initialization_mode(self):
         if self._stale:
             self._refresh()
+        if self._failure is not None:
+            self._refuse(*self._failure)
+            return
+        self._initialized = True
+
 
     def do_step(self, current_time, step_size):
         self._time = current_time
         if self._stale:
             self._refresh()
         if self._failure is not None:
+            self._refuse(*self._failure)
             return False  # fmi2Discard: the inputs of this step could not be evaluated
         self._time = current_time + step_size
         return True

@@ -12,8 +12,16 @@ and are not parameters here.
 
 Each fmi2DoStep advances the drive exactly over the step with its inputs held. The
 state outputs have no direct feedthrough; ``power_electrical`` (u i) and ``power_mechanical``
-(f_load lambda_dot) follow the inputs as set. A NaN or infinite input, or an invalid parameter
-set, is logged with category logStatusError and the step returns fmi2Discard without moving.
+(f_load lambda_dot) follow the inputs as set.
+
+Refusals (each logged with its reason, whatever the host's logging settings; docs/fmus.md):
+- fmi2SetReal of a NaN or infinite parameter, of a parameter after initialization, or of an input
+  out of range (|u| over ten times the supply voltage, |f_load| over the screw's static load
+  rating, load_mass outside [0, 1e6] kg): fmi2Error, the old value stays.
+- an invalid parameter set: fmi2Error from fmi2ExitInitializationMode and from every later call
+  that needs the drive, until the parameters are corrected.
+- a step the drive cannot take (its end state past the model's validity: not finite, the nut over
+  100 m/s, the winding over 1000 degC): fmi2Discard, the drive stays where it was.
 """
 
 import math
@@ -35,7 +43,7 @@ from motor_models import (
     load_screw,
 )
 from motor_models.quantities import DRIVE_INPUTS, GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS, drive_parameters
-from pupu3_model import Pupu3Error, __version__
+from pupu3_model import DriveError, Pupu3Error, __version__
 from pupu3_model.quantities import description
 
 _OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing",
@@ -57,6 +65,8 @@ class LeadScrewDrive(Fmi2Slave):
         self._inputs = [0.0, 0.0, 0.0]
         self._drive = None
         self._failure = None
+        self._initialized = False
+        self._time = 0.0
         for name in self._values:
             self.register_variable(Real(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
@@ -67,7 +77,7 @@ class LeadScrewDrive(Fmi2Slave):
             self.register_variable(Real(
                 name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                 description=description(name), getter=lambda index=index: self._inputs[index],
-                setter=lambda value, index=index: self._inputs.__setitem__(index, value)))
+                setter=lambda value, index=index: self._set_input(index, value)))
         for index, name in enumerate(OUTPUTS):
             self.register_variable(Real(
                 name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
@@ -83,70 +93,113 @@ class LeadScrewDrive(Fmi2Slave):
         self._output_vrs = [v.value_reference for v in self.vars.values() if v.causality == Fmi2Causality.output]
 
     def set_real(self, vrs, values):
-        if vrs == self._input_vrs:  # u and f_load at once: the master's usual call
+        if vrs == self._input_vrs:  # u, f_load and load_mass at once: the master's usual call
+            problem = self._input_problem(values)
+            if problem is not None:
+                self._refuse(problem)
+                return
             self._inputs[:] = values
             return
         setters = self._setters
         for vr, value in zip(vrs, values, strict=True):
+            if vr not in setters:
+                self._refuse(f"value reference {vr} is not a variable this FMU lets you set")
+                return
             setters[vr](value)
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:  # every output in order: the master's usual call
             return list(self._outputs())
         index, getters = self._output_index, self._getters
+        unknown = [vr for vr in vrs if vr not in getters]
+        if unknown:
+            self._refuse(f"value reference {unknown[0]} is not a variable of this FMU")
+            return [0.0] * len(vrs)
         outputs = self._outputs() if any(vr in index for vr in vrs) else None
         return [outputs[index[vr]] if vr in index else float(getters[vr]()) for vr in vrs]
+
+    def _refuse(self, message, status=Fmi2Status.error):
+        """Log why this call fails: the pupu3 FMI guard (fmu_src/guard) returns the status logged."""
+        self.log(f"{message} (at t = {self._time:.6g} s)", status)
+
+    def _input_problem(self, values):
+        drive = self._build(report=False)
+        if drive is not None:
+            return drive.input_problem(*values)
+        for name, value in zip(DRIVE_INPUTS, values, strict=True):
+            if not math.isfinite(value):
+                return f"input {name} is not finite ({value!r})"
+        return None
+
+    def _set_input(self, index, value):
+        values = list(self._inputs)
+        values[index] = value
+        problem = self._input_problem(values)
+        if problem is not None:
+            self._refuse(problem)
+            return
+        self._inputs[index] = value
 
     def _outputs(self):
         drive = self._build()
         if drive is None:
-            return (0.0,) * len(OUTPUTS)
+            return (0.0,) * len(OUTPUTS)  # the call fails: _build logged why
         u, f_load, load_mass = self._inputs
         return drive.outputs(u, f_load + load_mass * drive.nut_acceleration)
 
     def _set_parameter(self, name, value):
+        if self._initialized:
+            self._refuse(f"parameter {name} is fixed once initialization is over: reset the instance to change it")
+            return
+        if not math.isfinite(value):
+            self._refuse(f"parameter {name} must be finite, got {value!r}")
+            return
         self._values[name] = float(value)
-        self._drive = None
+        self._drive, self._failure = None, None
 
-    def _build(self):
-        if self._drive is not None or self._failure is not None:
-            return self._drive
-        v = self._values
-        try:
-            motor = DCMotor(name="motor", **{
-                n: (None if n in _OPTIONAL and v[f"motor.{n}"] == 0.0 else v[f"motor.{n}"]) for n in MOTOR_PARAMETERS})
-            screw = LeadScrew(name="screw", **{
-                n: (None if n in _OPTIONAL and v[f"screw.{n}"] == 0.0 else v[f"screw.{n}"]) for n in SCREW_PARAMETERS})
-            gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
-            self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"])
-        except Pupu3Error as error:
-            self._fail(f"{type(error).__name__}: {error}")
+    def _build(self, report=True):
+        if self._drive is None and self._failure is None:
+            v = self._values
+            try:
+                motor = DCMotor(name="motor", **{
+                    n: (None if n in _OPTIONAL and v[f"motor.{n}"] == 0.0 else v[f"motor.{n}"])
+                    for n in MOTOR_PARAMETERS})
+                screw = LeadScrew(name="screw", **{
+                    n: (None if n in _OPTIONAL and v[f"screw.{n}"] == 0.0 else v[f"screw.{n}"])
+                    for n in SCREW_PARAMETERS})
+                gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
+                self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"])
+            except Pupu3Error as error:
+                self._failure = f"invalid parameters: {type(error).__name__}: {error}"
+        if self._drive is None and report:
+            self._refuse(self._failure)
         return self._drive
-
-    def _fail(self, message):
-        if message != self._failure:
-            self.log(message, Fmi2Status.error, "logStatusError")
-        self._failure = message
 
     def _output(self, index):
         return self._outputs()[index]
 
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._time = start_time
+
     def exit_initialization_mode(self):
-        self._build()
+        if self._build() is not None:
+            problem = self._drive.input_problem(*self._inputs)
+            if problem is not None:
+                self._refuse(f"initial input: {problem}")
+                return
+            self._initialized = True
+
 
     def do_step(self, current_time, step_size):
+        self._time = current_time
         drive = self._build()
         if drive is None:
             return False
         u, f_load, load_mass = self._inputs
-        for name, value in zip(DRIVE_INPUTS, self._inputs, strict=True):
-            if not math.isfinite(value):
-                self._fail(f"input {name} is not finite ({value!r}) at t = {current_time:.6g} s:"
-                           " the drive does not move")
-                return False
-        if load_mass < 0.0:
-            self._fail(f"input load_mass must be >= 0 kg, got {load_mass!r} at t = {current_time:.6g} s")
+        try:
+            drive.step(u, f_load, step_size, load_mass)
+        except DriveError as error:
+            self._refuse(str(error), Fmi2Status.discard)
             return False
-        self._failure = None
-        drive.step(u, f_load, step_size, load_mass)
+        self._time = current_time + step_size
         return True

@@ -8,19 +8,25 @@ matrix (``mass_AA .. mass_CC``) and the bias ``bias_*``, with ``f10 = M lambda_d
 
 Outputs have direct feedthrough, computed when read; the forward kinematics continues from the
 pose of the last evaluation (the first from the central configuration, checked against the
-inverse geometry). M is computed only when one of its entries is read. Nut positions no pose can
-take, a singular pose, a NaN input or an invalid parameter set is logged at once (category
-logStatusError); the outputs keep their last valid values (never NaN) and the next fmi2DoStep
-returns fmi2Discard. Valid inputs afterwards give valid outputs again.
+inverse geometry). M is computed only when one of its entries is read.
+
+Refusals (each logged with its reason, whatever the host's logging settings; docs/fmus.md):
+- fmi2SetReal of a NaN or infinite parameter, or of a parameter after initialization: fmi2Error,
+  the old value stays. An invalid parameter set: fmi2Error from fmi2ExitInitializationMode and
+  from every later call that needs the model, until the parameters are corrected.
+- nut positions no pose can take, a singular pose, a NaN input or a motion out of range:
+  fmi2Discard from the fmi2GetReal and fmi2DoStep that need them; the outputs keep their last
+  valid values (never NaN). Valid inputs afterwards give valid outputs again.
 """
 
+import math
 from typing import ClassVar
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, Pupu3Error, RobotParameters, __version__
+from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, ParameterError, Pupu3Error, RobotParameters, __version__
 from pupu3_model.mechanics import NUT_INPUTS, ActuatorSpaceModel
 from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
 from pupu3_model.quantities import description
@@ -59,7 +65,8 @@ class PUPU3Mechanics(Fmi2Slave):
         self._model = None
         self._pose = None  # the last pose found: the next forward kinematics starts there
         self._stale = self._mass_stale = True
-        self._failure = None
+        self._failure = None  # (message, status) while the inputs or parameters cannot be evaluated
+        self._initialized = False
         self._time = 0.0
         for name in (*SCALAR_FIELDS, *LIMIT_FIELDS):
             self.register_variable(Real(
@@ -77,8 +84,40 @@ class PUPU3Mechanics(Fmi2Slave):
                 name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                 initial=Fmi2Initial.calculated, description=description(name),
                 getter=lambda index=index: self._output(index)))
+        self._getters = {vr: v.getter for vr, v in self.vars.items()}
+        self._setters = {vr: v.setter for vr, v in self.vars.items() if v.setter is not None}
+
+    def _refuse(self, message, status):
+        """Log why this call fails: the pupu3 FMI guard (fmu_src/guard) returns the status logged."""
+        self.log(message, status)
+
+    def set_real(self, vrs, values):
+        setters = self._setters
+        for vr, value in zip(vrs, values, strict=True):
+            if vr not in setters:
+                self._refuse(f"value reference {vr} is not a variable this FMU lets you set", Fmi2Status.error)
+                return
+            setters[vr](value)
+
+    def get_real(self, vrs):
+        getters = self._getters
+        unknown = [vr for vr in vrs if vr not in getters]
+        if unknown:
+            self._refuse(f"value reference {unknown[0]} is not a variable of this FMU", Fmi2Status.error)
+            return [0.0] * len(vrs)
+        values = [float(getters[vr]()) for vr in vrs]
+        if self._failure is not None:
+            self._refuse(*self._failure)
+        return values
 
     def _set_parameter(self, name, value):
+        if self._initialized:
+            self._refuse(f"parameter {name} is fixed once initialization is over: reset the instance to"
+                         " change it", Fmi2Status.error)
+            return
+        if not math.isfinite(value):
+            self._refuse(f"parameter {name} must be finite, got {value!r}", Fmi2Status.error)
+            return
         self._parameters[name] = float(value)
         self._model, self._pose = None, None
         self._stale = self._mass_stale = True
@@ -98,10 +137,10 @@ class PUPU3Mechanics(Fmi2Slave):
         return self._mass[index - len(MOTION_INPUTS) - len(FORCES)]
 
     def _fail(self, error):
-        message = f"{type(error).__name__}: {error}"
-        if message != self._failure:
-            self.log(message, Fmi2Status.error, "logStatusError")
-        self._failure = message
+        if isinstance(error, ParameterError):
+            self._failure = (f"invalid parameters: {error}", Fmi2Status.error)
+        else:
+            self._failure = (f"{type(error).__name__}: {error}", Fmi2Status.discard)
 
     def _ensure_model(self):
         if self._model is None:
@@ -142,12 +181,18 @@ class PUPU3Mechanics(Fmi2Slave):
     def exit_initialization_mode(self):
         if self._stale:
             self._refresh()
+        if self._failure is not None:
+            self._refuse(*self._failure)
+            return
+        self._initialized = True
+
 
     def do_step(self, current_time, step_size):
         self._time = current_time
         if self._stale:
             self._refresh()
         if self._failure is not None:
+            self._refuse(*self._failure)
             return False  # fmi2Discard: the inputs of this step could not be evaluated
         self._time = current_time + step_size
         return True

@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pupu3_model.errors import DriveError
+
 from .linear2 import expm2, step_affine, step_integrals
 from .motor import REFERENCE_TEMPERATURE, DCMotor
 from .screw import Gear, LeadScrew
@@ -47,6 +49,21 @@ COULOMB_SPEED = 0.5
 """[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
 POWER_FLOW_SPEED = 2.0
 """[rad/s] the motor speed over which the screw's forward and back-driving torques blend (tanh)."""
+INPUT_VOLTAGE_FACTOR = 10.0
+"""|u| may reach this many times the motor's supply voltage: beyond, a voltage is a typo."""
+UNRATED_FORCE_LIMIT = 1e5
+"""[N] the largest |f_load| on a screw whose static load rating is unknown (10 t)."""
+MAX_STEP = 3600.0
+"""[s] the longest step the drive takes (an hour: a thermal study's step)."""
+_MAX_SUBSTEPS = 2000  # a long step near zero speed is cut into at most this many sub-steps, not h / _SUBSTEP
+MAX_WINDING_TEMPERATURE = 1000.0
+"""[degC] a step ending with the winding hotter than this is refused: the winding would have burnt
+long before (insulation classes end near 200 degC), so the model is past its validity."""
+MAX_NUT_SPEED = 100.0
+"""[m/s] a step ending with the nut faster than this is refused (a runaway, beyond any screw)."""
+MAX_LOAD_MASS = 1e6
+"""[kg] the largest mass the nut may carry (the robot's mass matrix near its condition limit)."""
+_STATE = ("current", "speed", "angle", "winding_rise", "housing_rise", "voltage", "force", "nut_acceleration")
 _SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
 
 
@@ -193,8 +210,68 @@ class Drive:
         return motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed
 
     # ------------------------------------------------------------------ step
+    @property
+    def force_limit(self) -> float:
+        """[N] the largest |f_load| the drive takes: the screw's static load rating C0a (beyond it
+        the screw is damaged for good), or :data:`UNRATED_FORCE_LIMIT` when the rating is unknown."""
+        return self.screw.static_load or UNRATED_FORCE_LIMIT
+
+    def input_problem(self, u: float, f_load: float, load_mass: float = 0.0) -> str | None:
+        """What makes these inputs unusable (which input, its value, the bound), or None.
+
+        ``u`` must be finite with |u| <= :data:`INPUT_VOLTAGE_FACTOR` times the supply voltage,
+        ``f_load`` finite within :attr:`force_limit`, ``load_mass`` in [0, :data:`MAX_LOAD_MASS`] kg.
+        """
+        for name, value in (("u", u), ("f_load", f_load), ("load_mass", load_mass)):
+            if not math.isfinite(value):
+                return f"input {name} is not finite ({value!r})"
+        u_limit = INPUT_VOLTAGE_FACTOR * self.motor.supply_voltage
+        if not abs(u) <= u_limit:
+            return (f"u = {u!r} V is beyond {u_limit:g} V ({INPUT_VOLTAGE_FACTOR:g} times the supply voltage of"
+                    f" {self.motor.name})")
+        if not abs(f_load) <= self.force_limit:
+            rating = (f"the static load rating of {self.screw.name}" if self.screw.static_load
+                      else "the limit for a screw without a static load rating")
+            return f"f_load = {f_load!r} N is beyond {self.force_limit:g} N ({rating})"
+        if not 0.0 <= load_mass <= MAX_LOAD_MASS:
+            return f"load_mass = {load_mass!r} kg is not in [0, {MAX_LOAD_MASS:g}] kg"
+        return None
+
     def step(self, u: float, f_load: float, h: float, load_mass: float = 0.0) -> None:
         """Advance by ``h`` [s] with terminal voltage ``u`` [V] and nut force ``f_load`` [N] held.
+
+        Raises :class:`DriveError`, with the state left as it was, for inputs that
+        :meth:`input_problem` refuses, a step size that is not a positive number, or a step whose
+        end state would not be finite.
+        """
+        problem = self.input_problem(u, f_load, load_mass)
+        if problem is None and not 0.0 < h <= MAX_STEP:
+            problem = f"the step size must lie in (0, {MAX_STEP:g}] s, got {h!r}"
+        if problem is not None:
+            raise DriveError(problem)
+        saved = tuple(getattr(self, name) for name in _STATE), tuple(vars(self.energy).values())
+        try:
+            self._step(u, f_load, h, load_mass)
+            finite = math.isfinite(self.current + self.speed + self.angle + self.winding_rise + self.housing_rise)
+        except (OverflowError, ZeroDivisionError, ValueError):
+            finite = False
+        nut_speed = abs(self.speed * self.travel_per_radian) if finite else math.inf
+        if finite and nut_speed <= MAX_NUT_SPEED and self.temperature_winding <= MAX_WINDING_TEMPERATURE:
+            return
+        if finite:
+            what = (f"the nut would run at {nut_speed:.3g} m/s (more than {MAX_NUT_SPEED:g} m/s)"
+                    if nut_speed > MAX_NUT_SPEED else f"the winding would reach {self.temperature_winding:.1f} degC"
+                    f" (more than {MAX_WINDING_TEMPERATURE:g} degC)")
+        else:
+            what = "the drive's state would not be finite"
+        for name, value in zip(_STATE, saved[0], strict=True):
+            setattr(self, name, value)
+        self.energy = Energy(*saved[1])
+        raise DriveError(f"{what} after a step of {h!r} s with u = {u!r} V, f_load = {f_load!r} N: the"
+                         " step is refused and the drive stays where it was")
+
+    def _step(self, u: float, f_load: float, h: float, load_mass: float) -> None:
+        """:meth:`step` without its checks.
 
         ``load_mass`` [kg] is a mass the nut carries that the drive integrates itself: the nut
         must then receive ``f_load + load_mass lambda_ddot``, and the mass enters the step as the
@@ -217,7 +294,7 @@ class Drive:
         (i1, w1), totals = self._linearized(u, f_load, flow, load_mass, resistance, (current, speed), h)
         far = speed * w1 > 0.0 and min(abs(speed), abs(w1)) > 5.0 * POWER_FLOW_SPEED
         if not (far or h <= _SUBSTEP or speed == w1 == 0.0):
-            pieces = math.ceil(h / _SUBSTEP)
+            pieces = min(math.ceil(h / _SUBSTEP), _MAX_SUBSTEPS)
             state, totals = (current, speed), (0.0,) * 6
             for _ in range(pieces):
                 state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, h / pieces)

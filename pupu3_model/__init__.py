@@ -15,7 +15,7 @@ from .dynamics import (
     inverse_dynamics,
 )
 from .energy import mechanical_energy
-from .errors import ParameterError, Pupu3Error, SingularityError, TrajectoryError, WorkspaceError
+from .errors import DriveError, ParameterError, Pupu3Error, SingularityError, TrajectoryError, WorkspaceError
 from .kinematics import BODIES, DEFAULT_MAX_CONDITION, Kinematics, kinematics
 from .newton_euler import JOINTS, JointReactions, newton_euler
 from .parameters import LEGS, RobotParameters
@@ -35,6 +35,7 @@ __all__ = [
     "MOTION_INPUTS",
     "OUTPUT_COLUMNS",
     "PROFILES",
+    "DriveError",
     "InverseDynamics",
     "InverseDynamicsModel",
     "JointReactions",

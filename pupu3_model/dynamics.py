@@ -24,7 +24,7 @@ from ._engine import leg_forces, leg_motion, platform_forces
 from .errors import SingularityError, TrajectoryError, WorkspaceError
 from .kinematics import DEFAULT_MAX_CONDITION, leg_column, limits_error, setup, singularity_error, solve_motion
 from .parameters import LEGS, RobotParameters
-from .trajectories import MOTION_INPUTS, Trajectory
+from .trajectories import MOTION_BOUNDS, MOTION_INPUTS, Trajectory, motion_problem
 
 FORCE_FAMILIES = ("f10", "f21", "f32", "f43", "f54")
 KINEMATIC_FAMILIES = ("lambda", "lambda_dot", "lambda_ddot")
@@ -98,7 +98,23 @@ def inverse_dynamics(params: RobotParameters, trajectory: Trajectory,
                               trajectory.acceleration[part], trajectory.time[part], max_condition, start)
         for name, value in values.items():
             out[name][part] = value
-    return InverseDynamics(trajectory=trajectory, **out)
+    result = InverseDynamics(trajectory=trajectory, **out)
+    raise_if_not_finite(result.columns(), trajectory.time)
+    return result
+
+
+def raise_if_not_finite(columns: dict[str, np.ndarray | float], time: np.ndarray | float | None) -> None:
+    """Raise :class:`TrajectoryError` naming the first output that is NaN or infinite (quantity,
+    leg, time): no result leaves pupu3 with one. Bounded parameters and motions, and the
+    condition-number limit, keep every force finite; this is the last line of defence."""
+    for name, value in columns.items():
+        array = np.asarray(value, dtype=float)
+        bad = ~np.isfinite(array)
+        if bad.any():
+            k = int(np.argmax(bad.ravel()))
+            when = _where(float(np.ravel(time)[k]) if time is not None else None)
+            raise TrajectoryError(f"{name} is not finite at {when}: the motion or the parameters are beyond"
+                                  " what the model can represent")
 
 
 @lru_cache(maxsize=1)
@@ -188,6 +204,7 @@ class InverseDynamicsModel:
         self.max_condition = max_condition
         self._setup = setup(params)
         self._limited = params.limits_given  # read once: the unlimited robot skips the check per sample
+        self._bounds = (MOTION_BOUNDS["position"], MOTION_BOUNDS["velocity"], MOTION_BOUNDS["acceleration"])
 
     def evaluate(self, position: tuple[float, float, float], velocity: tuple[float, float, float],
                  acceleration: tuple[float, float, float], time: float | None = None) -> SampleOutputs:
@@ -204,10 +221,14 @@ class InverseDynamicsModel:
         pos = (float(position[0]), float(position[1]), float(position[2]))
         vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
         acc = (float(acceleration[0]), float(acceleration[1]), float(acceleration[2]))
-        if not math.isfinite(sum(pos) + sum(vel) + sum(acc)):
+        bp, bv, ba = self._bounds  # written out: a NaN fails every comparison, max() would drop it
+        if not (abs(pos[0]) <= bp and abs(pos[1]) <= bp and abs(pos[2]) <= bp and abs(vel[0]) <= bv
+                and abs(vel[1]) <= bv and abs(vel[2]) <= bv and abs(acc[0]) <= ba and abs(acc[1]) <= ba
+                and abs(acc[2]) <= ba):
             for name, value in zip(MOTION_INPUTS, pos + vel + acc, strict=True):
-                if not math.isfinite(value):
-                    raise TrajectoryError(f"input {name} is not finite ({value!r}) at {_where(time)}")
+                problem = motion_problem(name, value)
+                if problem is not None:
+                    raise TrajectoryError(f"input {problem} at {_where(time)}")
         s = self._setup
         legs, masses, max_condition = s.legs, s.masses, self.max_condition
         try:
@@ -236,8 +257,11 @@ class InverseDynamicsModel:
             raise singularity_error("", math.sqrt(cond_sq), _where(time), time, max_condition)
         l1 = s.l1
         # LegMotion fields 2, 3, 4: s = lambda - l1, lam_dot, lam_ddot
-        return (l1 + ma[2], l1 + mb[2], l1 + mc[2], ma[3], mb[3], mc[3], ma[4], mb[4], mc[4],
-                *f10, *f21, *f32, *f43, *f54)
+        values = (l1 + ma[2], l1 + mb[2], l1 + mc[2], ma[3], mb[3], mc[3], ma[4], mb[4], mc[4],
+                  *f10, *f21, *f32, *f43, *f54)
+        if not math.isfinite(sum(values)):
+            raise_if_not_finite(dict(zip(OUTPUT_COLUMNS, values, strict=True)), time)
+        return values
 
     def _raise_for_legs(self, pos, vel, acc, time) -> None:
         """Leg by leg, the error of the first leg out of reach or near a singularity."""

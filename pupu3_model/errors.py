@@ -48,3 +48,8 @@ class SingularityError(Pupu3Error, ValueError):
         self.time = time
         self.condition_number = condition_number
         super().__init__(message)
+
+
+class DriveError(Pupu3Error, ValueError):
+    """A drive input or step the drive model cannot take (out of range, or a state that would
+    not be finite); the drive's state is left as it was before the step."""

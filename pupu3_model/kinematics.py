@@ -19,7 +19,7 @@ from .errors import SingularityError, WorkspaceError
 from .parameters import LEGS, RobotParameters, rotation_z
 from .trajectories import Trajectory
 
-DEFAULT_MAX_CONDITION = 1e6
+DEFAULT_MAX_CONDITION = 1e3
 """Largest accepted condition number of Q_i and of the robot Jacobian (Frobenius norm)."""
 
 BODIES = ("nut", "cross2", "leg", "cross4")

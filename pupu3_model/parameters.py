@@ -36,6 +36,10 @@ NO_LIMIT = 1e6
 """A limit this large or larger (in its unit) means none: the FMUs, whose parameters must have
 finite start values, write "no limit" as this number; :class:`RobotParameters` keeps infinity."""
 
+PLAUSIBLE = {"length": 100.0, "mass": 1e5, "gravity": 100.0, "inertia": 1e6}
+"""The largest length [m], mass [kg], gravity [m/s2] and inertia entry [kg m2] a robot of this kind
+may have: a value beyond is a typo (``1e308``), not a robot, and would overflow the forces."""
+
 Tensor = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
@@ -181,17 +185,20 @@ class RobotParameters:
         if problems:
             raise ParameterError(problems)
         for name in ("r", "l0", "l2", "h"):
-            if getattr(self, name) <= 0.0:
-                problems.append(f"{name} must be a positive length [m], got {getattr(self, name)!r}")
+            if not 0.0 < getattr(self, name) <= PLAUSIBLE["length"]:
+                problems.append(f"{name} must be a positive length up to {PLAUSIBLE['length']:g} m,"
+                                f" got {getattr(self, name)!r}")
         for name in ("m1", "m2", "m3", "m4", "mp"):
-            if getattr(self, name) <= 0.0:
-                problems.append(f"{name} must be a positive mass [kg], got {getattr(self, name)!r}")
+            if not 0.0 < getattr(self, name) <= PLAUSIBLE["mass"]:
+                problems.append(f"{name} must be a positive mass up to {PLAUSIBLE['mass']:g} kg,"
+                                f" got {getattr(self, name)!r}")
         for name in ("theta", "nu"):
             value = getattr(self, name)
             if not 0.0 < value < math.pi / 2.0:
                 problems.append(f"{name} must lie in (0, pi/2) rad, got {value!r}")
-        if self.g < 0.0:
-            problems.append(f"g must be >= 0 m/s2 (gravity acts along +z0), got {self.g!r}")
+        if not 0.0 <= self.g <= PLAUSIBLE["gravity"]:
+            problems.append(f"g must lie in [0, {PLAUSIBLE['gravity']:g}] m/s2 (gravity acts along +z0),"
+                            f" got {self.g!r}")
         for name in INERTIA_FIELDS:
             value = getattr(self, name)
             if value is None:
@@ -334,6 +341,9 @@ class RobotParameters:
 def _tensor_problems(name: str, tensor: np.ndarray) -> list[str]:
     if not np.all(np.isfinite(tensor)):
         return [f"{name} must have finite entries"]
+    if np.max(np.abs(tensor)) > PLAUSIBLE["inertia"]:
+        return [f"{name} entries must be at most {PLAUSIBLE['inertia']:g} kg m2 in magnitude,"
+                f" got {float(np.max(np.abs(tensor))):g}"]
     scale = max(float(np.max(np.abs(tensor))), 1e-300)
     if np.max(np.abs(tensor - tensor.T)) > 1e-9 * scale:
         return [f"{name} must be symmetric"]

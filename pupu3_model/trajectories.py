@@ -30,6 +30,32 @@ CSV_POSITION_COLUMNS = ("t", *MOTION_INPUTS[:3])
 CSV_DERIVATIVE_COLUMNS = MOTION_INPUTS[3:]
 
 
+MOTION_BOUNDS = {"position": 100.0, "velocity": 100.0, "acceleration": 1e4}
+"""The largest magnitude [m, m/s, m/s2] of a coordinate of G's position, velocity and acceleration:
+beyond, a motion is a typo (``az = 1e308``), not a robot's, and would overflow the forces."""
+
+MAX_SAMPLES = 2_000_000
+"""The most samples (or co-simulation steps) pupu3 takes in one run: about 1 GB of results."""
+
+
+def motion_problem(name: str, value: float) -> str | None:
+    """What is wrong with one motion input ``name`` (of :data:`MOTION_INPUTS`) = ``value``, or None."""
+    kind = "position" if len(name) == 1 else "velocity" if name[0] == "v" else "acceleration"
+    if not math.isfinite(value):
+        return f"{name} is not finite ({value!r})"
+    if abs(value) > MOTION_BOUNDS[kind]:
+        unit = {"position": "m", "velocity": "m/s", "acceleration": "m/s2"}[kind]
+        return f"|{name}| = {abs(value):g} {unit} is beyond the {kind} bound {MOTION_BOUNDS[kind]:g} {unit}"
+    return None
+
+
+def check_sample_count(count: float, what: str) -> None:
+    """Refuse a run of more than :data:`MAX_SAMPLES` samples before allocating it."""
+    if not count <= MAX_SAMPLES:
+        raise TrajectoryError(f"{what} gives {count:.3g} samples; pupu3 takes at most {MAX_SAMPLES:.3g}"
+                              " in one run (a longer step, or a shorter motion)")
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Motion of the platform centre G, sampled at ``time``.
@@ -62,6 +88,12 @@ class Trajectory:
             if bad.any():
                 k = int(np.argmax(bad))
                 raise TrajectoryError(f"{self.name}: {field_name} is not finite at t = {time[k]:.6g} s (sample {k})")
+            beyond = (np.abs(array) > MOTION_BOUNDS[field_name]).any(axis=1)
+            if beyond.any():
+                k = int(np.argmax(beyond))
+                j = int(np.argmax(np.abs(array[k])))
+                problem = motion_problem(MOTION_INPUTS[3 * ("pva".index(field_name[0])) + j], float(array[k, j]))
+                raise TrajectoryError(f"{self.name}: {problem} at t = {time[k]:.6g} s (sample {k})")
             object.__setattr__(self, field_name, array)
         if not np.isfinite(time).all():
             k = int(np.argmax(~np.isfinite(time)))
@@ -96,6 +128,7 @@ def time_grid(duration: float, dt: float, t0: float = 0.0) -> np.ndarray:
         raise TrajectoryError(f"dt must be a positive number of seconds, got {dt!r}")
     if not (math.isfinite(duration) and duration > 0.0):
         raise TrajectoryError(f"duration must be a positive number of seconds, got {duration!r}")
+    check_sample_count(duration / dt + 1.0, f"dt = {dt!r} s over {duration!r} s")
     steps = round(duration / dt)
     if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
         raise TrajectoryError(f"dt = {dt!r} s does not divide the duration {duration!r} s into whole steps")

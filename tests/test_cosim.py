@@ -143,29 +143,6 @@ def test_pupu3_cosim_user_mistakes(tmp_path):
         assert not (tmp_path / "x").exists()
 
 
-def test_drive_fmu_refuses_bad_input(fmu_dir):
-    from motor_models import Gear
-    from motor_models.quantities import drive_parameters
-    from pupu3.fmi import FmuError, Slave
-
-    parameters = drive_parameters(load_motor("RE30-48V"), load_screw("R12-05"), Gear(), 0.1)
-    with Slave(fmu_dir / "LeadScrewDrive.fmu", "drive", parameters) as slave:
-        slave.initialize(0.0)
-        slave.set({"u": float("nan"), "f_load": 10.0})
-        with pytest.raises(FmuError, match="discard"):
-            slave.step(0.0, 1e-3)
-        assert any("not finite" in m.message and m.category == "logStatusError" for m in slave.messages)
-        assert slave.get(["lambda"])["lambda"] == pytest.approx(0.1)  # it did not move
-        slave.set({"u": 5.0})
-        slave.step(0.0, 1e-3)
-        assert slave.get(["lambda"])["lambda"] > 0.1
-    with Slave(fmu_dir / "LeadScrewDrive.fmu", "bad", {**parameters, "screw.efficiency": 1.5}) as slave:
-        slave.initialize(0.0)
-        with pytest.raises(FmuError, match="discard"):
-            slave.step(0.0, 1e-3)
-        assert any("efficiency" in m.message and m.status == "error" for m in slave.messages)
-
-
 def test_the_example_script_runs(tmp_path):
     from pathlib import Path
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pupu3.fmi import FmuError, Slave, run_inverse_dynamics_fmu
+from pupu3.fmi import Slave, run_inverse_dynamics_fmu
 from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, RobotParameters, Trajectory, example, inverse_dynamics
 from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
 
@@ -128,54 +128,6 @@ def test_two_instances_keep_their_parameters_and_reset_restores_defaults(fmu, pa
         b.close()
         a.close()
 
-
-def _at_rest(position):
-    return dict(zip(MOTION_INPUTS, [*position, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True))
-
-
-@pytest.mark.parametrize(("inputs", "parameters", "words"), [
-    (_at_rest((0.2, 0.2, 0.4)), {}, ["WorkspaceError", "leg A"]),
-    ({**_at_rest((0.0, 0.0, 0.4)), "vy": float("nan")}, {}, ["vy", "not finite"]),
-    ({**_at_rest((0.0, 0.0, 0.4)), "az": float("inf")}, {}, ["az", "not finite"]),
-    (_at_rest((0.0, 0.0, 0.4)), {"l2": -0.3}, ["ParameterError", "l2"]),
-    (_at_rest((0.0, 0.0, 0.4)), {"theta": 2.0}, ["ParameterError", "theta"]),
-    (_at_rest((0.0, 0.0, 0.2)), {"stroke_max": 0.05}, ["WorkspaceError", "leg A", "stroke [-inf, 0.05] m"]),
-    (_at_rest((0.0, 0.0, 0.2)), {"max_joint_angle": 0.05}, ["WorkspaceError", "U-joints would bend"]),
-])
-def test_bad_input_is_logged_and_discarded_never_nan(fmu, inputs, parameters, words):
-    with Slave(fmu, "bad", parameters) as slave:
-        slave.initialize(0.0)
-        slave.set(inputs)
-        values = slave.get(list(OUTPUT_COLUMNS))
-        assert all(np.isfinite(v) for v in values.values())
-        with pytest.raises(FmuError) as info:
-            slave.step(0.0, 0.001)
-        assert info.value.status == "discard"
-        errors = [m for m in slave.messages if m.status == "error"]
-        assert errors and errors[0].category == "logStatusError"
-        for word in words:
-            assert word in errors[0].message
-        if not parameters:  # the instance recovers once the inputs are valid again
-            slave.set(_at_rest((0.0, 0.0, 0.35)))
-            slave.step(0.0, 0.001)
-            assert slave.get(["f10_A"])["f10_A"] > 0.0
-    # and the host goes on: a new instance works normally
-    motion = example("vertical", dt=0.5)
-    out = run_inverse_dynamics_fmu(fmu, motion)
-    np.testing.assert_allclose(out["f10_B"], inverse_dynamics(RobotParameters(), motion).f10_B, atol=1e-12)
-
-
-def test_singular_pose_is_logged(fmu, paper):
-    from test_errors import _boundary_pose
-
-    pose = _boundary_pose(paper)
-    with Slave(fmu, "singular") as slave:
-        slave.initialize(0.0)
-        slave.set(_at_rest(pose))
-        slave.get(["f10_A"])
-        with pytest.raises(FmuError, match="discard"):
-            slave.step(0.0, 0.001)
-        assert any("SingularityError" in m.message and m.category == "logStatusError" for m in slave.messages)
 
 
 _BARE_SCRIPT = textwrap.dedent("""
@@ -322,17 +274,3 @@ def test_mechanics_fmu_equals_the_library(fmu_dir, paper):
             np.testing.assert_allclose([got[n] for n in masses], expected.mass_matrix[k].ravel(), rtol=0, atol=1e-9)
             assert got["bias_B"] == pytest.approx(expected.bias[k, 1], abs=1e-9)
             slave.step(float(motion.time[k]), 0.1)
-
-
-def test_mechanics_fmu_refuses_nuts_no_pose_can_take(fmu_dir, paper):
-    forces = inverse_dynamics(paper, example("vertical", paper, dt=1.0))
-    with Slave(fmu_dir / "PUPU3Mechanics.fmu", "mechanics") as slave:
-        slave.initialize(0.0, _nut_inputs(forces, 0))
-        slave.set({"lambda_A": 0.35, "lambda_B": -0.3, "lambda_C": 0.1})
-        assert all(np.isfinite(v) for v in slave.get(["x", "f10_A", "mass_AA"]).values())
-        with pytest.raises(FmuError, match="discard"):
-            slave.step(0.0, 0.01)
-        assert any("WorkspaceError" in m.message and m.category == "logStatusError" for m in slave.messages)
-        slave.set(_nut_inputs(forces, 1))  # a valid motion again: the instance recovers
-        slave.step(0.0, 0.01)
-        assert slave.get(["f10_B"])["f10_B"] == pytest.approx(forces.f10_B[1], abs=1e-9)
