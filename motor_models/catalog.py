@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 
 from pupu3_model.errors import ParameterError
+from pupu3_model.files import MAX_TOML_BYTES, read_text
 
 from .motor import DCMotor
 from .screw import LeadScrew
@@ -90,11 +91,7 @@ def load_catalog(path: str | Path | None) -> Catalog:
         return builtin
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"catalog file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"cannot read catalog file {path}: {exc}") from None
+        data = tomllib.loads(read_text(path, "catalog file", ParameterError, MAX_TOML_BYTES))
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
     problems = [f"unknown table [{key}] (known: motors, screws)" for key in data if key not in _KINDS]

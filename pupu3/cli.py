@@ -8,6 +8,7 @@ written then. Anything else is a bug in pupu3 and shows its traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +24,7 @@ from pupu3_model import (
 )
 
 EXIT_USER_ERROR = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a process stopped by Ctrl-C
 
 
 class UserError(Exception):
@@ -34,13 +36,37 @@ class _Parser(argparse.ArgumentParser):
         raise UserError(f"{message} (see '{self.prog} --help')")
 
 
-def _positive_float(text: str) -> float:
+def _number(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = _number(text)
     if not value > 0.0:
         raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    value = _number(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
     return value
 
 
@@ -48,11 +74,18 @@ def _id_list(text: str) -> list[str]:
     ids = [part.strip() for part in text.split(",") if part.strip()]
     if not ids:
         raise argparse.ArgumentTypeError("give at least one id")
+    if len(set(ids)) != len(ids):
+        raise argparse.ArgumentTypeError(f"an id is repeated in {text!r}")
     return ids
 
 
 def _ratio_list(text: str) -> list[float]:
-    return [_positive_float(part) for part in text.split(",") if part.strip()]
+    ratios = [_positive_float(part) for part in text.split(",") if part.strip()]
+    if not ratios:
+        raise argparse.ArgumentTypeError("give at least one gear ratio")
+    if len(set(ratios)) != len(ratios):
+        raise argparse.ArgumentTypeError(f"a gear ratio is repeated in {text!r}")
+    return ratios
 
 
 def _add_catalog_argument(parser: argparse.ArgumentParser) -> None:
@@ -125,9 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--gears", type=_ratio_list, default=[1.0], metavar="RATIOS",
                       help="comma-separated gear ratios, motor turns per screw turn (default 1)")
     size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
-    size.add_argument("--dwell", type=float, default=0.0, metavar="SECONDS",
+    size.add_argument("--dwell", type=_non_negative_float, default=0.0, metavar="SECONDS",
                       help="holding time at the end pose between repeated cycles (RMS and temperature)")
-    size.add_argument("--confirm", type=int, default=3, metavar="N", help="co-simulate at least N finalists")
+    size.add_argument("--confirm", type=_positive_int, default=3, metavar="N", help="co-simulate at least N finalists")
     _add_catalog_argument(size)
     size.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
     size.set_defaults(run=run_size)
@@ -141,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--config", type=Path, metavar="SWEEP.toml", help="the grid (docs/sweeps.md)")
     mode.add_argument("--report", type=Path, metavar="DIR", help="write DIR/sweep_report.html from DIR's results")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster (default: a local one)")
-    sweep.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores)")
+    sweep.add_argument("--workers", type=_positive_int, metavar="N", help="local cluster size (default: the cores)")
     _add_catalog_argument(sweep)
     sweep.add_argument("--out", type=Path, metavar="DIR", help="result folder (with --config)")
     sweep.set_defaults(run=run_sweep_command)
@@ -196,15 +229,13 @@ def run_size(args: argparse.Namespace) -> None:
     from .report.sizing_report import write_selection
     from .sizing import Candidate, Thresholds, select
 
-    if args.dwell < 0:
-        raise UserError(f"--dwell must be >= 0 s, got {args.dwell}")
     params, trajectory = load_motion(args, args.dt)
     catalog = load_catalog(args.catalog)
     motors = [catalog.motor(i) for i in (args.motors or catalog.motor_ids())]
     screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
     candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
     selection = select(params, trajectory, candidates, Thresholds(dwell=args.dwell), dt=args.dt,
-                       confirm=max(1, args.confirm))
+                       confirm=args.confirm)
     write_selection(selection, args.out)
     picked = selection.recommended.candidate.label if selection.recommended else "none passes every check"
     print(f"screened {len(candidates)} candidates, co-simulated {len(selection.confirmed)}; recommended: {picked};"
@@ -264,9 +295,12 @@ def run_dynamics(args: argparse.Namespace) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``pupu3``; returns the exit status."""
     parser = build_parser()
+    from .io import all_or_nothing
+
     try:
         args = parser.parse_args(argv)
-        args.run(args)
+        with all_or_nothing():  # a command that fails leaves no file behind (a sweep's finished cases stay)
+            args.run(args)
     except (UserError, Pupu3Error) as exc:
         print(f"pupu3: error: {exc}", file=sys.stderr)
         return EXIT_USER_ERROR
@@ -274,6 +308,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f" {exc.filename}" if exc.filename else ""
         print(f"pupu3: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("pupu3: interrupted (a sweep resumes where it stopped when run again)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import json
 import math
 import os
@@ -32,21 +33,105 @@ def _umask() -> int:
     return mask
 
 
+_GROUPS: list[list[tuple[Path, Path]]] = []  # open all_or_nothing blocks: (temporary, final) renames waiting
+_MADE_DIRS: list[list[Path]] = []  # the folders each open block made, outermost first
+
+
+def output_target(path: str | Path) -> Path:
+    """Where a result named ``path`` is written: ``path`` itself, or what it links to.
+
+    Refuses (OSError naming ``path``) an existing destination that is not a regular file: a
+    folder, a device, a pipe. A symlink is followed, not replaced.
+    """
+    path = Path(path)
+    target = path.resolve() if path.is_symlink() else path
+    if target.exists() and not target.is_file():
+        kind = "a folder" if target.is_dir() else "not a regular file (a device, a pipe or a socket)"
+        raise OSError(errno.EEXIST, f"it exists and is {kind}; pupu3 writes only to a regular file or a new path",
+                      str(path))
+    return target
+
+
+def _make_parent(folder: Path) -> None:
+    missing = []
+    for parent in (folder, *folder.parents):
+        if parent.exists():
+            break
+        missing.append(parent)
+    folder.mkdir(parents=True, exist_ok=True)
+    if _MADE_DIRS:
+        _MADE_DIRS[-1].extend(reversed(missing))
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it to ``path`` if the block succeeds."""
+    """Yield a temporary path beside ``path``; rename it to ``path`` if the block succeeds.
+
+    Inside :func:`all_or_nothing` the rename waits for the end of that block. Errors name
+    ``path``, never the temporary file.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    target = output_target(path)
+    try:
+        _make_parent(target.parent)
+        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".part")
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     os.close(handle)
     os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it private; a result file is not
     try:
         yield Path(temporary)
-        os.replace(temporary, path)
+        if _GROUPS:
+            _GROUPS[-1].append((Path(temporary), target))
+        else:
+            _replace(Path(temporary), target, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
+
+
+def _replace(temporary: Path, target: Path, shown: Path) -> None:
+    try:
+        os.replace(temporary, target)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temporary)
+        raise OSError(exc.errno, exc.strerror, str(shown)) from None
+
+
+@contextlib.contextmanager
+def all_or_nothing() -> Iterator[None]:
+    """Every result file written inside appears at the end of the block, or none does.
+
+    A command's outputs (a CSV, its JSON, its plots) are all there or all absent: on an error or
+    an interruption the temporary files are removed, and so are the folders made for them.
+    """
+    pending: list[tuple[Path, Path]] = []
+    made: list[Path] = []
+    _GROUPS.append(pending)
+    _MADE_DIRS.append(made)
+    try:
+        yield
+    except BaseException:
+        for temporary, _ in pending:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(temporary)
+        for folder in reversed(made):  # deepest first; a folder something else wrote into stays
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
+    finally:
+        _GROUPS.pop()
+        _MADE_DIRS.pop()
+    for index, (temporary, target) in enumerate(pending):
+        try:
+            _replace(temporary, target, target)
+        except OSError:
+            for rest, _ in pending[index + 1:]:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(rest)
+            raise
 
 
 @contextlib.contextmanager

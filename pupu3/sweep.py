@@ -30,7 +30,10 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
+import signal
+import threading
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -39,8 +42,17 @@ from pathlib import Path
 
 from motor_models import Gear
 from pupu3_model import EXAMPLES, ParameterError, Pupu3Error, RobotParameters
+from pupu3_model.parameters import PLAUSIBLE
+from pupu3_model.trajectories import MAX_SAMPLES
 
 from .io import check_names
+
+MAX_GEAR_RATIO = 1000.0
+"""The largest gear ratio a sweep takes (motor turns per screw turn)."""
+MAX_DURATION = 3600.0
+"""[s] the longest motion or dwell a sweep takes."""
+MAX_DT = 0.1
+"""[s] the longest co-simulation step a sweep takes (the drives' dynamics are milliseconds)."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +105,31 @@ RESULT_FIELDS: tuple[str, ...] = tuple(CaseResult(Case("", "", "", Gear(), 0.0, 
 check_names(RESULT_FIELDS, "sweep results")
 
 
+def _number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _text(value: object) -> bool:
+    return isinstance(value, str) and bool(value.strip())
+
+
+_SWEEP_KEYS = {  # key: (a list or one value, the test of a value, what a good value is)
+    "motors": ("list", _text, "a catalog id (a string)"),
+    "screws": ("list", _text, "a catalog id (a string)"),
+    "gears": ("list", lambda v: _number(v) and 0.0 < v <= MAX_GEAR_RATIO, f"a gear ratio in (0, {MAX_GEAR_RATIO:g}]"),
+    "payloads": ("list", lambda v: _number(v) and 0.0 <= v <= PLAUSIBLE["mass"],
+                 f"a payload in [0, {PLAUSIBLE['mass']:g}] kg"),
+    "durations": ("list", lambda v: _number(v) and 0.0 < v <= MAX_DURATION, f"a duration in (0, {MAX_DURATION:g}] s"),
+    "trajectories": ("list", _text, "an example name or a CSV path (a string)"),
+    "dt": ("value", lambda v: _number(v) and 0.0 < v <= MAX_DT, f"a step in (0, {MAX_DT:g}] s"),
+    "cosimulate": ("value", lambda v: isinstance(v, bool), "true or false"),
+    "backend": ("value", lambda v: v in ("python", "fmu"), '"python" or "fmu"'),
+    "dwell": ("value", lambda v: _number(v) and 0.0 <= v <= MAX_DURATION, f"a dwell in [0, {MAX_DURATION:g}] s"),
+    "params": ("value", _text, "a path (a string)"),
+    "catalog": ("value", _text, "a path (a string)"),
+}
+
+
 @dataclass(frozen=True)
 class SweepConfig:
     """The grid and the settings of a sweep (see the module docstring)."""
@@ -112,28 +149,42 @@ class SweepConfig:
 
     @classmethod
     def from_toml(cls, path: str | Path, catalog: str | Path | None = None) -> SweepConfig:
-        """Read ``[sweep]`` of a TOML file; unknown keys and bad values raise ParameterError.
+        """Read ``[sweep]`` of a TOML file, as strictly as the robot's: types, ranges, unknown
+        keys, empty or repeated axis values; every problem at once in one ParameterError.
 
         ``catalog`` (a user's catalog file) overrides the file's own ``catalog`` key.
         """
         from motor_models import load_catalog
+        from pupu3_model.files import MAX_TOML_BYTES, read_text
 
         path = Path(path)
         try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"sweep file {path} does not exist") from None
+            data = tomllib.loads(read_text(path, "sweep file", ParameterError, MAX_TOML_BYTES))
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
             raise ParameterError("needs a [sweep] section", source=str(path))
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(sweep) - known)
-        if unknown:
-            raise ParameterError([f"unknown key {k!r} in [sweep] (known: {', '.join(sorted(known))})" for k in unknown],
-                                 source=str(path))
-        values = dict(sweep)
+        problems = [f"unknown table [{key}] (a sweep file has [sweep] only)" for key in data if key != "sweep"]
+        known = {item.name for item in dataclasses.fields(cls)}
+        problems += [f"unknown key {k!r} in [sweep] (known: {', '.join(sorted(known))})"
+                     for k in sorted(set(sweep) - known)]
+        values = {key: value for key, value in sweep.items() if key in known}
+        for key, (kind, test, wanted) in _SWEEP_KEYS.items():
+            if key not in values:
+                continue
+            value = values[key]
+            items = value if kind == "list" else [value]
+            if kind == "list" and not isinstance(value, list):
+                problems.append(f"{key} must be a list of {wanted}, got {value!r}")
+                values.pop(key)
+                continue
+            bad = [item for item in items if not test(item)]
+            if bad:
+                listed = ", ".join(map(repr, bad))
+                problems.append(f"{key}: {listed} {'is' if len(bad) == 1 else 'are'} not {wanted}" if kind == "list"
+                                else f"{key} = {value!r} is not {wanted}")
+                values.pop(key)  # checked no further; the other keys still are, so all problems show at once
         if catalog is not None:
             values["catalog"] = str(Path(catalog).resolve())
         elif "catalog" in values:
@@ -144,15 +195,22 @@ class SweepConfig:
         if "params" in values:
             robot = RobotParameters.from_toml(path.parent / values["params"])
             values["params"] = {name: getattr(robot, name) for name in robot.__dataclass_fields__}
-        trajectories = []
-        for item in values.get("trajectories", ["vertical"]):
-            trajectories.append(item if item in EXAMPLES else str((path.parent / item).resolve()))
-        values["trajectories"] = trajectories
+        values["trajectories"] = [item if item in EXAMPLES else str((path.parent / item).resolve())
+                                  for item in values.get("trajectories", ["vertical"])]
         for name in ("motors", "screws", "gears", "payloads", "durations", "trajectories"):
             if name in values:
-                values[name] = tuple(values[name])
+                values[name] = tuple(float(v) if name in ("gears", "payloads", "durations") else v
+                                     for v in values[name])
+        for name in ("dt", "dwell"):
+            if name in values:
+                values[name] = float(values[name])
         config = cls(**values)
-        config.validate(source=str(path))
+        try:
+            config.validate(source=str(path))
+        except ParameterError as exc:
+            problems += exc.problems
+        if problems:
+            raise ParameterError(problems, source=str(path))
         return config
 
     def validate(self, source: str | None = None) -> None:
@@ -161,13 +219,22 @@ class SweepConfig:
         catalog = load_catalog(self.catalog)
         problems = [f"unknown motor {m!r}" for m in self.motors if m not in catalog.motor_ids()]
         problems += [f"unknown screw {s!r}" for s in self.screws if s not in catalog.screw_ids()]
-        problems += [f"gear ratio must be positive, got {g!r}" for g in self.gears if not g > 0]
-        problems += [f"payload must be >= 0 kg, got {p!r}" for p in self.payloads if not p >= 0]
-        problems += [f"duration must be positive, got {d!r}" for d in self.durations if not d > 0]
-        if self.backend not in ("python", "fmu"):
-            problems.append(f"backend must be 'python' or 'fmu', got {self.backend!r}")
-        if not self.dt > 0:
-            problems.append(f"dt must be positive, got {self.dt!r}")
+        problems += [f"trajectory {t!r} is neither an example ({', '.join(EXAMPLES)}) nor an existing CSV file"
+                     for t in self.trajectories if t not in EXAMPLES and not Path(t).is_file()]
+        for key in ("gears", "payloads", "durations", "dt", "dwell", "backend", "cosimulate"):
+            kind, test, wanted = _SWEEP_KEYS[key]
+            items = getattr(self, key) if kind == "list" else [getattr(self, key)]
+            problems += [f"{key}: {item!r} is not {wanted}" for item in items if not test(item)]
+        for key in ("motors", "screws", "gears", "payloads", "durations", "trajectories"):
+            items = list(getattr(self, key))
+            if not items:
+                problems.append(f"{key} is empty: every axis needs at least one value")
+            repeated = sorted({repr(item) for item in items if items.count(item) > 1})
+            if repeated:
+                problems.append(f"{key} repeats {', '.join(repeated)}: each value once")
+        if not problems and max(self.durations) / self.dt + 1 > MAX_SAMPLES:
+            problems.append(f"dt = {self.dt:g} s over {max(self.durations):g} s gives more than {MAX_SAMPLES:.3g}"
+                            " steps in one case")
         if problems:
             raise ParameterError(problems, source=source)
 
@@ -278,8 +345,7 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
     """
     import sys
 
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = Path(out_dir)  # made by the first row written: a sweep that fails to start leaves nothing
     done = {row["case"] for row in read_results(out_dir)}
     pending = [case for case in config.cases() if case.case not in done]
     wanted = sys.stderr.isatty() if progress is None else progress
@@ -317,19 +383,61 @@ def write_table(path: Path, rows: list[dict]) -> None:
         pq.write_table(table, temporary)
 
 
+def _quiet_worker() -> None:
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+
+
+CONNECT_TIMEOUT = 20.0
+"""[s] the longest wait for a Dask scheduler to answer (``--scheduler``)."""
+
+
+def _connect(scheduler: str):
+    """A Client of the scheduler at ``scheduler``, or ParameterError within :data:`CONNECT_TIMEOUT`.
+
+    distributed's own connect timeout does not bound the wait when something that is not a Dask
+    scheduler accepts the connection and stays silent; the attempt runs in a daemon thread, so a
+    hung attempt is abandoned rather than waited for.
+    """
+    from dask.distributed import Client
+
+    outcome: list = []
+
+    def attempt() -> None:
+        try:
+            outcome.append(Client(scheduler, timeout=f"{CONNECT_TIMEOUT / 2:g}s"))
+        except Exception as exc:  # an address distributed cannot parse or reach: the user's to fix
+            outcome.append(exc)
+
+    thread = threading.Thread(target=attempt, name="pupu3-dask-connect", daemon=True)
+    thread.start()
+    thread.join(CONNECT_TIMEOUT)
+    if not outcome:
+        raise ParameterError(f"no Dask scheduler answered at {scheduler} within {CONNECT_TIMEOUT:g} s"
+                             " (is it a Dask scheduler's address?)")
+    if isinstance(outcome[0], Exception):
+        raise ParameterError(f"cannot reach the Dask scheduler at {scheduler}: {outcome[0]}")
+    return outcome[0]
+
+
 def _run_on_dask(config, out_dir, pending, scheduler, workers, bar) -> None:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler:
-        try:
-            client = Client(scheduler, timeout="15s")
-        except (OSError, TimeoutError) as exc:
-            raise ParameterError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+        client = _connect(scheduler)
     else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        # the workers ignore Ctrl-C (an ignored SIGINT survives exec): the parent alone handles it,
+        # closes the cluster and says so in one line, instead of every worker printing a traceback
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        finally:
+            signal.signal(signal.SIGINT, previous)
         client = Client(cluster)
+        client.run(_quiet_worker)  # cancelled cases on Ctrl-C are expected, not warnings to print
     try:
         futures = [client.submit(run_case, case, config, key=f"pupu3-case-{case.case}", pure=False)
                    for case in pending]

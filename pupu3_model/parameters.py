@@ -234,16 +234,13 @@ class RobotParameters:
         its default; an unknown key, a value of the wrong type or an invalid set raise
         :class:`ParameterError` naming the file.
         """
+        from .files import MAX_TOML_BYTES, read_text
+
         path = Path(path)
         try:
-            with path.open("rb") as handle:
-                data = tomllib.load(handle)
-        except FileNotFoundError:
-            raise ParameterError(f"parameter file {path} does not exist") from None
+            data = tomllib.loads(read_text(path, "parameter file", ParameterError, MAX_TOML_BYTES))
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
-        except OSError as exc:
-            raise ParameterError(f"cannot read parameter file: {exc.strerror}", source=str(path)) from None
         return cls.from_mapping(data, source=str(path))
 
     @classmethod

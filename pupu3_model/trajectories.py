@@ -8,6 +8,7 @@ A :class:`Trajectory` holds the motion of the platform centre G in the base fram
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -221,14 +222,15 @@ def read_table(path: str | Path, required: tuple[str, ...], all_or_none: tuple[s
     Raises :class:`TrajectoryError` naming the file, the line and the column of the first
     problem: missing file, empty file, missing column, a value that is not a finite number.
     """
+    from .files import MAX_CSV_BYTES, read_text
+
     path = Path(path)
+    text = read_text(path, f"{what} file", TrajectoryError, MAX_CSV_BYTES)
     try:
-        with path.open(newline="") as handle:
-            rows = list(csv.reader(handle))
-    except FileNotFoundError:
-        raise TrajectoryError(f"{what} file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
         raise TrajectoryError(f"cannot read {what} file {path}: {exc}") from None
+    check_sample_count(len(rows) - 1, f"{path}")
     rows = [row for row in rows if any(cell.strip() for cell in row)]
     if not rows:
         raise TrajectoryError(f"{path}: the file is empty (expected a header {','.join(required)})")

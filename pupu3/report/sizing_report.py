@@ -41,7 +41,6 @@ def candidate_rows(selection: Selection) -> list[list]:
 def write_selection(selection: Selection, out_dir: str | Path) -> None:
     """DIR/report.html, DIR/summary.json, DIR/candidates.csv (each written atomically)."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     report = render_report(selection)
     write_json(out_dir / "summary.json", selection)
     check_names(CANDIDATE_COLUMNS, "candidates.csv")
