@@ -134,7 +134,8 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
                                   load_mass)
             except DesignError as error:
                 last = error
-        raise last
+        raise DesignError(f"no crossover from {AUTO_CROSSOVERS_HZ[-1]:g} to {AUTO_CROSSOVERS_HZ[0]:g} Hz gives a"
+                          f" {phase_margin_deg:g} deg loop on this drive; at {AUTO_CROSSOVERS_HZ[-1]:g} Hz: {last}")
     import control
 
     w_c = 2.0 * math.pi * crossover_hz
@@ -187,6 +188,15 @@ def design_pid(drive: Drive, crossover_hz: float | None = None, phase_margin_deg
     controller_d = control.tf([kp], [1.0], period) + integral + derivative
     loop = controller_d * control.sample_system(plant, period, method="zoh")
     margins = sampled_margins(controller_d, plant, period)
+    # the design works on the continuous plant with the hold's half-period delay: at long periods
+    # that approximation fails, so the sampled loop itself must be stable and keep its margins
+    largest_pole = float(np.max(np.abs(control.feedback(loop, 1).poles())))
+    if not (largest_pole < 1.0 and math.isfinite(margins.crossover_hz)
+            and margins.phase_margin_deg >= 0.5 * phase_margin_deg and margins.gain_margin > 1.5):
+        raise DesignError(
+            f"at a controller period of {period * 1e3:g} ms the sampled loop designed for {crossover_hz:g} Hz is"
+            f" {'unstable' if largest_pole >= 1.0 else 'without margin'} (closed-loop pole |z| = {largest_pole:.3g},"
+            f" gain margin {margins.gain_margin:.3g}): shorten the step or lower the crossover")
     return PidDesign(kp=kp, ki=ki, kd=kd, tf=tf_, period=period, crossover=w_c, phase_margin=phase_margin_deg,
                      margins=margins, plant=plant, controller=controller, loop=loop, discrete=controller_d,
                      integral=_first_order(integral), derivative=_first_order(derivative))

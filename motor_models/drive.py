@@ -63,7 +63,6 @@ MAX_NUT_SPEED = 100.0
 """[m/s] a step ending with the nut faster than this is refused (a runaway, beyond any screw)."""
 MAX_LOAD_MASS = 1e6
 """[kg] the largest mass the nut may carry (the robot's mass matrix near its condition limit)."""
-_STATE = ("current", "speed", "angle", "winding_rise", "housing_rise", "voltage", "force", "nut_acceleration")
 _SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
 
 
@@ -128,6 +127,9 @@ class Drive:
         # thermal model d(rise)/dt = A rise + (P / C_w, 0), winding and housing above ambient
         self._thermal = thermal_matrix(motor) if motor.thermal_known else None
         self._thermal_h = None
+        self._voltage_limit = INPUT_VOLTAGE_FACTOR * motor.supply_voltage
+        self._force_limit = self.force_limit
+        self._rise_limit = MAX_WINDING_TEMPERATURE - motor.ambient_temperature
         self.reset(lambda0)
 
     def reset(self, lambda0: float = 0.0) -> None:
@@ -225,7 +227,7 @@ class Drive:
         for name, value in (("u", u), ("f_load", f_load), ("load_mass", load_mass)):
             if not math.isfinite(value):
                 return f"input {name} is not finite ({value!r})"
-        u_limit = INPUT_VOLTAGE_FACTOR * self.motor.supply_voltage
+        u_limit = self._voltage_limit
         if not abs(u) <= u_limit:
             return (f"u = {u!r} V is beyond {u_limit:g} V ({INPUT_VOLTAGE_FACTOR:g} times the supply voltage of"
                     f" {self.motor.name})")
@@ -244,19 +246,22 @@ class Drive:
         :meth:`input_problem` refuses, a step size that is not a positive number, or a step whose
         end state would not be finite.
         """
-        problem = self.input_problem(u, f_load, load_mass)
-        if problem is None and not 0.0 < h <= MAX_STEP:
-            problem = f"the step size must lie in (0, {MAX_STEP:g}] s, got {h!r}"
-        if problem is not None:
-            raise DriveError(problem)
-        saved = tuple(getattr(self, name) for name in _STATE), tuple(vars(self.energy).values())
+        # written out, not input_problem(): this is the per-step path, and a NaN fails every comparison
+        if not (abs(u) <= self._voltage_limit and abs(f_load) <= self._force_limit
+                and 0.0 <= load_mass <= MAX_LOAD_MASS and 0.0 < h <= MAX_STEP):
+            raise DriveError(self.input_problem(u, f_load, load_mass)
+                             or f"the step size must lie in (0, {MAX_STEP:g}] s, got {h!r}")
+        saved = (self.current, self.speed, self.angle, self.winding_rise, self.housing_rise, self.voltage, self.force,
+                 self.nut_acceleration)
+        energy = self.energy
+        saved_energy = (energy.electrical, energy.copper, energy.friction, energy.screw, energy.mechanical)
         try:
             self._step(u, f_load, h, load_mass)
             finite = math.isfinite(self.current + self.speed + self.angle + self.winding_rise + self.housing_rise)
         except (OverflowError, ZeroDivisionError, ValueError):
             finite = False
         nut_speed = abs(self.speed * self.travel_per_radian) if finite else math.inf
-        if finite and nut_speed <= MAX_NUT_SPEED and self.temperature_winding <= MAX_WINDING_TEMPERATURE:
+        if finite and nut_speed <= MAX_NUT_SPEED and self.winding_rise <= self._rise_limit:
             return
         if finite:
             what = (f"the nut would run at {nut_speed:.3g} m/s (more than {MAX_NUT_SPEED:g} m/s)"
@@ -264,9 +269,9 @@ class Drive:
                     f" (more than {MAX_WINDING_TEMPERATURE:g} degC)")
         else:
             what = "the drive's state would not be finite"
-        for name, value in zip(_STATE, saved[0], strict=True):
-            setattr(self, name, value)
-        self.energy = Energy(*saved[1])
+        (self.current, self.speed, self.angle, self.winding_rise, self.housing_rise, self.voltage, self.force,
+         self.nut_acceleration) = saved
+        self.energy = Energy(*saved_energy)
         raise DriveError(f"{what} after a step of {h!r} s with u = {u!r} V, f_load = {f_load!r} N: the"
                          " step is refused and the drive stays where it was")
 

@@ -123,6 +123,10 @@ class LeadScrew:
         return dataclasses.replace(self, **changes)
 
 
+MAX_GEAR_RATIO = 1000.0
+"""The largest gear ratio (motor turns per screw turn) pupu3 takes: beyond, a typo."""
+
+
 @dataclass(frozen=True)
 class Gear:
     """Gear between motor and screw: ``ratio`` motor turns per screw turn, its efficiency, and
@@ -134,8 +138,8 @@ class Gear:
 
     def __post_init__(self) -> None:
         problems = []
-        if not (math.isfinite(self.ratio) and self.ratio > 0):
-            problems.append(f"gear ratio must be positive, got {self.ratio!r}")
+        if not 0.0 < self.ratio <= MAX_GEAR_RATIO:
+            problems.append(f"gear ratio must lie in (0, {MAX_GEAR_RATIO:g}], got {self.ratio!r}")
         if not 0.0 < self.efficiency <= 1.0:
             problems.append(f"gear efficiency must lie in (0, 1], got {self.efficiency!r}")
         if not self.inertia >= 0:

@@ -24,6 +24,7 @@ from typing import IO, Any
 
 import numpy as np
 
+from pupu3_model import Pupu3Error
 from pupu3_model.quantities import LEGS, is_known
 
 
@@ -185,6 +186,11 @@ def write_csv(path: str | Path, columns: Mapping[str, np.ndarray]) -> None:
     names = list(columns)
     check_names(names, f"columns of {path}")
     table = np.column_stack([np.asarray(columns[name], dtype=float) for name in names]) + 0.0  # no "-0"
+    bad = ~np.isfinite(table)
+    if bad.any():  # never expected: the models refuse what would lead here; a file with NaN is worse
+        k, j = (int(i) for i in np.argwhere(bad)[0])
+        raise Pupu3Error(f"{path}: {names[j]} is {table[k, j]} in row {k + 1}; pupu3 writes no NaN or infinity"
+                         " (this is a bug: please report it with the command)")
     with atomic_open(path) as handle:
         handle.write(",".join(names) + "\n")
         np.savetxt(handle, table, delimiter=",", fmt="%.17g")

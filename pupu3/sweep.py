@@ -41,14 +41,13 @@ from itertools import product
 from pathlib import Path
 
 from motor_models import Gear
+from motor_models.screw import MAX_GEAR_RATIO
 from pupu3_model import EXAMPLES, ParameterError, Pupu3Error, RobotParameters
 from pupu3_model.parameters import PLAUSIBLE
 from pupu3_model.trajectories import MAX_SAMPLES
 
 from .io import check_names
 
-MAX_GEAR_RATIO = 1000.0
-"""The largest gear ratio a sweep takes (motor turns per screw turn)."""
 MAX_DURATION = 3600.0
 """[s] the longest motion or dwell a sweep takes."""
 MAX_DT = 0.1
@@ -284,12 +283,16 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
                                       backend=config.backend, progress=False)
             sizing = size_from_cosimulation(candidate, params, result.columns, thresholds)
         worst = sizing.worst
+        figures = {"rms_torque": worst.rms_torque, "peak_torque": worst.peak_torque,
+                   "peak_voltage": worst.peak_voltage, "peak_speed": worst.peak_speed,
+                   "temperature_winding_peak": worst.temperature_winding_peak,
+                   "max_tracking_error_settled": worst.max_tracking_error_settled}
+        odd = [name for name, value in figures.items() if value is not None and not math.isfinite(value)]
+        if odd:  # never expected; a NaN row would pass for a result
+            raise ArithmeticError(f"{', '.join(odd)} not finite")
         return CaseResult(case, passed=sizing.passed, screening_passed=screened.passed,
-                          failed_checks="; ".join(c.check for c in sizing.failed), rms_torque=worst.rms_torque,
-                          peak_torque=worst.peak_torque, peak_voltage=worst.peak_voltage, peak_speed=worst.peak_speed,
-                          temperature_winding_peak=worst.temperature_winding_peak,
-                          max_tracking_error_settled=worst.max_tracking_error_settled,
-                          wall_time=time.perf_counter() - start)
+                          failed_checks="; ".join(c.check for c in sizing.failed),
+                          wall_time=time.perf_counter() - start, **figures)
     except (Pupu3Error, ArithmeticError) as error:  # the case's own problem: record it, go on
         return CaseResult(case, failure=f"{type(error).__name__}: {error}", wall_time=time.perf_counter() - start)
 

@@ -226,35 +226,41 @@ def read_table(path: str | Path, required: tuple[str, ...], all_or_none: tuple[s
 
     path = Path(path)
     text = read_text(path, f"{what} file", TrajectoryError, MAX_CSV_BYTES)
+    most_rows = text.count("\n") + 1  # an upper bound, known before anything is parsed
+    check_sample_count(most_rows - 1, f"{path}")
+    # rows are parsed one at a time into the array: a file's rows are never all held as strings
+    rows = (row for row in csv.reader(io.StringIO(text, newline="")) if any(cell.strip() for cell in row))
     try:
-        rows = list(csv.reader(io.StringIO(text, newline="")))
+        first = next(rows, None)
+        if first is None:
+            raise TrajectoryError(f"{path}: the file is empty (expected a header {','.join(required)})")
+        header = [cell.strip() for cell in first]
+        missing = [col for col in required if col not in header]
+        if missing:
+            raise TrajectoryError(f"{path}: missing column(s) {', '.join(missing)} in the header line"
+                                  f" {','.join(header)!r}")
+        present = [col for col in all_or_none if col in header]
+        if present and len(present) != len(all_or_none):
+            absent = [col for col in all_or_none if col not in header]
+            raise TrajectoryError(f"{path}: columns {', '.join(all_or_none)} must be all present or all absent;"
+                                  f" missing {', '.join(absent)}")
+        wanted = tuple(required) + (tuple(all_or_none) if present else ())
+        columns = [header.index(col) for col in wanted]
+        data = np.empty((most_rows, len(wanted)))
+        count = 0
+        for line_no, row in enumerate(rows, start=2):
+            for j, column in enumerate(columns):
+                try:
+                    data[count, j] = float(row[column])
+                except IndexError:
+                    raise TrajectoryError(f"{path} line {line_no}: no value in column {wanted[j]!r}") from None
+                except ValueError:
+                    raise TrajectoryError(
+                        f"{path} line {line_no}, column {wanted[j]!r}: {row[column]!r} is not a number") from None
+            count += 1
     except csv.Error as exc:
         raise TrajectoryError(f"cannot read {what} file {path}: {exc}") from None
-    check_sample_count(len(rows) - 1, f"{path}")
-    rows = [row for row in rows if any(cell.strip() for cell in row)]
-    if not rows:
-        raise TrajectoryError(f"{path}: the file is empty (expected a header {','.join(required)})")
-    header = [cell.strip() for cell in rows[0]]
-    missing = [col for col in required if col not in header]
-    if missing:
-        raise TrajectoryError(f"{path}: missing column(s) {', '.join(missing)} in the header line {','.join(header)!r}")
-    present = [col for col in all_or_none if col in header]
-    if present and len(present) != len(all_or_none):
-        absent = [col for col in all_or_none if col not in header]
-        raise TrajectoryError(f"{path}: columns {', '.join(all_or_none)} must be all present or all absent;"
-                              f" missing {', '.join(absent)}")
-    wanted = tuple(required) + (tuple(all_or_none) if present else ())
-    index = {col: header.index(col) for col in wanted}
-    data = np.empty((len(rows) - 1, len(wanted)))
-    for line_no, row in enumerate(rows[1:], start=2):
-        for j, col in enumerate(wanted):
-            try:
-                data[line_no - 2, j] = float(row[index[col]])
-            except IndexError:
-                raise TrajectoryError(f"{path} line {line_no}: no value in column {col!r}") from None
-            except ValueError:
-                raise TrajectoryError(
-                    f"{path} line {line_no}, column {col!r}: {row[index[col]]!r} is not a number") from None
+    data = data[:count]
     if data.shape[0] < min_rows:
         needed = {1: "one row of values is", 2: "two samples are"}.get(min_rows, f"{min_rows} rows are")
         raise TrajectoryError(f"{path}: at least {needed} needed, found {data.shape[0]}")

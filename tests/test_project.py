@@ -95,4 +95,11 @@ def test_the_writers_refuse_a_name_that_is_not_in_the_table(tmp_path):
     with pytest.raises(ValueError, match="tracking_error"):
         write_json(tmp_path / "a.json", {"legs": {"A": {"tracking_error": 0.0}}})
     assert not list(tmp_path.iterdir())  # refused before anything was written
+    from pupu3_model import Pupu3Error
+
+    with pytest.raises(Pupu3Error, match="f10_B is nan in row 2"):
+        write_csv(tmp_path / "c.csv", {"t": np.zeros(2), "f10_B": np.array([1.0, np.nan])})
+    with pytest.raises(ValueError, match="not a number JSON can hold"):
+        write_json(tmp_path / "c.json", {"legs": {"A": {"peak_current": float("inf")}}})
+    assert not list(tmp_path.iterdir())
     write_json(tmp_path / "b.json", {"legs": {"A": {"peak_current": 1.0}}, "gear": {"ratio": 2.0}})
