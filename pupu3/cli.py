@@ -24,6 +24,7 @@ from pupu3_model import (
 )
 
 EXIT_USER_ERROR = 2
+EXIT_NO_CANDIDATE = 3  # pupu3 size: the study ran, its report is written, and nothing passes
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a process stopped by Ctrl-C
 
 
@@ -160,6 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
     size.add_argument("--dwell", type=_non_negative_float, default=0.0, metavar="SECONDS",
                       help="holding time at the end pose between repeated cycles (RMS and temperature)")
+    size.add_argument("--objective", choices=("size", "energy", "margin"), default="size",
+                      help="feasible first, then: size (smallest motor, then lowest energy per cycle; the default),"
+                           " energy (lowest energy per cycle), margin (largest worst margin) (docs/sizing.md)")
     size.add_argument("--confirm", type=_positive_int, default=3, metavar="N", help="co-simulate at least N finalists")
     _add_catalog_argument(size)
     size.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
@@ -223,7 +227,7 @@ def run_cosim(args: argparse.Namespace) -> None:
           f" {summary.settling_time * 1e3:g} ms {error}, peak current {summary.worst('peak_current'):.3f} A")
 
 
-def run_size(args: argparse.Namespace) -> None:
+def run_size(args: argparse.Namespace) -> int:
     from motor_models import Gear, load_catalog
 
     from .report.sizing_report import write_selection
@@ -235,11 +239,17 @@ def run_size(args: argparse.Namespace) -> None:
     screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
     candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
     selection = select(params, trajectory, candidates, Thresholds(dwell=args.dwell), dt=args.dt,
-                       confirm=args.confirm)
+                       confirm=args.confirm, objective=args.objective)
     write_selection(selection, args.out)
-    picked = selection.recommended.candidate.label if selection.recommended else "none passes every check"
-    print(f"screened {len(candidates)} candidates, co-simulated {len(selection.confirmed)}; recommended: {picked};"
-          f" wrote {args.out}/report.html, summary.json, candidates.csv")
+    if selection.recommended is None:  # the study ran and its report is written: not an error, a verdict
+        first, why = next(iter(selection.reasons().items()), ("no candidate", "none was given"))
+        print(f"pupu3: no candidate passes every check; the best by {args.objective}, {first}, fails {why};"
+              f" wrote {args.out}/report.html, summary.json, candidates.csv", file=sys.stderr)
+        return EXIT_NO_CANDIDATE
+    print(f"screened {len(candidates)} candidates, co-simulated {len(selection.confirmed)}; recommended:"
+          f" {selection.recommended.candidate.label} (objective {args.objective}); wrote {args.out}/report.html,"
+          " summary.json, candidates.csv")
+    return 0
 
 
 def run_sweep_command(args: argparse.Namespace) -> None:
@@ -300,7 +310,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         with all_or_nothing():  # a command that fails leaves no file behind (a sweep's finished cases stay)
-            args.run(args)
+            status = args.run(args)
     except (UserError, Pupu3Error) as exc:
         print(f"pupu3: error: {exc}", file=sys.stderr)
         return EXIT_USER_ERROR
@@ -311,7 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pupu3: interrupted (a sweep resumes where it stopped when run again)", file=sys.stderr)
         return EXIT_INTERRUPTED
-    return 0
+    return status or 0
 
 
 def run() -> None:

@@ -6,8 +6,8 @@ A sweep is the product of its axes (SWEEP.toml, section ``[sweep]``)::
     screws = ["R12-05", "R16-10"]           # catalog ids (default: every screw)
     gears = [1.0]                           # motor turns per screw turn
     payloads = [0.0, 2.0, 4.0]              # kg added to the platform
-    durations = [2.0, 3.0]                  # s, the trajectory run faster or slower
-    trajectories = ["vertical"]             # example names, or CSV files (their own duration)
+    durations = [2.0, 3.0]                  # s, every motion run faster or slower (default: its own)
+    trajectories = ["vertical"]             # example names, or CSV files (time-scaled to each duration)
     dt = 0.002                              # s, co-simulation step
     cosimulate = true                       # confirm by co-simulation (false: screening only)
     backend = "python"                      # co-simulation through "fmu" or in "python"
@@ -44,7 +44,7 @@ from motor_models import Gear
 from motor_models.screw import MAX_GEAR_RATIO
 from pupu3_model import EXAMPLES, ParameterError, Pupu3Error, RobotParameters
 from pupu3_model.parameters import PLAUSIBLE
-from pupu3_model.trajectories import MAX_SAMPLES
+from pupu3_model.trajectories import MAX_SAMPLES, PAPER_DURATION
 
 from .io import check_names
 
@@ -137,7 +137,7 @@ class SweepConfig:
     screws: tuple[str, ...]
     gears: tuple[float, ...] = (1.0,)
     payloads: tuple[float, ...] = (0.0,)
-    durations: tuple[float, ...] = (3.0,)
+    durations: tuple[float, ...] = ()  # empty: each motion at its own duration (3 s for the examples)
     trajectories: tuple[str, ...] = ("vertical",)
     dt: float = 2e-3
     cosimulate: bool = True
@@ -226,13 +226,14 @@ class SweepConfig:
             problems += [f"{key}: {item!r} is not {wanted}" for item in items if not test(item)]
         for key in ("motors", "screws", "gears", "payloads", "durations", "trajectories"):
             items = list(getattr(self, key))
-            if not items:
+            if not items and key != "durations":  # no durations: each motion at its own
                 problems.append(f"{key} is empty: every axis needs at least one value")
             repeated = sorted({repr(item) for item in items if items.count(item) > 1})
             if repeated:
                 problems.append(f"{key} repeats {', '.join(repeated)}: each value once")
-        if not problems and max(self.durations) / self.dt + 1 > MAX_SAMPLES:
-            problems.append(f"dt = {self.dt:g} s over {max(self.durations):g} s gives more than {MAX_SAMPLES:.3g}"
+        longest = max(self.durations, default=PAPER_DURATION)
+        if not problems and longest / self.dt + 1 > MAX_SAMPLES:
+            problems.append(f"dt = {self.dt:g} s over {longest:g} s gives more than {MAX_SAMPLES:.3g}"
                             " steps in one case")
         if problems:
             raise ParameterError(problems, source=source)
@@ -240,8 +241,10 @@ class SweepConfig:
     def cases(self) -> list[Case]:
         """Every case of the grid, each with a stable id."""
         out = []
-        for motor, screw, gear, payload, duration, trajectory in product(
-                self.motors, self.screws, self.gears, self.payloads, self.durations, self.trajectories):
+        grid = [(trajectory, duration) for trajectory in self.trajectories
+                for duration in (self.durations or (own_duration(trajectory),))]
+        for motor, screw, gear, payload, (trajectory, duration) in product(
+                self.motors, self.screws, self.gears, self.payloads, grid):
             inputs = {"motor": motor, "screw": screw, "gear": float(gear), "payload": float(payload),
                       "duration": float(duration), "trajectory": trajectory}
             settings = {"dt": self.dt, "cosimulate": self.cosimulate, "backend": self.backend, "dwell": self.dwell,
@@ -253,6 +256,13 @@ class SweepConfig:
                             gear=Gear(ratio=float(gear)), payload=float(payload), duration=float(duration),
                             trajectory=trajectory))
         return out
+
+
+def own_duration(trajectory: str) -> float:
+    """[s] how long a sweep's motion lasts as given: 3 s for an example, a CSV file's own span."""
+    from pupu3_model import read_csv
+
+    return PAPER_DURATION if trajectory in EXAMPLES else read_csv(trajectory).duration
 
 
 def run_case(case: Case, config: SweepConfig) -> CaseResult:
@@ -271,6 +281,8 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
             motion = example(case.trajectory, params, dt=config.dt, duration=case.duration)
         else:
             motion = read_csv(case.trajectory)
+            if not math.isclose(motion.duration, case.duration, rel_tol=1e-12):
+                motion = motion.time_scaled(case.duration)
         motion = on_grid(motion, config.dt)
         catalog = load_catalog(config.catalog)
         candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear)

@@ -114,6 +114,16 @@ class Trajectory:
         """End time minus start time [s]."""
         return float(self.time[-1] - self.time[0])
 
+    def time_scaled(self, duration: float) -> Trajectory:
+        """The same path run in ``duration`` [s] instead of :attr:`duration`: time stretched by
+        k = duration / self.duration about the start, velocity divided by k, acceleration by k^2."""
+        if not (math.isfinite(duration) and duration > 0.0):
+            raise TrajectoryError(f"{self.name}: a duration must be a positive number of seconds, got {duration!r}")
+        k = duration / self.duration
+        t0 = self.time[0]
+        return Trajectory(t0 + (self.time - t0) * k, self.position, self.velocity / k, self.acceleration / k**2,
+                          name=f"{self.name} in {duration:g} s")
+
     def samples(self) -> np.ndarray:
         """Position, velocity and acceleration side by side, (N, 9), in the order of
         ``MOTION_INPUTS`` (x, y, z, vx, vy, vz, ax, ay, az): the inverse dynamics' inputs."""

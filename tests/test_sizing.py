@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,7 @@ from motor_models.thermal import periodic_winding_temperature
 from pupu3.cosim.master import CosimConfig, run_cosimulation
 from pupu3.io import write_csv
 from pupu3.report.sizing_report import write_selection
-from pupu3.sizing import screen, select
+from pupu3.sizing import OBJECTIVES, screen, select
 from pupu3.sizing.figures import Candidate, Thresholds, screw_torque, size_from_cosimulation
 from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
 
@@ -112,7 +113,7 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
     selection = select(paper, motion, CATALOG, backend="python", progress=False)
     assert selection.recommended is not None and selection.recommended.passed
     ranked = [s.candidate for s in selection.screened]
-    assert ranked == sorted(ranked, key=Candidate.rank_key)
+    assert list(selection.screened) == sorted(selection.screened, key=OBJECTIVES["size"][1])
     for candidate in ranked[:ranked.index(selection.recommended.candidate)]:
         confirmed = size_from_cosimulation(candidate, paper, cosims["vertical", candidate.label].columns)
         assert not confirmed.passed, candidate.label
@@ -120,7 +121,8 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
 
     write_selection(selection, tmp_path)
     report = (tmp_path / "report.html").read_text()
-    for needle in ("alt=\"trajectory\"", "alt=\"forces\"", "Recommended:", "All candidates", "Why the candidates"):
+    for needle in ("alt=\"trajectory\"", "alt=\"forces\"", "Recommended:", "All candidates", "Why the candidates",
+                   "Objective <b>size</b>"):
         assert needle in report
     for label in selection.confirmed:
         assert f"alt='operating points {label}'" in report and f"alt='time series {label}'" in report
@@ -176,3 +178,32 @@ def test_pupu3_size_command(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "pupu3", "size", "--example", "vertical", "--motors", "RE99",
                           "--out", str(tmp_path / "bad")], capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and "unknown motor 'RE99'" in bad.stderr and not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_the_size_objective_prefers_the_ball_screw_that_costs_less_energy(paper, name):
+    """The same motor on two screws that both pass: the smaller lead is not a smaller screw; the
+    objective then ranks by energy per cycle, and the ball screw (efficiency 0.9 against the
+    trapezoidal thread's 0.4) draws less from the supply for the same motion."""
+    motion = example(name, paper, dt=2e-3)
+    pair = [Candidate(load_motor("RE30-48V"), load_screw(s)) for s in ("Tr12x3", "R12-05")]
+    selection = select(paper, motion, pair, dt=2e-3, backend="python", progress=False, confirm=2)
+    assert [s.candidate.screw.name for s in selection.screened] == ["R12-05", "Tr12x3"]
+    energies = {s.candidate.screw.name: sum(f.energy_per_cycle for f in s.legs.values()) for s in selection.screened}
+    assert energies["R12-05"] < energies["Tr12x3"]
+    assert selection.recommended is not None and selection.recommended.candidate.screw.name == "R12-05"
+    by_margin = select(paper, motion, pair, dt=2e-3, backend="python", progress=False, objective="margin")
+    margins = [min(c.margin for c in s.checks) for s in by_margin.screened]
+    assert margins == sorted(margins, reverse=True)
+
+
+def test_size_exits_3_with_one_line_when_nothing_passes(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "pupu3", "size", "--example", "vertical", "--motors",
+                           "RE25-118743-12V", "--screws", "R25-10", "--dt", "0.002", "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, check=False)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 3, done.stderr
+    assert len(lines) == 1 and lines[0].startswith("pupu3: no candidate passes every check; the best by size,")
+    assert "RE25-118743-12V + R25-10, fails screening: RMS torque" in lines[0]
+    assert (tmp_path / "out" / "report.html").exists()  # the verdict comes with its report
+    assert "Why each candidate fails" in (tmp_path / "out" / "report.html").read_text()

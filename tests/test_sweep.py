@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from pupu3.report.sweep_report import render_sweep_report
@@ -103,3 +104,29 @@ def test_bad_sweep_files(tmp_path):
     done = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--report", str(tmp_path / "nothing")],
                           capture_output=True, text=True, check=False)
     assert done.returncode == 2 and "no results" in done.stderr
+
+
+def test_durations_scale_a_csv_motion_and_without_them_it_runs_at_its_own(tmp_path):
+    """A CSV motion of 3 s swept over durations 1.5 and 3 s: the 1.5 s case is the same path at
+    twice the speed (velocities doubled, accelerations four times), never the 3 s numbers again."""
+    from pupu3.sweep import SweepConfig, own_duration, run_case
+    from pupu3_model import example, read_csv
+
+    move = example("vertical", dt=0.01)
+    source = tmp_path / "lift.csv"
+    rows = np.column_stack([move.time, move.position, move.velocity, move.acceleration])
+    source.write_text("t,x,y,z,vx,vy,vz,ax,ay,az\n" + "\n".join(",".join(map(repr, r.tolist())) for r in rows) + "\n")
+    scaled = read_csv(source).time_scaled(1.5)
+    np.testing.assert_allclose(scaled.velocity, 2.0 * move.velocity, rtol=1e-12)
+    np.testing.assert_allclose(scaled.acceleration, 4.0 * move.acceleration, rtol=1e-12)
+    np.testing.assert_allclose(scaled.position, move.position, rtol=0)
+    config = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), trajectories=(str(source),), durations=(1.5, 3.0),
+                         cosimulate=False)
+    cases = config.cases()
+    assert [c.duration for c in cases] == [1.5, 3.0]
+    fast, slow = (run_case(c, config) for c in cases)
+    assert fast.failure == slow.failure == ""
+    assert fast.peak_speed == pytest.approx(2.0 * slow.peak_speed, rel=1e-3)
+    own = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), trajectories=(str(source), "vertical"),
+                      cosimulate=False)
+    assert [c.duration for c in own.cases()] == [own_duration(str(source)), 3.0] == [3.0, 3.0]

@@ -12,7 +12,7 @@ import numpy as np
 from pupu3_model import FORCE_FAMILIES, LEGS
 
 from ..io import atomic_open, check_names, write_json
-from ..sizing import RANKING, Check, Selection, Sizing, Thresholds
+from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
 from ..sizing.selection import Confirmation, runaway
 from .plots import FAMILY_TITLES, plot_legs, png_data_uri
 
@@ -193,8 +193,10 @@ img{max-width:100%;display:block;margin:0.5em 0}"""
 <style>{style}</style></head><body>
 <h1>Actuator sizing: {html.escape(selection.trajectory.name)}</h1>
 <h2>Recommendation</h2>{verdict}
-<h2>Why the candidates ranked before it lost</h2><ul>{reasons or '<li>none: it is the first in the ranking</li>'}</ul>
-<p>Ranking: {html.escape(RANKING)}. Screening from the force profile (limits widened by
+<h2>{"Why the candidates ranked before it lost" if recommended is not None else "Why each candidate fails"}</h2>
+<ul>{reasons or '<li>none: it is the first in the ranking</li>'}</ul>
+<p>Objective <b>{html.escape(selection.objective)}</b>: feasible first, then
+{html.escape(OBJECTIVES[selection.objective][0])}. Screening from the force profile (limits widened by
 {100 * thresholds.screening_tolerance:g} %), confirmation by co-simulation through the FMUs.</p>
 <h2>Trajectory</h2><img alt="trajectory" src="{_figure_trajectory(selection)}">
 <h2>Actuator and joint forces</h2><img alt="forces" src="{_figure_forces(selection)}">

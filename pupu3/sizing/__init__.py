@@ -3,9 +3,9 @@ selection that confirms the best candidates by co-simulation."""
 
 from .figures import Candidate, Check, LegFigures, Sizing, Thresholds, size_from_cosimulation
 from .screening import screen
-from .selection import RANKING, Confirmation, Selection, select
+from .selection import DEFAULT_OBJECTIVE, OBJECTIVES, Confirmation, Selection, select
 
 __all__ = [
-    "RANKING", "Candidate", "Check", "Confirmation", "LegFigures", "Selection", "Sizing", "Thresholds", "screen",
-    "select", "size_from_cosimulation",
+    "DEFAULT_OBJECTIVE", "OBJECTIVES", "Candidate", "Check", "Confirmation", "LegFigures", "Selection", "Sizing",
+    "Thresholds", "screen", "select", "size_from_cosimulation",
 ]

@@ -94,11 +94,6 @@ class Candidate:
         ratio = "" if self.gear.ratio == 1.0 else f" / gear {self.gear.ratio:g}"
         return f"{self.motor.name} + {self.screw.name}{ratio}"
 
-    def rank_key(self) -> tuple:
-        """Smaller motor first: lower nominal torque, then lower rotor inertia; then screw, gear."""
-        return (self.motor.nominal_torque, self.motor.rotor_inertia, self.screw.diameter, self.screw.lead,
-                self.gear.ratio)
-
     def to_json(self) -> dict:
         return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear}
 

@@ -1,11 +1,17 @@
 """Selecting a drive: screen every candidate quickly, confirm the best by co-simulation.
 
-Ranking (documented, and what "best" means here): smaller motor first, i.e. lower nominal torque,
-then lower rotor inertia; then the smaller screw (diameter, then lead), then the lower gear
-ratio. Every candidate is screened from the inverse dynamics' force profile; the screened-in
-ones are co-simulated in rank order (at least ``confirm`` of them, and on until one passes every
-check); the recommendation is the first in rank order whose co-simulation passes every check.
-Each candidate ranked before it is listed with the checks it failed.
+Feasible first, then a stated objective (:data:`OBJECTIVES`, ``pupu3 size --objective``):
+
+- ``size`` (the default): the smallest motor (lower nominal torque, then lower rotor inertia),
+  then the lowest energy per cycle of the three actuators, then the lower gear ratio;
+- ``energy``: the lowest energy per cycle, then the smallest motor;
+- ``margin``: the largest worst margin over every check, then the smallest motor.
+
+Every candidate is screened from the inverse dynamics' force profile and ranked by the
+objective on its screening figures; the screened-in ones are co-simulated in rank order (at
+least ``confirm`` of them, and on until one passes every check); the recommendation is the
+first in rank order whose co-simulation passes every check. Each candidate ranked before it is
+listed with the check it failed.
 """
 
 from __future__ import annotations
@@ -21,8 +27,32 @@ from ..cosim import CosimConfig, CosimResult, on_grid, run_cosimulation
 from .figures import Candidate, Check, Sizing, Thresholds, size_from_cosimulation
 from .screening import screen
 
-RANKING = ("smaller motor first: lower nominal torque, then lower rotor inertia; then the smaller screw"
-           " (diameter, then lead), then the lower gear ratio")
+
+def _motor_size(sizing: Sizing) -> tuple[float, float]:
+    return sizing.candidate.motor.nominal_torque, sizing.candidate.motor.rotor_inertia
+
+
+def energy_per_cycle(sizing: Sizing) -> float:
+    """[J] electrical energy the three actuators draw per cycle (the sum of the legs')."""
+    return sum(figures.energy_per_cycle for figures in sizing.legs.values())
+
+
+def worst_margin(sizing: Sizing) -> float:
+    """The smallest margin over every check (1 - value / limit; negative: failed)."""
+    return min(check.margin for check in sizing.checks)
+
+
+OBJECTIVES = {
+    "size": ("smallest motor (lower nominal torque, then lower rotor inertia), then lowest energy per cycle,"
+             " then lower gear ratio",
+             lambda z: (*_motor_size(z), energy_per_cycle(z), z.candidate.gear.ratio)),
+    "energy": ("lowest energy per cycle, then smallest motor",
+               lambda z: (energy_per_cycle(z), *_motor_size(z), z.candidate.gear.ratio)),
+    "margin": ("largest worst margin over every check, then smallest motor",
+               lambda z: (-worst_margin(z), *_motor_size(z), z.candidate.gear.ratio)),
+}
+"""Objective name -> (what it ranks by, in words; the sort key of a screened :class:`Sizing`)."""
+DEFAULT_OBJECTIVE = "size"
 
 
 @dataclass(frozen=True)
@@ -43,6 +73,7 @@ class Selection:
     trajectory: Trajectory
     forces: InverseDynamics
     thresholds: Thresholds
+    objective: str
     screened: tuple[Sizing, ...]
     confirmed: Mapping[str, Confirmation]  # by candidate label, in the order they ran
     undesignable: Mapping[str, str]  # candidate label -> why no PID could be designed
@@ -69,7 +100,8 @@ class Selection:
     def to_json(self) -> dict:
         return {
             "trajectory": self.trajectory.name,
-            "ranking": RANKING,
+            "objective": self.objective,
+            "ranking": OBJECTIVES[self.objective][0],
             "thresholds": self.thresholds,
             "recommended": self.recommended,
             "runners_up": [{"candidate": label, "reason": reason} for label, reason in self.reasons().items()],
@@ -93,13 +125,17 @@ def failure(check: Check) -> str:
 
 def select(params: RobotParameters, trajectory: Trajectory, candidates: list[Candidate],
            thresholds: Thresholds | None = None, dt: float = 1e-3, confirm: int = 3, backend: str = "fmu",
-           fmu_dir: str | Path | None = None, progress: bool | None = None) -> Selection:
-    """Screen ``candidates``, confirm the best by co-simulation, recommend one (or none)."""
+           fmu_dir: str | Path | None = None, progress: bool | None = None,
+           objective: str = DEFAULT_OBJECTIVE) -> Selection:
+    """Screen ``candidates``, rank them by ``objective`` (:data:`OBJECTIVES`), confirm the best by
+    co-simulation, recommend one (or none)."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     thresholds = thresholds or Thresholds()
     motion = on_grid(trajectory, dt)
     forces = inverse_dynamics(params, motion)
-    ranked = sorted(candidates, key=Candidate.rank_key)
-    screened = tuple(screen(candidate, params, forces, thresholds) for candidate in ranked)
+    screened = tuple(sorted((screen(candidate, params, forces, thresholds) for candidate in candidates),
+                            key=OBJECTIVES[objective][1]))
     confirmed: dict[str, Confirmation] = {}
     undesignable: dict[str, str] = {}
     recommended = None
@@ -119,5 +155,5 @@ def select(params: RobotParameters, trajectory: Trajectory, candidates: list[Can
         confirmed[candidate.label] = confirmation
         if confirmation.sizing.passed and recommended is None:
             recommended = confirmation.sizing
-    return Selection(trajectory=motion, forces=forces, thresholds=thresholds, screened=screened, confirmed=confirmed,
-                     undesignable=undesignable, recommended=recommended)
+    return Selection(trajectory=motion, forces=forces, thresholds=thresholds, objective=objective, screened=screened,
+                     confirmed=confirmed, undesignable=undesignable, recommended=recommended)
