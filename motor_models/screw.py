@@ -6,6 +6,8 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from pupu3_model.errors import ParameterError
 
 STEEL_DENSITY = 7800.0  # kg/m^3
@@ -146,3 +148,31 @@ class Gear:
             problems.append(f"gear inertia must be >= 0, got {self.inertia!r}")
         if problems:
             raise ParameterError(problems)
+
+
+def mean_cubic_load(force, screw_speed, t, dwell: float = 0.0) -> tuple[float, float]:
+    """HIWIN's mean load and mean speed of a ball screw over one duty cycle (catalogue
+    BS-08-2-EN, F 3.19 and F 3.20 in integral form).
+
+    ``force`` [N] is the axial load and ``screw_speed`` [rad/s] the screw's speed, sampled at
+    ``t`` [s]; a ``dwell`` [s] at rest follows (it lowers the mean speed, not the mean load).
+    Returns (F_m [N], n_m [rad/s]): F_m = (int |F|^3 |n| dt / int |n| dt)^(1/3), the load that
+    gives the same life as the varying one, and n_m = int |n| dt / (duration + dwell).
+    """
+    force, speed = np.abs(np.asarray(force, dtype=float)), np.abs(np.asarray(screw_speed, dtype=float))
+    turned = float(np.trapezoid(speed, t))
+    if turned <= 0.0:
+        return 0.0, 0.0
+    cubed = float(np.trapezoid(force**3 * speed, t))
+    return (cubed / turned) ** (1.0 / 3.0), turned / (float(t[-1] - t[0]) + dwell)
+
+
+def l10_life_hours(dynamic_load: float, mean_load: float, mean_speed: float, operating_factor: float) -> float:
+    """Nominal (L10, 90 % reliability) life of a ball screw in hours, HIWIN's F 3.17 and F 3.24:
+    L = (C_dyn / (F_m f_p))^3 10^6 revolutions at the mean speed ``mean_speed`` [rad/s]:
+    L_h = L / (60 n_m[rpm]). ``operating_factor`` f_p: 1.1-1.2 without impact, 1.3-1.8 normal.
+    Infinite when the screw does not turn or carries no load."""
+    if mean_speed <= 0.0 or mean_load <= 0.0:
+        return math.inf
+    revolutions = (dynamic_load / (mean_load * operating_factor)) ** 3 * 1e6
+    return revolutions / (mean_speed * 60.0 / (2.0 * math.pi) * 60.0)

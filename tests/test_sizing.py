@@ -207,3 +207,38 @@ def test_size_exits_3_with_one_line_when_nothing_passes(tmp_path):
     assert "RE25-118743-12V + R25-10, fails screening: RMS torque" in lines[0]
     assert (tmp_path / "out" / "report.html").exists()  # the verdict comes with its report
     assert "Why each candidate fails" in (tmp_path / "out" / "report.html").read_text()
+
+
+def test_screw_life_reproduces_misumis_worked_example():
+    """MISUMI Economy Series 2025, p. 1678: C = 4400 N, P_m = 250 N, N_m = 2118 rpm, f_w = 1.2 -> 24,824 h."""
+    from motor_models.screw import l10_life_hours
+
+    hours = l10_life_hours(4400.0, 250.0, 2118.0 * 2.0 * math.pi / 60.0, 1.2)
+    assert hours == pytest.approx(24824.0, rel=2e-4)
+
+
+def test_mean_cubic_load_of_two_phases_and_a_dwell():
+    """HIWIN F 3.19/F 3.20 by hand: 1 s at 100 N and 10 rad/s, then 1 s at 200 N and 30 rad/s, then
+    a 2 s dwell: F_m^3 = (100^3 10 + 200^3 30) / 40, n_m = 40 rad / 4 s."""
+    from motor_models.screw import mean_cubic_load
+
+    t = np.linspace(0.0, 2.0, 200001)
+    force = np.where(t < 1.0, 100.0, 200.0)
+    speed = np.where(t < 1.0, 10.0, 30.0)
+    mean_load, mean_speed = mean_cubic_load(force, speed, t, dwell=2.0)
+    assert mean_load == pytest.approx(((100.0**3 * 10 + 200.0**3 * 30) / 40.0) ** (1 / 3), rel=1e-4)
+    assert mean_speed == pytest.approx(10.0, rel=1e-4)
+
+
+def test_life_and_static_safety_are_checked_for_ball_screws_and_the_worst_leg_is_the_shortest(paper):
+    forces = inverse_dynamics(paper, example("horizontal", paper, dt=1e-3))
+    ball = screen(Candidate(load_motor("RE30-48V"), load_screw("R12-05")), paper, forces)
+    life = ball.check("screw_life")
+    assert life is not None and life.bound == "at least" and life.limit == pytest.approx(20000.0 / 1.15)
+    assert ball.worst.screw_life == min(f.screw_life for f in ball.legs.values())
+    safety = ball.check("static_safety_factor")
+    assert safety.value == pytest.approx(12000.0 / ball.worst.peak_axial_force, rel=1e-12)
+    assert safety.passed and safety.margin == pytest.approx(1.0 - safety.limit / safety.value)
+    trapezoidal = screen(Candidate(load_motor("RE30-48V"), load_screw("Tr12x3")), paper, forces)
+    assert trapezoidal.check("screw_life") is None  # no dynamic load rating: reported, not judged
+    assert ball.worst.energy_regenerated >= 0.0 and ball.worst.peak_power_regenerative >= 0.0

@@ -22,10 +22,23 @@ import numpy as np
 
 from motor_models import DCMotor, Gear, LeadScrew
 from motor_models.drive import power_flow_weight
+from motor_models.screw import l10_life_hours, mean_cubic_load
 from motor_models.thermal import periodic_winding_temperature
 from pupu3_model import LEGS, RobotParameters
 
 from ..cosim.summary import cycle_rms, electrical_energy, max_settled
+
+LIFE_CAP = 1e9
+"""[h] a screw life or safety factor beyond this is reported as this: the screw hardly turns or
+carries nothing (an infinity is no number JSON or Parquet hold)."""
+
+
+def regenerated_energy(t: np.ndarray, voltage: np.ndarray, current: np.ndarray) -> float:
+    """[J] energy the drive returns to the supply per cycle: the negative part of u i, integrated
+    as :func:`pupu3.cosim.summary.electrical_energy` integrates the whole."""
+    voltage, current = np.asarray(voltage), np.asarray(current)
+    power = voltage[1:] * 0.5 * (current[1:] + current[:-1])
+    return max(0.0, float(-np.sum(np.minimum(power, 0.0) * np.diff(t))))
 
 
 @dataclass(frozen=True)
@@ -44,6 +57,11 @@ class Thresholds:
       precise positioning);
     - ``limit_tracking_error`` [m]: max tracking error after the settling time (co-simulation);
     - ``limit_temperature_winding`` [degC]: used when the sheet gives no max winding temperature;
+    - ``limit_screw_life`` [h]: the L10 life a ball screw must reach at this duty (HIWIN; 20,000 h,
+      about ten years of one shift), a minimum;
+    - ``limit_static_safety``: the least static safety factor C0a / F_max (THK: 2 without vibration
+      or impact, 5 with them), a minimum;
+    - ``operating_factor``: HIWIN's f_p on the mean load in the life (1.1-1.2 without impact);
     - ``dwell`` [s]: holding time at the end pose between repeated cycles;
     - ``screening_tolerance``: screening passes a candidate whose figures exceed a limit by at most
       this fraction, so that it never rejects one the co-simulation would pass.
@@ -57,24 +75,34 @@ class Thresholds:
     limit_inertia_ratio: float = 10.0
     limit_tracking_error: float = 1e-4
     limit_temperature_winding: float = 100.0
+    limit_screw_life: float = 20000.0
+    limit_static_safety: float = 2.0
+    operating_factor: float = 1.2
     dwell: float = 0.0
     screening_tolerance: float = 0.15
 
 
 @dataclass(frozen=True)
 class Check:
-    """One sizing check: ``value`` of ``quantity`` against ``limit`` (same ``unit``);
-    ``margin`` = 1 - value / limit, ``passed`` = value <= limit."""
+    """One sizing check: ``value`` of ``quantity`` against ``limit`` (same ``unit``). ``bound`` "at
+    most": ``margin`` = 1 - value / limit, ``passed`` = value <= limit; "at least" (a life, a
+    safety factor): ``margin`` = 1 - limit / value, ``passed`` = value >= limit."""
 
     check: str
     quantity: str
     value: float
     limit: float
     unit: str
+    bound: str = "at most"
     margin: float = field(init=False)
     passed: bool = field(init=False)
 
     def __post_init__(self) -> None:
+        if self.bound == "at least":  # a minimum (a life, a safety factor): margin = 1 - limit / value
+            margin = 1.0 - self.limit / self.value if self.value > 0 else -1.0
+            object.__setattr__(self, "margin", margin if math.isfinite(margin) else 1.0)
+            object.__setattr__(self, "passed", bool(self.value >= self.limit))
+            return
         # a limit of zero or less (an ambient at the winding's limit) leaves no margin to speak of
         margin = 1.0 - self.value / self.limit if self.limit > 0 else (0.0 if self.value <= self.limit else -1.0)
         object.__setattr__(self, "margin", margin)
@@ -116,15 +144,20 @@ class LegFigures:
     peak_screw_speed: float
     peak_axial_force: float
     holding_current: float
+    energy_regenerated: float = 0.0
+    peak_power_regenerative: float = 0.0
+    screw_life: float | None = field(default=None, metadata={"worst": min})
+    static_safety_factor: float | None = field(default=None, metadata={"worst": min})
     max_tracking_error_settled: float | None = None
 
     @classmethod
     def worst_of(cls, legs: Mapping[str, LegFigures]) -> LegFigures:
-        """Figure by figure, the largest over the legs (None where a leg has none)."""
+        """Figure by figure, the worst over the legs: the largest, or the smallest for a life and a
+        safety factor (None where a leg has none)."""
         values = {}
         for item in dataclasses.fields(cls):
             column = [getattr(legs[leg], item.name) for leg in LEGS]
-            values[item.name] = None if any(v is None for v in column) else max(column)
+            values[item.name] = None if any(v is None for v in column) else item.metadata.get("worst", max)(column)
         return cls(**values)
 
 
@@ -192,7 +225,7 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
     """Per-leg figures from (N, 3) arrays (motor torque [N m], current [A], speed [rad/s],
     voltage [V], nut force [N], powers [W], tracking error [m]); shared by screening and the
     co-simulation sizing."""
-    motor, gear = candidate.motor, candidate.gear
+    motor, gear, screw = candidate.motor, candidate.gear, candidate.screw
     legs = {}
     dwell = thresholds.dwell
     for j, leg in enumerate(LEGS):
@@ -215,6 +248,13 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
             peak_screw_speed=float(np.max(np.abs(speed[:, j]))) / gear.ratio,
             peak_axial_force=float(np.max(np.abs(f_load[:, j]))),
             holding_current=hold_current,
+            energy_regenerated=regenerated_energy(t, voltage[:, j], current[:, j]),
+            peak_power_regenerative=float(max(0.0, -np.min(p_el[:, j]))),
+            screw_life=None if not screw.dynamic_load else min(LIFE_CAP, l10_life_hours(
+                screw.dynamic_load, *mean_cubic_load(f_load[:, j], speed[:, j] / gear.ratio, t, dwell),
+                thresholds.operating_factor)),
+            static_safety_factor=None if not screw.static_load else screw.static_load / max(
+                float(np.max(np.abs(f_load[:, j]))), screw.static_load / LIFE_CAP),
             max_tracking_error_settled=None if error is None else max_settled(error[:, j], t),
         )
     return legs
@@ -243,6 +283,12 @@ def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thr
         Check("axial force (buckling)", "peak_axial_force", worst.peak_axial_force,
               grace * screw.permissible_axial_load, "N"),
     ]
+    if worst.screw_life is not None:
+        out.append(Check("screw L10 life (HIWIN)", "screw_life", worst.screw_life,
+                         thresholds.limit_screw_life / grace, "h", bound="at least"))
+    if worst.static_safety_factor is not None:
+        out.append(Check("static safety C0a / F_max (THK)", "static_safety_factor", worst.static_safety_factor,
+                         thresholds.limit_static_safety / grace, "1", bound="at least"))
     if worst.temperature_winding_peak is not None:
         limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
         out.append(Check("winding temperature (repeated cycles)", "temperature_rise_winding",
