@@ -176,3 +176,12 @@ def l10_life_hours(dynamic_load: float, mean_load: float, mean_speed: float, ope
         return math.inf
     revolutions = (dynamic_load / (mean_load * operating_factor)) ** 3 * 1e6
     return revolutions / (mean_speed * 60.0 / (2.0 * math.pi) * 60.0)
+
+
+def sliding_speed(screw_speed, lead: float, pitch_diameter: float):
+    """[m/s] speed at which the flanks of a sliding (trapezoidal) nut slide on the thread: the
+    helix's circumferential speed over the cosine of the lead angle, pi d2 n / cos(lambda) with
+    n = screw_speed / (2 pi) [rev/s] and tan(lambda) = lead / (pi d2) (thread geometry; d2 [m]
+    the pitch diameter). Float or array alike."""
+    lead_angle = math.atan(lead / (math.pi * pitch_diameter))
+    return np.abs(screw_speed) / (2.0 * math.pi) * math.pi * pitch_diameter / math.cos(lead_angle)

@@ -8,6 +8,7 @@ written then. Anything else is a bug in pupu3 and shows its traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from collections.abc import Sequence
@@ -68,6 +69,13 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
+    return value
+
+
+def _ambient(text: str) -> float:
+    value = _number(text)
+    if not -40.0 <= value <= 100.0:
+        raise argparse.ArgumentTypeError(f"must lie in [-40, 100] degC, got {text}")
     return value
 
 
@@ -161,6 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
     size.add_argument("--dwell", type=_non_negative_float, default=0.0, metavar="SECONDS",
                       help="holding time at the end pose between repeated cycles (RMS and temperature)")
+    size.add_argument("--life", type=_positive_float, default=20000.0, metavar="HOURS",
+                      help="L10 life a ball screw must reach at this duty (default 20000 h; docs/sizing.md)")
+    size.add_argument("--ambient", type=_ambient, default=None, metavar="DEGC",
+                      help="ambient temperature of the motors (default: each catalog entry's, 25 degC)")
     size.add_argument("--objective", choices=("size", "energy", "margin"), default="size",
                       help="feasible first, then: size (smallest motor, then lowest energy per cycle; the default),"
                            " energy (lowest energy per cycle), margin (largest worst margin) (docs/sizing.md)")
@@ -236,9 +248,12 @@ def run_size(args: argparse.Namespace) -> int:
     params, trajectory = load_motion(args, args.dt)
     catalog = load_catalog(args.catalog)
     motors = [catalog.motor(i) for i in (args.motors or catalog.motor_ids())]
+    if args.ambient is not None:
+        motors = [dataclasses.replace(motor, ambient_temperature=args.ambient) for motor in motors]
     screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
     candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
-    selection = select(params, trajectory, candidates, Thresholds(dwell=args.dwell), dt=args.dt,
+    thresholds = Thresholds(dwell=args.dwell, limit_screw_life=args.life)
+    selection = select(params, trajectory, candidates, thresholds, dt=args.dt,
                        confirm=args.confirm, objective=args.objective)
     write_selection(selection, args.out)
     if selection.recommended is None:  # the study ran and its report is written: not an error, a verdict

@@ -197,6 +197,8 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("peak_screw_speed", "rad/s", "largest |screw speed|"),
         ("peak_axial_force", "N", "largest |f_load| on the screw"),
         ("holding_current", "A", "least current that holds the end pose against its load"),
+        ("peak_sliding_speed", "m/s", "largest flank sliding speed of a sliding (trapezoidal) nut"),
+        ("peak_power_screw_loss", "W", "largest power the screw's friction turns to heat (its nut's loss)"),
         ("energy_regenerated", "J", "energy the drive returns to the supply per cycle (the negative part of u i)"),
         ("peak_power_regenerative", "W", "largest power the drive returns to the supply (the most negative u i)"),
         ("screw_life", "h", "L10 life of a ball screw at this duty (HIWIN, at most 1e9 h); worst: shortest"),

@@ -242,3 +242,36 @@ def test_life_and_static_safety_are_checked_for_ball_screws_and_the_worst_leg_is
     trapezoidal = screen(Candidate(load_motor("RE30-48V"), load_screw("Tr12x3")), paper, forces)
     assert trapezoidal.check("screw_life") is None  # no dynamic load rating: reported, not judged
     assert ball.worst.energy_regenerated >= 0.0 and ball.worst.peak_power_regenerative >= 0.0
+
+
+def test_a_sliding_nut_reports_its_sliding_speed_and_heat(paper):
+    """Tr12x3 (d = 12, d3 = 8.5 mm nominal): at screw speed n the flanks slide at pi d2 n / cos(lambda);
+    its friction heat is the screw's input power minus what the nut delivers, (1 - eta) of the
+    input when the motor drives the load."""
+    from motor_models.screw import sliding_speed
+
+    n = 2.0 * math.pi * 10.0  # 10 rev/s
+    d2 = 0.0103
+    lead_angle = math.atan(0.003 / (math.pi * d2))
+    assert sliding_speed(n, 0.003, d2) == pytest.approx(math.pi * d2 * 10.0 / math.cos(lead_angle), rel=1e-12)
+    assert float(sliding_speed(n, 0.003, d2)) == pytest.approx(math.hypot(math.pi * d2 * 10.0, 0.03), rel=1e-12)
+    forces = inverse_dynamics(paper, example("vertical", paper, dt=1e-3))
+    sliding = screen(Candidate(load_motor("RE30-48V"), load_screw("Tr12x3")), paper, forces).worst
+    ball = screen(Candidate(load_motor("RE30-48V"), load_screw("R12-05")), paper, forces).worst
+    assert sliding.peak_sliding_speed > 0.1 and ball.peak_sliding_speed is None
+    assert sliding.peak_power_screw_loss > 3.0 * ball.peak_power_screw_loss > 0.0
+
+
+def test_required_life_and_ambient_reach_the_checks(tmp_path):
+    """--life sets the life check's limit; --ambient a hotter room: less room for the winding's rise."""
+    out = tmp_path / "hot"
+    done = subprocess.run([sys.executable, "-m", "pupu3", "size", "--example", "vertical", "--motors", "RE30-48V",
+                           "--screws", "R12-05", "--dt", "0.002", "--life", "50000", "--ambient", "60",
+                           "--out", str(out)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    checks = {c["quantity"]: c for c in summary["recommended"]["checks"]}
+    assert checks["screw_life"]["limit"] == 50000.0 and checks["screw_life"]["bound"] == "at least"
+    assert checks["temperature_rise_winding"]["limit"] == pytest.approx(100.0 - 60.0)  # no sheet limit: 100 degC

@@ -22,7 +22,7 @@ import numpy as np
 
 from motor_models import DCMotor, Gear, LeadScrew
 from motor_models.drive import power_flow_weight
-from motor_models.screw import l10_life_hours, mean_cubic_load
+from motor_models.screw import l10_life_hours, mean_cubic_load, sliding_speed
 from motor_models.thermal import periodic_winding_temperature
 from pupu3_model import LEGS, RobotParameters
 
@@ -146,6 +146,8 @@ class LegFigures:
     holding_current: float
     energy_regenerated: float = 0.0
     peak_power_regenerative: float = 0.0
+    peak_sliding_speed: float | None = None
+    peak_power_screw_loss: float = 0.0
     screw_life: float | None = field(default=None, metadata={"worst": min})
     static_safety_factor: float | None = field(default=None, metadata={"worst": min})
     max_tracking_error_settled: float | None = None
@@ -248,6 +250,9 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
             peak_screw_speed=float(np.max(np.abs(speed[:, j]))) / gear.ratio,
             peak_axial_force=float(np.max(np.abs(f_load[:, j]))),
             holding_current=hold_current,
+            peak_sliding_speed=None if screw.dynamic_load else float(np.max(sliding_speed(
+                speed[:, j] / gear.ratio, screw.lead, 0.5 * (screw.diameter + screw.core_diameter)))),
+            peak_power_screw_loss=float(max(0.0, np.max(at_screw * speed[:, j] / gear.ratio - p_mech[:, j]))),
             energy_regenerated=regenerated_energy(t, voltage[:, j], current[:, j]),
             peak_power_regenerative=float(max(0.0, -np.min(p_el[:, j]))),
             screw_life=None if not screw.dynamic_load else min(LIFE_CAP, l10_life_hours(
