@@ -55,7 +55,7 @@ def test_entries_add_to_and_replace_the_built_in_ones(tmp_path):
     assert screw.inertia == 2.0e-6  # a given figure overrides the derivation
     derived = load_screw("R12-05").inertia
     assert derived == pytest.approx(math.pi * 7800.0 * 0.012**4 * 0.4 / 32.0)  # the built-in one is derived
-    assert load_motor("RE30-48V").coulomb_friction == pytest.approx(0.0538 * 0.0727)
+    assert load_motor("RE30-48V").coulomb_friction == pytest.approx(0.0538 * 0.0786)  # k I0, I0 published
 
 
 @pytest.mark.parametrize(("text", "words"), [
@@ -105,3 +105,15 @@ def test_a_sweep_knows_the_user_catalog_s_ids(tmp_path):
     (case,) = config.cases()
     result = run_case(case, config)
     assert result.failure == "" and result.temperature_winding_peak > 40.0  # the hot motor's ambient
+
+
+def test_published_figures_replace_derived_ones():
+    """maxon's product pages: RE 30 48 V I0 78.6 mA, 125 degC, 12000 rpm; RE 40 48 V I0 68.6 mA."""
+    re30, re40 = load_motor("RE30-48V"), load_motor("RE40-48V")
+    assert re30.no_load_current == 0.0786 and re30.max_winding_temperature == 125.0
+    assert re30.max_speed * 30 / math.pi == pytest.approx(12000.0)
+    assert re40.no_load_current == 0.0686 and re40.max_speed * 30 / math.pi == pytest.approx(12000.0)
+    assert load_motor("RE40-148867-24V").max_speed * 30 / math.pi == pytest.approx(12000.0)
+    # the published I0 still agrees with the sheet's nominal point to 0.4 %: T_N = k (I_N - I0)
+    assert re30.torque_constant * (re30.nominal_current - re30.no_load_current) == pytest.approx(
+        re30.nominal_torque, rel=4e-3)

@@ -274,4 +274,4 @@ def test_required_life_and_ambient_reach_the_checks(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     checks = {c["quantity"]: c for c in summary["recommended"]["checks"]}
     assert checks["screw_life"]["limit"] == 50000.0 and checks["screw_life"]["bound"] == "at least"
-    assert checks["temperature_rise_winding"]["limit"] == pytest.approx(100.0 - 60.0)  # no sheet limit: 100 degC
+    assert checks["temperature_rise_winding"]["limit"] == pytest.approx(125.0 - 60.0)  # the published 125 degC
