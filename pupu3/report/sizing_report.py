@@ -137,7 +137,8 @@ def _shown(check: Check) -> str:
 def _checks_table(sizing: Sizing) -> str:
     rows = "".join(
         f"<tr class='{'pass' if c.passed else 'fail'}'><td>{html.escape(c.check)}</td><td>{_shown(c)}</td>"
-        f"<td>{c.limit:.4g}</td><td>{html.escape(c.unit)}</td><td>{100 * c.margin:.1f} %</td>"
+        f"<td>{'&ge;' if c.bound == 'at least' else '&le;'} {c.limit:.4g}</td><td>{html.escape(c.unit)}</td>"
+        f"<td>{100 * c.margin:.1f} %</td>"
         f"<td>{'pass' if c.passed else 'FAIL'}</td></tr>" for c in sizing.checks)
     return ("<table><tr><th>check</th><th>worst leg</th><th>limit</th><th>unit</th><th>margin</th><th></th></tr>"
             f"{rows}</table>")
