@@ -173,7 +173,6 @@ class PUPU3InverseDynamics(Fmi2Slave):
             return
         self._initialized = True
 
-
     def do_step(self, current_time, step_size):
         self._time = current_time
         if self._stale:

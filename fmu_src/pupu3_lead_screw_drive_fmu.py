@@ -189,7 +189,6 @@ class LeadScrewDrive(Fmi2Slave):
                 return
             self._initialized = True
 
-
     def do_step(self, current_time, step_size):
         self._time = current_time
         drive = self._build()

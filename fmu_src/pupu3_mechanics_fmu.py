@@ -186,7 +186,6 @@ class PUPU3Mechanics(Fmi2Slave):
             return
         self._initialized = True
 
-
     def do_step(self, current_time, step_size):
         self._time = current_time
         if self._stale:
