@@ -16,6 +16,7 @@ from pathlib import Path
 
 from pupu3_model import (
     EXAMPLES,
+    DutyCycle,
     Pupu3Error,
     RobotParameters,
     Trajectory,
@@ -23,6 +24,7 @@ from pupu3_model import (
     inverse_dynamics,
     read_csv,
 )
+from pupu3_model.cycles import BUILTIN_DWELL, CYCLES, DEFAULT_CYCLE, named_motion, one_way
 
 EXIT_USER_ERROR = 2
 EXIT_NO_CANDIDATE = 3  # pupu3 size: the study ran, its report is written, and nothing passes
@@ -72,6 +74,15 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _repeat(text: str) -> int | str:
+    if text.strip() == "continuous":
+        return "continuous"
+    try:
+        return _positive_int(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"must be a whole number of cycles or 'continuous', got {text}") from None
+
+
 def _ambient(text: str) -> float:
     value = _number(text)
     if not -40.0 <= value <= 100.0:
@@ -103,20 +114,35 @@ def _add_catalog_argument(parser: argparse.ArgumentParser) -> None:
                              " [screws.<id>]; docs/sources.md)")
 
 
-def _add_motion_arguments(parser: argparse.ArgumentParser) -> None:
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--example", choices=EXAMPLES, help="one of the paper's two 3 s motions")
+def _add_motion_arguments(parser: argparse.ArgumentParser, default_cycle: str | None = None) -> None:
+    source = parser.add_mutually_exclusive_group(required=default_cycle is None)
+    source.add_argument("--cycle", metavar="NAME|FILE.toml",
+                        help=f"a closed duty cycle: {' or '.join(CYCLES)} (a paper motion out, a"
+                             f" {BUILTIN_DWELL:g} s rest, back, a rest), or a cycle file (docs/sizing.md)"
+                             + (f"; the default is {default_cycle}" if default_cycle else ""))
+    source.add_argument("--example", choices=EXAMPLES, help="one of the paper's two 3 s motions, one way")
     source.add_argument("--trajectory", type=Path, metavar="FILE.csv",
-                        help="sampled motion of G: columns t,x,y,z [s, m] and optionally vx..az")
+                        help="sampled motion of G, one way: columns t,x,y,z [s, m] and optionally vx..az")
     parser.add_argument("--params", type=Path, metavar="FILE.toml",
                         help="robot parameters (keys are RobotParameters' field names; SI units)")
 
 
-def load_motion(args: argparse.Namespace, dt: float) -> tuple[RobotParameters, Trajectory]:
-    """Parameters and trajectory named on the command line."""
+def load_duty(args: argparse.Namespace, dt: float, default_cycle: str | None = None,
+              dwell: float = 0.0) -> tuple[RobotParameters, DutyCycle]:
+    """Parameters and duty cycle named on the command line (a one-way motion with ``dwell`` [s]
+    between its repetitions)."""
     params = RobotParameters.from_toml(args.params) if args.params else RobotParameters()
-    trajectory = example(args.example, params, dt) if args.example else read_csv(args.trajectory)
-    return params, trajectory
+    if args.example:
+        return params, one_way(example(args.example, params, dt), dwell)
+    if args.trajectory:
+        return params, one_way(read_csv(args.trajectory), dwell)
+    return params, named_motion(args.cycle or default_cycle, params, dt)
+
+
+def load_motion(args: argparse.Namespace, dt: float) -> tuple[RobotParameters, Trajectory]:
+    """Parameters and trajectory (one cycle of a duty cycle) named on the command line."""
+    params, duty = load_duty(args, dt)
+    return params, duty.trajectory
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,16 +185,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     size = commands.add_parser(
         "size", help="pick the motor and screw: screen the catalog, confirm by co-simulation, report",
-        description="Screen every (motor, screw, gear) of the catalog or the given subset from the force profile,"
-                    " confirm the best by co-simulation, write DIR/report.html, summary.json, candidates.csv.")
-    _add_motion_arguments(size)
+        description="Screen every (motor, screw, gear) of the catalog or the given subset on a duty cycle (by"
+                    f" default {DEFAULT_CYCLE}, run continuously) from the force profile, confirm the best by"
+                    " co-simulation, write DIR/report.html, summary.json, candidates.csv.")
+    _add_motion_arguments(size, default_cycle=DEFAULT_CYCLE)
     size.add_argument("--motors", type=_id_list, metavar="IDS", help="comma-separated motor ids (default: all)")
     size.add_argument("--screws", type=_id_list, metavar="IDS", help="comma-separated screw ids (default: all)")
     size.add_argument("--gears", type=_ratio_list, default=[1.0], metavar="RATIOS",
                       help="comma-separated gear ratios, motor turns per screw turn (default 1)")
     size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
-    size.add_argument("--dwell", type=_non_negative_float, default=0.0, metavar="SECONDS",
-                      help="holding time at the end pose between repeated cycles (RMS and temperature)")
+    size.add_argument("--dwell", type=_non_negative_float, default=None, metavar="SECONDS",
+                      help="for a one-way --example or --trajectory: the rest at its end pose between repetitions"
+                           " (default 0; a cycle's rests are its segments)")
+    size.add_argument("--repeat", type=_repeat, default=None, metavar="N|continuous",
+                      help="how many cycles the duty runs from ambient, for the winding temperature (default: the"
+                           " cycle file's, else continuous)")
     size.add_argument("--life", type=_positive_float, default=20000.0, metavar="HOURS",
                       help="L10 life a ball screw must reach at this duty (default 20000 h; docs/sizing.md)")
     size.add_argument("--ambient", type=_ambient, default=None, metavar="DEGC",
@@ -245,15 +276,21 @@ def run_size(args: argparse.Namespace) -> int:
     from .report.sizing_report import write_selection
     from .sizing import Candidate, Thresholds, select
 
-    params, trajectory = load_motion(args, args.dt)
+    one_way_motion = bool(args.example or args.trajectory)
+    if args.dwell is not None and not one_way_motion:
+        raise UserError("--dwell is for a one-way --example or --trajectory; a duty cycle's rests are its own"
+                        " dwell segments")
+    params, duty = load_duty(args, args.dt, DEFAULT_CYCLE, dwell=args.dwell or 0.0)
+    if args.repeat is not None:
+        duty = dataclasses.replace(duty, repeat=None if args.repeat == "continuous" else args.repeat)
     catalog = load_catalog(args.catalog)
     motors = [catalog.motor(i) for i in (args.motors or catalog.motor_ids())]
     if args.ambient is not None:
         motors = [dataclasses.replace(motor, ambient_temperature=args.ambient) for motor in motors]
     screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
     candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
-    thresholds = Thresholds(dwell=args.dwell, limit_screw_life=args.life)
-    selection = select(params, trajectory, candidates, thresholds, dt=args.dt,
+    thresholds = Thresholds(limit_screw_life=args.life)
+    selection = select(params, duty, candidates, thresholds, dt=args.dt,
                        confirm=args.confirm, objective=args.objective)
     write_selection(selection, args.out)
     if selection.recommended is None:  # the study ran and its report is written: not an error, a verdict

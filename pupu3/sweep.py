@@ -6,12 +6,13 @@ A sweep is the product of its axes (SWEEP.toml, section ``[sweep]``)::
     screws = ["R12-05", "R16-10"]           # catalog ids (default: every screw)
     gears = [1.0]                           # motor turns per screw turn
     payloads = [0.0, 2.0, 4.0]              # kg added to the platform
-    durations = [2.0, 3.0]                  # s, every motion run faster or slower (default: its own)
-    trajectories = ["vertical"]             # example names, or CSV files (time-scaled to each duration)
+    durations = [6.0, 7.0]                  # s, every motion run faster or slower (default: its own)
+    trajectories = ["vertical-cycle"]       # duty cycles (built-in or .toml), one-way examples or .csv
+                                            # motions, each time-scaled to each duration
     dt = 0.002                              # s, co-simulation step
     cosimulate = true                       # confirm by co-simulation (false: screening only)
     backend = "python"                      # co-simulation through "fmu" or in "python"
-    dwell = 0.0                             # s at the end pose between repeated cycles
+    dwell = 0.0                             # s at the end pose between repetitions of a one-way motion
     params = "robot.toml"                   # optional robot parameters (relative to SWEEP.toml)
 
 Each case runs the sizing of :mod:`pupu3.sizing`; its row (:class:`CaseResult`: inputs,
@@ -42,7 +43,7 @@ from pathlib import Path
 
 from motor_models import Gear
 from motor_models.screw import MAX_GEAR_RATIO
-from pupu3_model import EXAMPLES, ParameterError, Pupu3Error, RobotParameters
+from pupu3_model import CYCLES, EXAMPLES, ParameterError, Pupu3Error, RobotParameters
 from pupu3_model.parameters import PLAUSIBLE
 from pupu3_model.trajectories import MAX_SAMPLES, PAPER_DURATION
 
@@ -119,7 +120,7 @@ _SWEEP_KEYS = {  # key: (a list or one value, the test of a value, what a good v
     "payloads": ("list", lambda v: _number(v) and 0.0 <= v <= PLAUSIBLE["mass"],
                  f"a payload in [0, {PLAUSIBLE['mass']:g}] kg"),
     "durations": ("list", lambda v: _number(v) and 0.0 < v <= MAX_DURATION, f"a duration in (0, {MAX_DURATION:g}] s"),
-    "trajectories": ("list", _text, "an example name or a CSV path (a string)"),
+    "trajectories": ("list", _text, "a cycle or example name, or a cycle (.toml) or motion (.csv) path"),
     "dt": ("value", lambda v: _number(v) and 0.0 < v <= MAX_DT, f"a step in (0, {MAX_DT:g}] s"),
     "cosimulate": ("value", lambda v: isinstance(v, bool), "true or false"),
     "backend": ("value", lambda v: v in ("python", "fmu"), '"python" or "fmu"'),
@@ -138,7 +139,7 @@ class SweepConfig:
     gears: tuple[float, ...] = (1.0,)
     payloads: tuple[float, ...] = (0.0,)
     durations: tuple[float, ...] = ()  # empty: each motion at its own duration (3 s for the examples)
-    trajectories: tuple[str, ...] = ("vertical",)
+    trajectories: tuple[str, ...] = CYCLES
     dt: float = 2e-3
     cosimulate: bool = True
     backend: str = "python"
@@ -194,8 +195,8 @@ class SweepConfig:
         if "params" in values:
             robot = RobotParameters.from_toml(path.parent / values["params"])
             values["params"] = {name: getattr(robot, name) for name in robot.__dataclass_fields__}
-        values["trajectories"] = [item if item in EXAMPLES else str((path.parent / item).resolve())
-                                  for item in values.get("trajectories", ["vertical"])]
+        values["trajectories"] = [item if item in EXAMPLES + CYCLES else str((path.parent / item).resolve())
+                                  for item in values.get("trajectories", list(CYCLES))]
         for name in ("motors", "screws", "gears", "payloads", "durations", "trajectories"):
             if name in values:
                 values[name] = tuple(float(v) if name in ("gears", "payloads", "durations") else v
@@ -218,8 +219,13 @@ class SweepConfig:
         catalog = load_catalog(self.catalog)
         problems = [f"unknown motor {m!r}" for m in self.motors if m not in catalog.motor_ids()]
         problems += [f"unknown screw {s!r}" for s in self.screws if s not in catalog.screw_ids()]
-        problems += [f"trajectory {t!r} is neither an example ({', '.join(EXAMPLES)}) nor an existing CSV file"
-                     for t in self.trajectories if t not in EXAMPLES and not Path(t).is_file()]
+        problems += [f"trajectory {t!r} is neither a cycle ({', '.join(CYCLES)}), an example"
+                     f" ({', '.join(EXAMPLES)}), nor an existing .toml cycle or .csv motion file"
+                     for t in self.trajectories if t not in EXAMPLES + CYCLES and not Path(t).is_file()]
+        if self.dwell > 0:
+            problems += [f"dwell = {self.dwell:g} s is for one-way motions, but {Path(t).name} is a closed cycle"
+                         " (its rests are its own dwell segments)"
+                         for t in self.trajectories if t in CYCLES or t.endswith(".toml")]
         for key in ("gears", "payloads", "durations", "dt", "dwell", "backend", "cosimulate"):
             kind, test, wanted = _SWEEP_KEYS[key]
             items = getattr(self, key) if kind == "list" else [getattr(self, key)]
@@ -231,8 +237,10 @@ class SweepConfig:
             repeated = sorted({repr(item) for item in items if items.count(item) > 1})
             if repeated:
                 problems.append(f"{key} repeats {', '.join(repeated)}: each value once")
-        longest = max(self.durations, default=PAPER_DURATION)
-        if not problems and longest / self.dt + 1 > MAX_SAMPLES:
+        if problems:
+            raise ParameterError(problems, source=source)
+        longest = max(self.durations) if self.durations else max(map(own_duration, self.trajectories))
+        if longest / self.dt + 1 > MAX_SAMPLES:
             problems.append(f"dt = {self.dt:g} s over {longest:g} s gives more than {MAX_SAMPLES:.3g}"
                             " steps in one case")
         if problems:
@@ -259,16 +267,16 @@ class SweepConfig:
 
 
 def own_duration(trajectory: str) -> float:
-    """[s] how long a sweep's motion lasts as given: 3 s for an example, a CSV file's own span."""
-    from pupu3_model import read_csv
+    """[s] how long a sweep's motion lasts as given: 3 s for an example, a cycle's or a file's own span."""
+    from pupu3_model import named_motion
 
-    return PAPER_DURATION if trajectory in EXAMPLES else read_csv(trajectory).duration
+    return PAPER_DURATION if trajectory in EXAMPLES else named_motion(trajectory).trajectory.duration
 
 
 def run_case(case: Case, config: SweepConfig) -> CaseResult:
     """Size one case; never raises for a case's own failure (the result carries it)."""
     from motor_models import load_catalog
-    from pupu3_model import example, inverse_dynamics, read_csv
+    from pupu3_model import inverse_dynamics, named_motion
 
     from .cosim import CosimConfig, on_grid, run_cosimulation
     from .sizing import Candidate, Thresholds, screen, size_from_cosimulation
@@ -277,16 +285,11 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
     try:
         base = RobotParameters(**config.params) if config.params else RobotParameters()
         params = base.replace(mp=base.mp + case.payload)
-        if case.trajectory in EXAMPLES:
-            motion = example(case.trajectory, params, dt=config.dt, duration=case.duration)
-        else:
-            motion = read_csv(case.trajectory)
-            if not math.isclose(motion.duration, case.duration, rel_tol=1e-12):
-                motion = motion.time_scaled(case.duration)
-        motion = on_grid(motion, config.dt)
+        duty = named_motion(case.trajectory, params, dt=config.dt, dwell=config.dwell, duration=case.duration)
+        motion = on_grid(duty.trajectory, config.dt)
         catalog = load_catalog(config.catalog)
         candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear)
-        thresholds = Thresholds(dwell=config.dwell)
+        thresholds = Thresholds(dwell=duty.dwell, repeat=duty.repeat)
         screened = screen(candidate, params, inverse_dynamics(params, motion), thresholds)
         sizing = screened
         if config.cosimulate:

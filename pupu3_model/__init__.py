@@ -5,6 +5,7 @@ Conventions (frames, signs, the paper's parameters and equations) are in ``docs/
 every name and unit is in the one table of :mod:`pupu3_model.quantities`.
 """
 
+from .cycles import CYCLES, DutyCycle, builtin_cycle, named_motion, read_cycle
 from .dynamics import (
     CSV_COLUMNS,
     FORCE_FAMILIES,
@@ -27,6 +28,7 @@ __version__ = "0.1.0"
 __all__ = [
     "BODIES",
     "CSV_COLUMNS",
+    "CYCLES",
     "DEFAULT_MAX_CONDITION",
     "EXAMPLES",
     "FORCE_FAMILIES",
@@ -36,6 +38,7 @@ __all__ = [
     "OUTPUT_COLUMNS",
     "PROFILES",
     "DriveError",
+    "DutyCycle",
     "InverseDynamics",
     "InverseDynamicsModel",
     "JointReactions",
@@ -49,11 +52,14 @@ __all__ = [
     "TrajectoryError",
     "WorkspaceError",
     "__version__",
+    "builtin_cycle",
     "example",
     "inverse_dynamics",
     "kinematics",
     "mechanical_energy",
+    "named_motion",
     "newton_euler",
     "read_csv",
+    "read_cycle",
     "straight_move",
 ]

@@ -156,7 +156,7 @@ def test_a_sweep_file_is_validated_strictly_with_every_problem_at_once(tmp_path)
     ('[sweep]\nmotors = ["RE30-48V"]\nscrews = ["R12-05"]\ndwell = nan\n', ["dwell = nan is not"]),
     ('[sweep]\nmotors = ["RE30-48V"]\nscrews = ["R12-05"]\ngears = [1.0, 1.0, 2.0]\n', ["gears repeats 1.0"]),
     ('[sweep]\nmotors = ["RE30-48V"]\nscrews = ["R12-05"]\ntrajectories = ["nowhere.csv"]\n',
-     ["nowhere.csv", "neither an example"]),
+     ["nowhere.csv", "neither a cycle"]),
     ('[sweep]\nmotors = ["RE30-48V"]\nscrews = ["R12-05"]\ndt = 1e-7\n', ["more than 2e+06"]),
     ('[sweep]\nmotors = "RE30-48V"\n', ["motors must be a list"]),
     ('[sweep]\n[extra]\n', ["unknown table [extra]"]),
@@ -198,7 +198,8 @@ def test_a_silent_server_as_scheduler_is_given_up_on_in_bounded_time(tmp_path):
 @pytest.mark.slow
 def test_ctrl_c_during_a_sweep_is_one_line_and_the_sweep_resumes(tmp_path):
     config = _file(tmp_path, "SWEEP.toml", '[sweep]\nmotors = ["RE30-48V", "RE40-48V", "RE35-30V"]\n'
-                   'screws = ["R12-05", "R16-10", "R16-05"]\npayloads = [0.0, 1.0, 2.0]\ndurations = [2.0, 3.0]\n')
+                   'screws = ["R12-05", "R16-10", "R16-05"]\npayloads = [0.0, 1.0, 2.0]\ndurations = [2.0, 3.0]\n'
+                   'trajectories = ["vertical"]\n')
     out = tmp_path / "out"
     process = subprocess.Popen([sys.executable, "-m", "pupu3", "sweep", "--config", str(config), "--out", str(out),
                                 "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

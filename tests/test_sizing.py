@@ -13,7 +13,7 @@ import pytest
 
 from motor_models import Drive, load_motor, load_screw, motor_ids, screw_ids
 from motor_models.drive import POWER_FLOW_SPEED
-from motor_models.thermal import periodic_winding_temperature
+from motor_models.thermal import periodic_winding_temperature, winding_temperature_history
 from pupu3.cosim.master import CosimConfig, run_cosimulation
 from pupu3.io import write_csv
 from pupu3.report.sizing_report import write_selection
@@ -91,6 +91,37 @@ def test_periodic_temperature_equals_repeating_the_cycle():
     assert expected == pytest.approx(peak, abs=0.01)  # R(T) at the mean winding temperature: within 0.01 K
     assert load_motor("RE35-30V").thermal_known is False
     assert periodic_winding_temperature(load_motor("RE35-30V"), t, current) is None
+
+
+def test_temperature_after_n_cycles_equals_stepping_them_from_cold():
+    """Twenty 4 s cycles from ambient, stepped sample by sample by the drive's own thermal model
+    (resistance at the instantaneous winding temperature), against the closed form's last cycle;
+    the history's points climb to the periodic state without passing it."""
+    motor = load_motor("RE25-118743-12V")
+    t = np.linspace(0.0, 3.0, 31)
+    current = 1.0 + 0.5 * np.sin(2 * np.pi * t / 3)
+    repeat = 20
+    closed_form = periodic_winding_temperature(motor, t, current, dwell=1.0, dwell_current=0.3, repeat=repeat)
+    drive = Drive(motor, load_screw("R12-05"))
+    hottest = []
+    for _ in range(repeat):
+        peak = 0.0
+        for k in range(30):
+            drive._thermal_step(motor.resistance_at(drive.temperature_winding) * current[k] ** 2, t[k + 1] - t[k])
+            peak = max(peak, drive.temperature_winding)
+        drive._thermal_step(motor.resistance_at(drive.temperature_winding) * 0.3**2, 1.0)
+        hottest.append(peak)
+    # the closed form takes R at the last cycle's mean temperature, the hottest: it errs warm, by little
+    assert hottest[-1] - 1e-9 <= closed_form <= hottest[-1] + 0.05
+    assert closed_form < periodic_winding_temperature(motor, t, current, dwell=1.0, dwell_current=0.3) - 5.0
+    ends, history, steady = winding_temperature_history(motor, t, current, 1.0, 0.3, repeat=repeat)
+    np.testing.assert_allclose(ends, 4.0 * np.arange(1, repeat + 1))
+    assert history[-1] == pytest.approx(closed_form, abs=1e-9)
+    assert np.all(history >= np.array(hottest) - 1e-9) and np.all(history <= np.array(hottest) + 0.1)
+    ends, history, steady = winding_temperature_history(motor, t, current, 1.0, 0.3)
+    assert np.all(np.diff(history) >= 0) and history[-1] <= steady
+    assert ends[-1] >= 5 * motor.tau_housing and steady - history[-1] < 0.01 * (steady - motor.ambient_temperature)
+    assert steady == pytest.approx(periodic_winding_temperature(motor, t, current, dwell=1.0, dwell_current=0.3))
 
 
 @pytest.mark.slow

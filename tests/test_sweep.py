@@ -130,3 +130,23 @@ def test_durations_scale_a_csv_motion_and_without_them_it_runs_at_its_own(tmp_pa
     own = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), trajectories=(str(source), "vertical"),
                       cosimulate=False)
     assert [c.duration for c in own.cases()] == [own_duration(str(source)), 3.0] == [3.0, 3.0]
+
+
+def test_the_default_sweep_runs_the_closed_cycles_and_scales_them_whole(tmp_path):
+    """By default a sweep sizes the two built-in closed cycles, each at its own 7 s; a duration runs
+    the whole cycle (moves and rests) faster: twice as fast, twice the speed. A dwell is refused
+    for a closed cycle (its rests are its own)."""
+    from pupu3.sweep import SweepConfig, run_case
+    from pupu3_model import CYCLES, ParameterError
+
+    config = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), cosimulate=False)
+    assert config.trajectories == CYCLES
+    assert [(c.trajectory, c.duration) for c in config.cases()] == [("vertical-cycle", 7.0),
+                                                                      ("horizontal-cycle", 7.0)]
+    fast = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), trajectories=("vertical-cycle",),
+                       durations=(3.5, 7.0), cosimulate=False)
+    quick, own = (run_case(c, fast) for c in fast.cases())
+    assert quick.failure == own.failure == ""
+    assert quick.peak_speed == pytest.approx(2.0 * own.peak_speed, rel=1e-3)
+    with pytest.raises(ParameterError, match="dwell = 1 s is for one-way motions, but vertical-cycle"):
+        SweepConfig(motors=("RE30-48V",), screws=("R12-05",), dwell=1.0).validate()

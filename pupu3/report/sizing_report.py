@@ -182,7 +182,8 @@ def render_report(selection: Selection) -> str:
             f"<img alt='operating points {html.escape(label)}' "
             f"src='{_figure_operating_points(confirmation, thresholds)}'>"
             f"<img alt='time series {html.escape(label)}' src='{_figure_time(confirmation)}'></section>")
-    limits = "".join(f"<tr><td><code>{html.escape(name)}</code></td><td>{value:g}</td></tr>"
+    limits = "".join(f"<tr><td><code>{html.escape(name)}</code></td>"
+                     f"<td>{'continuous' if value is None else f'{value:g}'}</td></tr>"
                      for name, value in vars(thresholds).items())
     style = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px}

@@ -6,9 +6,10 @@ confirmation, :func:`size_from_cosimulation`) or, for screening, from the force 
 (:mod:`pupu3.sizing.screening`). Every check has a value, a limit, a margin ``1 - value / limit``
 and pass/fail; the limits come from the motor and screw data and from :class:`Thresholds`.
 
-Duty cycle: the trajectory, then an optional dwell at its end pose (holding), repeated. RMS
-figures are over the whole cycle; the winding temperature is the thermal model's periodic
-steady state over repeated cycles. Every name is the quantity table's (``docs/glossary.md``).
+Duty cycle (:mod:`pupu3_model.cycles`): a closed cycle, or a one-way trajectory followed by an
+optional dwell at its end pose (holding), repeated N times or continuously. RMS figures are over
+the whole cycle; the winding temperature is the hottest after N cycles from ambient, or the
+thermal model's periodic steady state. Every name is the quantity table's (``docs/glossary.md``).
 """
 
 from __future__ import annotations
@@ -62,7 +63,10 @@ class Thresholds:
     - ``limit_static_safety``: the least static safety factor C0a / F_max (THK: 2 without vibration
       or impact, 5 with them), a minimum;
     - ``operating_factor``: HIWIN's f_p on the mean load in the life (1.1-1.2 without impact);
-    - ``dwell`` [s]: holding time at the end pose between repeated cycles;
+    - ``dwell`` [s]: holding time at the end pose between repeated cycles of a one-way motion (a
+      closed cycle's rests are its own segments);
+    - ``repeat``: how many cycles the thermal figures cover from ambient (None: continuous duty,
+      the periodic steady state);
     - ``screening_tolerance``: screening passes a candidate whose figures exceed a limit by at most
       this fraction, so that it never rejects one the co-simulation would pass.
     """
@@ -79,6 +83,7 @@ class Thresholds:
     limit_static_safety: float = 2.0
     operating_factor: float = 1.2
     dwell: float = 0.0
+    repeat: int | None = None
     screening_tolerance: float = 0.15
 
 
@@ -246,7 +251,8 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
             peak_power_mechanical=float(np.max(np.abs(p_mech[:, j]))),
             energy_per_cycle=electrical_energy(t, voltage[:, j], current[:, j]) + motor.resistance * hold_current**2
             * dwell,
-            temperature_winding_peak=periodic_winding_temperature(motor, t, current[:, j], dwell, hold_current),
+            temperature_winding_peak=periodic_winding_temperature(motor, t, current[:, j], dwell, hold_current,
+                                                                  repeat=thresholds.repeat),
             peak_screw_speed=float(np.max(np.abs(speed[:, j]))) / gear.ratio,
             peak_axial_force=float(np.max(np.abs(f_load[:, j]))),
             holding_current=hold_current,

@@ -16,12 +16,14 @@ listed with the check it failed.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from motor_models.control_design import DesignError
 from pupu3_model import InverseDynamics, RobotParameters, Trajectory, inverse_dynamics
+from pupu3_model.cycles import DutyCycle, one_way
 
 from ..cosim import CosimConfig, CosimResult, on_grid, run_cosimulation
 from .figures import Candidate, Check, Sizing, Thresholds, size_from_cosimulation
@@ -71,6 +73,7 @@ class Selection:
     """The outcome: every candidate's screening (ranked), the co-simulated finalists, the pick."""
 
     trajectory: Trajectory
+    duty: DutyCycle = field(metadata={"json": False})
     forces: InverseDynamics
     thresholds: Thresholds
     objective: str
@@ -100,6 +103,9 @@ class Selection:
     def to_json(self) -> dict:
         return {
             "trajectory": self.trajectory.name,
+            "one_way": self.duty.one_way,
+            "repeat": "continuous" if self.duty.repeat is None else self.duty.repeat,
+            "period": self.duty.period,
             "objective": self.objective,
             "ranking": OBJECTIVES[self.objective][0],
             "thresholds": self.thresholds,
@@ -123,15 +129,26 @@ def failure(check: Check) -> str:
     return f"{check.check} {check.value:.4g} > {check.limit:.4g} {check.unit}"
 
 
-def select(params: RobotParameters, trajectory: Trajectory, candidates: list[Candidate],
+def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidates: list[Candidate],
            thresholds: Thresholds | None = None, dt: float = 1e-3, confirm: int = 3, backend: str = "fmu",
            fmu_dir: str | Path | None = None, progress: bool | None = None,
            objective: str = DEFAULT_OBJECTIVE) -> Selection:
     """Screen ``candidates``, rank them by ``objective`` (:data:`OBJECTIVES`), confirm the best by
-    co-simulation, recommend one (or none)."""
+    co-simulation, recommend one (or none).
+
+    ``trajectory`` is a duty cycle (:class:`~pupu3_model.cycles.DutyCycle`: its repetition and,
+    for a one-way motion, its dwell replace ``thresholds``'), or a trajectory sized as a one-way
+    motion repeated with ``thresholds.dwell``.
+    """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     thresholds = thresholds or Thresholds()
+    if isinstance(trajectory, DutyCycle):
+        duty = trajectory
+        thresholds = dataclasses.replace(thresholds, dwell=duty.dwell, repeat=duty.repeat)
+    else:
+        duty = one_way(trajectory, thresholds.dwell, thresholds.repeat)
+    trajectory = duty.trajectory
     motion = on_grid(trajectory, dt)
     forces = inverse_dynamics(params, motion)
     screened = tuple(sorted((screen(candidate, params, forces, thresholds) for candidate in candidates),
@@ -155,5 +172,6 @@ def select(params: RobotParameters, trajectory: Trajectory, candidates: list[Can
         confirmed[candidate.label] = confirmation
         if confirmation.sizing.passed and recommended is None:
             recommended = confirmation.sizing
-    return Selection(trajectory=motion, forces=forces, thresholds=thresholds, objective=objective, screened=screened,
+    return Selection(trajectory=motion, duty=duty, forces=forces, thresholds=thresholds, objective=objective,
+                     screened=screened,
                      confirmed=confirmed, undesignable=undesignable, recommended=recommended)
