@@ -4,11 +4,27 @@ Plain Python and numpy; the ``LeadScrewDrive`` FMU in ``fmu_src`` only adapts :c
 """
 
 from .catalog import DEFAULT_MOTOR, DEFAULT_SCREW, Catalog, load_catalog, load_motor, load_screw, motor_ids, screw_ids
+from .components import Amplifier, Gearhead
 from .drive import OUTPUTS, Drive, Energy
 from .motor import DCMotor
 from .screw import END_FIXITY, Gear, LeadScrew
 
 __all__ = [
-    "DEFAULT_MOTOR", "DEFAULT_SCREW", "END_FIXITY", "OUTPUTS", "Catalog", "DCMotor", "Drive", "Energy", "Gear",
-    "LeadScrew", "load_catalog", "load_motor", "load_screw", "motor_ids", "screw_ids",
+    "DEFAULT_MOTOR",
+    "DEFAULT_SCREW",
+    "END_FIXITY",
+    "OUTPUTS",
+    "Amplifier",
+    "Catalog",
+    "DCMotor",
+    "Drive",
+    "Energy",
+    "Gear",
+    "Gearhead",
+    "LeadScrew",
+    "load_catalog",
+    "load_motor",
+    "load_screw",
+    "motor_ids",
+    "screw_ids",
 ]

@@ -1,7 +1,9 @@
-"""Motor and screw catalogs: the built-in ones (``data/*.toml``) and the user's, loaded by id.
+"""Motor, screw, gearhead and amplifier catalogs: the built-in ones (``data/*.toml``) and the
+user's, loaded by id.
 
-A user's catalog (``pupu3 cosim|size|sweep --catalog FILE.toml``) has tables ``[motors.<id>]``
-and ``[screws.<id>]`` with the keys of the built-in files (SI units; docs/sources.md). Its entries
+A user's catalog (``pupu3 cosim|size|sweep --catalog FILE.toml``) has tables ``[motors.<id>]``,
+``[screws.<id>]``, ``[gearheads.<id>]`` and ``[amplifiers.<id>]`` with the keys of the built-in
+files (SI units; docs/sources.md). Its entries
 add to the built-in ones, or replace one of the same id. Any derived figure may be given and
 then overrides the derivation (the screw's ``inertia``, the motor's ``coulomb_friction``);
 ``coulomb_friction = 0`` and ``viscous_friction = 0`` mean none. Every entry is validated as the
@@ -20,6 +22,7 @@ from pathlib import Path
 from pupu3_model.errors import ParameterError
 from pupu3_model.files import MAX_TOML_BYTES, read_text
 
+from .components import Amplifier, Gearhead
 from .motor import DCMotor
 from .screw import LeadScrew
 
@@ -28,7 +31,7 @@ DEFAULT_MOTOR = "RE30-48V"
 DEFAULT_SCREW = "R12-05"
 """... on a HIWIN R12-05 ball screw (12 mm, 5 mm lead)."""
 
-_KINDS = {"motors": DCMotor, "screws": LeadScrew}
+_KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier}
 
 
 @cache
@@ -54,10 +57,13 @@ def _build(kind: str, item_id: str, fields: Mapping, where: str):
 
 @dataclass(frozen=True)
 class Catalog:
-    """Motors and screws by id: the built-in entries, and those of a user's file on top."""
+    """Motors, screws, gearheads and amplifiers by id: the built-in entries, and those of a user's
+    file on top."""
 
     motors: Mapping[str, dict] = field(default_factory=lambda: dict(_table("motors.toml")))
     screws: Mapping[str, dict] = field(default_factory=lambda: dict(_table("screws.toml")))
+    gearheads: Mapping[str, dict] = field(default_factory=lambda: dict(_table("gearheads.toml")))
+    amplifiers: Mapping[str, dict] = field(default_factory=lambda: dict(_table("amplifiers.toml")))
     source: str = "the built-in catalog"
 
     def motor_ids(self) -> list[str]:
@@ -65,6 +71,26 @@ class Catalog:
 
     def screw_ids(self) -> list[str]:
         return list(self.screws)
+
+    def gearhead_ids(self) -> list[str]:
+        return list(self.gearheads)
+
+    def amplifier_ids(self) -> list[str]:
+        return list(self.amplifiers)
+
+    def gearhead(self, gearhead_id: str) -> Gearhead:
+        """Gearhead ``gearhead_id``, validated."""
+        return self._entry("gearheads", gearhead_id)
+
+    def amplifier(self, amplifier_id: str) -> Amplifier:
+        """Amplifier ``amplifier_id``, validated."""
+        return self._entry("amplifiers", amplifier_id)
+
+    def _entry(self, kind: str, item_id: str):
+        entries = getattr(self, kind)
+        if item_id not in entries:
+            raise ParameterError(f"unknown {kind[:-1]} {item_id!r} (catalog: {', '.join(entries)})")
+        return _build(kind, item_id, entries[item_id], self.source)
 
     def motor(self, motor_id: str, **overrides) -> DCMotor:
         """Motor ``motor_id``, validated; ``overrides`` change figures."""
@@ -83,8 +109,8 @@ def load_catalog(path: str | Path | None) -> Catalog:
     """The built-in catalog with the entries of ``path`` added or replacing (None: built-in only).
 
     Raises :class:`ParameterError` naming the file and listing every problem: not TOML, a table
-    other than ``motors`` and ``screws``, an entry that is not a table, an unknown field, a
-    figure out of range.
+    other than ``motors``, ``screws``, ``gearheads`` and ``amplifiers``, an entry that is not a
+    table, an unknown field, a figure out of range.
     """
     builtin = Catalog()
     if path is None:
@@ -94,8 +120,8 @@ def load_catalog(path: str | Path | None) -> Catalog:
         data = tomllib.loads(read_text(path, "catalog file", ParameterError, MAX_TOML_BYTES))
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
-    problems = [f"unknown table [{key}] (known: motors, screws)" for key in data if key not in _KINDS]
-    tables = {"motors": dict(builtin.motors), "screws": dict(builtin.screws)}
+    problems = [f"unknown table [{key}] (known: {', '.join(_KINDS)})" for key in data if key not in _KINDS]
+    tables = {kind: dict(getattr(builtin, kind)) for kind in _KINDS}
     for kind in _KINDS:
         entries = data.get(kind, {})
         if not isinstance(entries, dict):
@@ -114,7 +140,7 @@ def load_catalog(path: str | Path | None) -> Catalog:
     if problems:
         raise ParameterError(problems, source=str(path) if not all(p.startswith(str(path)) for p in problems)
                              else None)
-    return Catalog(motors=tables["motors"], screws=tables["screws"], source=str(path))
+    return Catalog(**tables, source=str(path))
 
 
 _BUILTIN = Catalog()

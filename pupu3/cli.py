@@ -192,7 +192,21 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--motors", type=_id_list, metavar="IDS", help="comma-separated motor ids (default: all)")
     size.add_argument("--screws", type=_id_list, metavar="IDS", help="comma-separated screw ids (default: all)")
     size.add_argument("--gears", type=_ratio_list, default=[1.0], metavar="RATIOS",
-                      help="comma-separated gear ratios, motor turns per screw turn (default 1)")
+                      help="comma-separated gear ratios, motor turns per screw turn, without limits (default 1:"
+                           " direct drive)")
+    size.add_argument("--gearheads", type=_id_list, default=[], metavar="IDS|all",
+                      help="catalog gearheads to try as well, their limits checked (maxon GP; default none)")
+    size.add_argument("--amplifiers", type=_id_list, default=["all"], metavar="IDS|all|none",
+                      help="catalog servo amplifiers to pair with each drive (default all; none: no amplifier"
+                           " checks)")
+    size.add_argument("--bus-capacitance", type=_positive_float, default=1e-3, metavar="FARAD",
+                      help="capacitance on the supply bus that takes the braking energy (default 0.001 F)")
+    size.add_argument("--no-brake-resistor", dest="brake_resistor_fitted", action="store_false",
+                      help="no shunt on the bus: check that braking keeps it below the amplifiers' supply limit"
+                           " (default: a brake resistor is fitted where needed, its size reported)")
+    size.add_argument("--thrust-bearing", action="store_true",
+                      help="the screws have their own thrust bearings: a gearhead's output bearing carries no"
+                           " axial load")
     size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
     size.add_argument("--dwell", type=_non_negative_float, default=None, metavar="SECONDS",
                       help="for a one-way --example or --trajectory: the rest at its end pose between repetitions"
@@ -288,8 +302,15 @@ def run_size(args: argparse.Namespace) -> int:
     if args.ambient is not None:
         motors = [dataclasses.replace(motor, ambient_temperature=args.ambient) for motor in motors]
     screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
-    candidates = [Candidate(m, s, Gear(ratio=g)) for m in motors for s in screws for g in args.gears]
-    thresholds = Thresholds(limit_screw_life=args.life)
+    gears = [(Gear(ratio=g), None) for g in args.gears]
+    gearheads = catalog.gearhead_ids() if args.gearheads == ["all"] else args.gearheads
+    gears += [(None, catalog.gearhead(i)) for i in gearheads]
+    amplifier_ids = {"all": catalog.amplifier_ids(), "none": []}.get(",".join(args.amplifiers), args.amplifiers)
+    amplifiers = [catalog.amplifier(i) for i in amplifier_ids] or [None]
+    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a) for m in motors for s in screws
+                  for gear, head in gears for a in amplifiers]
+    thresholds = Thresholds(limit_screw_life=args.life, bus_capacitance=args.bus_capacitance,
+                            brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing)
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
                        confirm=args.confirm, objective=args.objective)
     write_selection(selection, args.out)

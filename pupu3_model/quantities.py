@@ -205,6 +205,18 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("screw_life", "h", "L10 life of a ball screw at this duty (HIWIN, at most 1e9 h); worst: shortest"),
         ("static_safety_factor", "1", "static rating C0a over the largest axial force (THK); worst: smallest"),
         ("inertia_ratio", "1", "load inertia reflected to the motor over the rotor inertia"),
+        ("rms_screw_torque", "N.m", "RMS torque at the screw shaft (a gearhead's output) over the duty cycle"),
+        ("peak_current_duration", "s", "longest stretch the current stays above the amplifier's continuous current"),
+        ("gearhead", "", "catalog id of the gearhead between motor and screw (null: the gear given by its ratio)"),
+        ("amplifier", "", "catalog id of the servo amplifier feeding each motor (null: none checked)"),
+        ("bus", "", "the supply bus the three drives share, when they brake"),
+        ("energy_braking", "J", "most energy the three drives return together in one stretch"),
+        ("voltage_bus_peak", "V", "bus voltage once the bus capacitance has taken energy_braking"),
+        ("power_regenerative_bus", "W", "largest power the three drives return together"),
+        ("brake_resistor", "Ohm", "largest shunt resistance that holds the bus at the amplifier's supply limit at"
+         " power_regenerative_bus, where the capacitance alone would not (null: none needed or no amplifier)"),
+        ("power_brake_resistor", "W", "mean power the drives return over the duty cycle: what a shunt dissipates"
+         " at most"),
         ("thresholds", "", "the sizing limits in force"),
         ("limit_rms_torque", "1", "RMS torque limit as a fraction of the nominal torque"),
         ("limit_rms_current", "1", "RMS current limit as a fraction of the nominal current"),
@@ -217,6 +229,11 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("limit_screw_life", "h", "least L10 life a ball screw must reach at this duty"),
         ("limit_static_safety", "1", "least static safety factor C0a / F_max of a screw"),
         ("operating_factor", "1", "HIWIN's operating-condition factor f_p on the mean load in the life"),
+        ("bus_capacitance", "F", "capacitance on the supply bus that takes the braking energy"),
+        ("brake_resistor_fitted", "", "whether a shunt (brake resistor) is fitted where braking would lift the bus"
+         " above the amplifier's supply limit (else the bus voltage is checked)"),
+        ("thrust_bearing", "", "whether the screw has its own thrust bearing (else a gearhead's output bearing"
+         " carries the axial load)"),
         ("bound", "", "whether a check's value must be 'at most' or 'at least' its limit"),
         ("dwell", "s", "holding time at the end pose between repeated cycles of a one-way motion"),
         ("repeat", "1", "how many times the duty cycle runs from ambient ('continuous' or null: without end)"),

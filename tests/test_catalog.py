@@ -98,7 +98,8 @@ def test_a_sweep_knows_the_user_catalog_s_ids(tmp_path):
     catalog = tmp_path / "mine.toml"
     catalog.write_text(CUSTOM)
     sweep = tmp_path / "sweep.toml"
-    sweep.write_text('[sweep]\nmotors = ["RE30-48V-hot"]\nscrews = ["R12-05"]\ncosimulate = false\ndt = 0.01\n')
+    sweep.write_text('[sweep]\nmotors = ["RE30-48V-hot"]\nscrews = ["R12-05"]\ncosimulate = false\ndt = 0.01\n'
+                     'trajectories = ["vertical"]\n')
     with pytest.raises(ParameterError, match="unknown motor 'RE30-48V-hot'"):
         SweepConfig.from_toml(sweep)
     config = SweepConfig.from_toml(sweep, catalog=catalog)

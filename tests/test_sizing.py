@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motor_models import Drive, load_motor, load_screw, motor_ids, screw_ids
+from motor_models import Drive, load_catalog, load_motor, load_screw, motor_ids, screw_ids
 from motor_models.drive import POWER_FLOW_SPEED
 from motor_models.thermal import periodic_winding_temperature, winding_temperature_history
 from pupu3.cosim.master import CosimConfig, run_cosimulation
@@ -152,8 +153,8 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
 
     write_selection(selection, tmp_path)
     report = (tmp_path / "report.html").read_text()
-    for needle in ("alt=\"trajectory\"", "alt=\"forces\"", "Recommended:", "All candidates", "Why the candidates",
-                   "Objective <b>size</b>"):
+    for needle in ("alt=\"trajectory\"", "alt=\"actuator and joint forces\"", "Recommended:", "All candidates",
+                   "Why the candidates", "by the objective size (smallest motor"):
         assert needle in report
     for label in selection.confirmed:
         assert f"alt='operating points {label}'" in report and f"alt='time series {label}'" in report
@@ -172,29 +173,50 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
 
 
 @pytest.mark.browser
-def test_the_sizing_report_renders_in_chromium(tmp_path, paper):
+def test_the_sizing_report_fits_a_laptop_screen_in_chromium(tmp_path, paper):
+    """Rendered by a real browser at 1366 px wide (a laptop): no console error, nothing wider than
+    the window (wide tables scroll inside their box), the verdict words and units on the page."""
     motion = example("horizontal", paper, dt=2e-3)
-    candidates = [Candidate(load_motor(m), load_screw("R12-05")) for m in ("RE25-118743-12V", "RE30-48V")]
+    candidates = [Candidate(load_motor(m), load_screw(s), amplifier=load_catalog(None).amplifier("ESCON-50-5"))
+                  for m in ("RE25-118743-12V", "RE30-48V", "RE40-48V") for s in ("R12-05", "R16-05")]
     write_selection(select(paper, motion, candidates, dt=2e-3, backend="python", progress=False), tmp_path)
-    _render_in_chromium(tmp_path / "report.html")
+    text = render_in_chromium(tmp_path / "report.html", "sizing_report.png")
+    for words in ("Recommended: RE30-48V", "runner-up 1", "runner-up 2", "pass</span>", " mm</td>", " N.m</td>",
+                  "Why the candidates ranked before it lost", "Winding over repeated cycles"):
+        assert words in text, words
+    assert "True" not in text and "False" not in text
 
 
-def _render_in_chromium(page: Path) -> None:
+def render_in_chromium(page: Path, shot_name: str) -> str:
+    """Render ``page`` in headless chromium at 1366 px: a screenshot in tests/artifacts, no console
+    error, and the page no wider than the window; returns the page's text."""
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     assert browser, "chromium is needed to check the report (.ci/run installs it)"
     ARTIFACTS.mkdir(exist_ok=True)
-    shot = ARTIFACTS / "sizing_report.png"
+    shot = ARTIFACTS / shot_name
     shot.unlink(missing_ok=True)
-    done = subprocess.run(
-        [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--user-data-dir={ARTIFACTS / 'chromium-profile'}", "--enable-logging=stderr", "--v=0",
-         "--window-size=1200,4000", f"--screenshot={shot}", page.as_uri()],
-        capture_output=True, text=True, timeout=120, check=False)
+    common = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+              "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars",
+              f"--user-data-dir={ARTIFACTS / 'chromium-profile'}", "--enable-logging=stderr", "--v=0",
+              "--window-size=1366,3000"]
+    done = subprocess.run([*common, f"--screenshot={shot}", page.as_uri()], capture_output=True, text=True,
+                          timeout=120, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     assert shot.exists() and shot.stat().st_size > 20_000
     page_errors = [line for line in done.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line]
     assert not page_errors, page_errors
+    # the page's width beyond the window, measured by the browser once everything is laid out
+    probe = page.with_name("overflow-probe.html")
+    probe.write_text(page.read_text().replace("</body>", (
+        "<script>window.addEventListener('load', () => document.body.setAttribute('data-overflow',"
+        " String(document.documentElement.scrollWidth - window.innerWidth)))</script></body>")))
+    dom = subprocess.run([*common, "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()], capture_output=True,
+                         text=True, timeout=120, check=False)
+    probe.unlink()
+    found = re.search(r'data-overflow="(-?\d+)"', dom.stdout)
+    assert found, dom.stderr[-2000:]
+    assert int(found.group(1)) <= 0, f"the page is {found.group(1)} px wider than a 1366 px window"
+    return page.read_text()
 
 
 def test_pupu3_size_command(tmp_path):

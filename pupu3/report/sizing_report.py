@@ -9,12 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
+from motor_models.thermal import winding_temperature_history
 from pupu3_model import FORCE_FAMILIES, LEGS
+from pupu3_model.quantities import quantity
 
 from ..io import atomic_open, check_names, write_json
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
-from ..sizing.selection import Confirmation, runaway
-from .plots import FAMILY_TITLES, plot_legs, png_data_uri
+from ..sizing.figures import LIFE_CAP
+from ..sizing.selection import Confirmation, energy_per_cycle, runaway, worst_margin
+from .plots import FAMILY_TITLES, LEG_STYLES, plot_legs, png_data_uri
 
 CANDIDATE_COLUMNS = ("rank", "candidate", "motor", "screw", "gear.ratio", "source", "check", "quantity", "value",
                      "limit", "unit", "margin", "passed", "recommended")
@@ -57,7 +60,7 @@ def _figure_trajectory(selection: Selection) -> str:
     import matplotlib.pyplot as plt
 
     motion = selection.trajectory
-    figure, axes = plt.subplots(figsize=(7, 3), layout="constrained")
+    figure, axes = plt.subplots(figsize=(6.1, 3), layout="constrained")
     for j, axis in enumerate("xyz"):
         axes.plot(motion.time, motion.position[:, j] * 1e3, label=axis)
     axes.set(xlabel="time t [s]", ylabel="position of G [mm] (z down)", title=f"Trajectory: {motion.name}")
@@ -70,7 +73,7 @@ def _figure_forces(selection: Selection) -> str:
     import matplotlib.pyplot as plt
 
     forces = selection.forces
-    figure, axes = plt.subplots(len(FORCE_FAMILIES), 1, figsize=(7, 2.2 * len(FORCE_FAMILIES)), layout="constrained",
+    figure, axes = plt.subplots(len(FORCE_FAMILIES), 1, figsize=(6.1, 2.2 * len(FORCE_FAMILIES)), layout="constrained",
                                 sharex=True)
     for axis, family in zip(axes, FORCE_FAMILIES, strict=True):
         plot_legs(axis, forces.trajectory.time, getattr(forces, family).T)
@@ -83,28 +86,62 @@ def _figure_forces(selection: Selection) -> str:
 
 
 def _figure_operating_points(confirmation: Confirmation, thresholds: Thresholds) -> str:
-    """Speed-torque plane: operating points over the continuous and intermittent areas."""
+    """Speed-torque plane: operating points over the continuous and intermittent areas, the
+    supply's line; the legend below the axes, off the data."""
     import matplotlib.pyplot as plt
 
     sizing, columns = confirmation.sizing, confirmation.result.columns
     motor = sizing.candidate.motor
     speed_limit = motor.max_speed if motor.max_speed is not None else motor.no_load_speed
     peak = min(thresholds.limit_peak_torque * motor.nominal_torque, motor.stall_torque)
-    figure, axes = plt.subplots(figsize=(6.5, 4), layout="constrained")
+    figure, axes = plt.subplots(figsize=(6.1, 4.6), layout="constrained")
     axes.fill_between([0, speed_limit], 0, motor.nominal_torque, color="tab:green", alpha=0.15,
                       label="continuous area (nominal torque)")
     axes.fill_between([0, speed_limit], motor.nominal_torque, peak, color="tab:orange", alpha=0.12,
-                      label="intermittent area")
+                      label=f"intermittent area (up to {thresholds.limit_peak_torque:g} x nominal)")
     w = np.linspace(0, motor.no_load_speed, 50)
     axes.plot(w, motor.torque_constant * (motor.supply_voltage - motor.torque_constant * w) / motor.resistance,
-              color="red", linewidth=0.8, label="supply limit (25 degC)")
+              color="red", linewidth=1.0, label=f"supply limit at {motor.supply_voltage:g} V (25 degC)")
+    axes.axvline(speed_limit, color="black", linewidth=0.8, linestyle="--",
+                 label="max permissible speed" if motor.max_speed is not None else "no-load speed")
     for leg in LEGS:
-        axes.plot(np.abs(columns[f"speed_{leg}"]), np.abs(columns[f"torque_{leg}"]), ".", markersize=2,
+        color, _ = LEG_STYLES[leg]
+        axes.plot(np.abs(columns[f"speed_{leg}"]), np.abs(columns[f"torque_{leg}"]), ".", markersize=2, color=color,
                   label=f"leg {leg}")
     axes.set(xlim=(0, speed_limit * 1.05), ylim=(0, peak * 1.15), xlabel="|motor speed| [rad/s]",
              ylabel="|motor torque| [N m]", title=f"Operating points: {sizing.candidate.label}")
+    axes.title.set_fontsize(9)
     axes.grid(True, alpha=0.4)
-    axes.legend(fontsize=7, loc="upper right")
+    figure.legend(loc="outside lower center", ncol=3, fontsize=7, markerscale=4)
+    return png_data_uri(figure)
+
+
+def _figure_thermal(confirmation: Confirmation, thresholds: Thresholds, repeat: int | None) -> str | None:
+    """The hottest winding temperature of each cycle over the repeated duty from a cold motor,
+    each leg, with the periodic state and the limit."""
+    import matplotlib.pyplot as plt
+
+    sizing, columns = confirmation.sizing, confirmation.result.columns
+    motor = sizing.candidate.motor
+    if not motor.thermal_known:
+        return None
+    t = np.asarray(columns["t"])
+    figure, axes = plt.subplots(figsize=(6.1, 4.0), layout="constrained")
+    for leg in LEGS:
+        hold = sizing.legs[leg].holding_current
+        ends, hottest, steady = winding_temperature_history(motor, t, columns[f"current_{leg}"], thresholds.dwell,
+                                                            hold, repeat)
+        color, style = LEG_STYLES[leg]
+        axes.plot(ends / 60.0, hottest, color=color, linestyle=style, label=f"leg {leg}")
+        axes.axhline(steady, color=color, linewidth=0.6, linestyle=":")
+    limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
+    axes.axhline(limit, color="red", linewidth=1.0, linestyle="--", label=f"limit {limit:g} degC")
+    axes.set(xlabel="time from a cold motor [min]", ylabel="hottest winding temperature in the cycle [degC]",
+             title=("Winding over " + (f"{repeat} cycles" if repeat else "repeated cycles (dotted: periodic state)")
+                    + f", ambient {motor.ambient_temperature:g} degC"))
+    axes.title.set_fontsize(9)
+    axes.grid(True, alpha=0.4)
+    figure.legend(loc="outside lower center", ncol=4, fontsize=7)
     return png_data_uri(figure)
 
 
@@ -115,95 +152,233 @@ def _figure_time(confirmation: Confirmation) -> str:
     columns, supply = result.columns, result.config.motor.supply_voltage
     panels = (("current", "current [A]", 1.0), ("u", "voltage u [V]", 1.0),
               ("temperature_winding", "winding [degC]", 1.0), ("error", "tracking error [mm]", 1e3))
-    figure, axes = plt.subplots(len(panels), 1, figsize=(7, 8), layout="constrained", sharex=True)
+    figure, axes = plt.subplots(len(panels), 1, figsize=(6.1, 7.5), layout="constrained", sharex=True)
     for axis, (family, label, scale) in zip(axes, panels, strict=True):
         plot_legs(axis, columns["t"], [scale * columns[f"{family}_{leg}"] for leg in LEGS])
         axis.set_ylabel(label)
         axis.grid(True, alpha=0.4)
     for sign in (1, -1):
-        axes[1].axhline(sign * supply, color="red", linewidth=0.8, linestyle="--")
-    axes[0].legend(ncol=3)
+        axes[1].axhline(sign * supply, color="red", linewidth=0.8, linestyle="--", label="supply" if sign > 0 else None)
     axes[-1].set_xlabel("time t [s]")
-    axes[0].set_title(f"{result.summary.motor} + {result.summary.screw}: current, voltage, temperature, error",
-                      fontsize=10)
+    axes[0].set_title(f"{result.summary.motor} + {result.summary.screw}: one cycle (winding from a cold start)",
+                      fontsize=9)
+    handles, labels = axes[1].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
     return png_data_uri(figure)
 
 
 # ---------------------------------------------------------------------- the page
-def _shown(check: Check) -> str:
-    return "thermal runaway" if runaway(check) else f"{check.value:.4g}"
+_DISPLAY = {"m": ("mm", 1e3), "rad/s": ("rad/s", 1.0)}
+"""Units shown differently from the SI ones stored (a tracking error reads best in mm)."""
+
+
+def _number(value: float) -> str:
+    if value >= 1e6:
+        return f"{value:.3g}"
+    return f"{value:.4g}"
+
+
+def _shown(check: Check) -> tuple[str, str, str]:
+    """(value, limit, unit) of a check as the report prints them."""
+    unit, scale = _DISPLAY.get(check.unit, (check.unit, 1.0))
+    unit = "" if unit == "1" else unit
+    sign = "&ge;" if check.bound == "at least" else "&le;"
+    value = "thermal runaway" if runaway(check) else _number(check.value * scale)
+    if check.quantity == "screw_life" and check.value >= LIFE_CAP:
+        value = f"&gt; {LIFE_CAP:.0e}"
+    return value, f"{sign} {_number(check.limit * scale)}", html.escape(unit)
+
+
+def _verdict(passed: bool) -> str:
+    return "<span class='pass'>pass</span>" if passed else "<span class='fail'>fail</span>"
 
 
 def _checks_table(sizing: Sizing) -> str:
-    rows = "".join(
-        f"<tr class='{'pass' if c.passed else 'fail'}'><td>{html.escape(c.check)}</td><td>{_shown(c)}</td>"
-        f"<td>{'&ge;' if c.bound == 'at least' else '&le;'} {c.limit:.4g}</td><td>{html.escape(c.unit)}</td>"
-        f"<td>{100 * c.margin:.1f} %</td>"
-        f"<td>{'pass' if c.passed else 'FAIL'}</td></tr>" for c in sizing.checks)
-    return ("<table><tr><th>check</th><th>worst leg</th><th>limit</th><th>unit</th><th>margin</th><th></th></tr>"
-            f"{rows}</table>")
+    rows = []
+    for c in sizing.checks:
+        value, limit, unit = _shown(c)
+        rows.append(f"<tr><td>{html.escape(c.check)}</td><td class='n'>{value} {unit}</td>"
+                    f"<td class='n'>{limit} {unit}</td><td class='n'>{100 * c.margin:.0f} %</td>"
+                    f"<td>{_verdict(c.passed)}</td></tr>")
+    return ("<div class='scroll'><table><tr><th>check (worst leg)</th><th>value</th><th>limit</th><th>margin</th>"
+            f"<th>verdict</th></tr>{''.join(rows)}</table></div>")
+
+
+def _side_by_side(sizings: list[Sizing]) -> str:
+    """Each check's margin for the recommendation and its two runners-up, a column each."""
+    names = list(dict.fromkeys(c.check for s in sizings for c in s.checks))
+    head = "".join(f"<th>{'recommended' if i == 0 else f'runner-up {i}'}<br><small>{html.escape(s.candidate.label)}"
+                   f" ({html.escape(s.source)})</small></th>" for i, s in enumerate(sizings))
+    body = []
+    for name in names:
+        cells = []
+        for s in sizings:
+            c = next((c for c in s.checks if c.check == name), None)
+            if c is None:
+                cells.append("<td class='n'>&ndash;</td>")
+                continue
+            value, _, unit = _shown(c)
+            cells.append(f"<td class='n {'' if c.passed else 'fail'}'>{value} {unit}<br><small>margin"
+                         f" {100 * c.margin:.0f} %</small></td>")
+        body.append(f"<tr><td>{html.escape(name)}</td>{''.join(cells)}</tr>")
+    energy = "".join(f"<td class='n'>{energy_per_cycle(s):.1f} J</td>" for s in sizings)
+    body.append(f"<tr><td>energy per cycle (three actuators)</td>{energy}</tr>")
+    return (f"<div class='scroll'><table><tr><th>check</th>{head}</tr>{''.join(body)}</table></div>"
+            "<p class='note'>&ndash;: no such check for that candidate (no gearhead or amplifier, or the catalog"
+            " gives no limit).</p>")
+
+
+def _runners_up(selection: Selection) -> list[Sizing]:
+    """The two drives ranked right after the recommendation that pass the screening (their
+    co-simulation's figures where they ran); a drive is a motor, screw and gear, whatever its
+    amplifier, so that the amplifier alone never makes a runner-up."""
+    if selection.recommended is None:
+        return []
+    label = selection.recommended.candidate.label
+    seen = {_drive(selection.recommended.candidate)}
+    after = False
+    out = []
+    for sizing in selection.screened:
+        if sizing.candidate.label == label:
+            after = True
+            continue
+        if after and sizing.passed and _drive(sizing.candidate) not in seen:
+            seen.add(_drive(sizing.candidate))
+            confirmed = selection.confirmed.get(sizing.candidate.label)
+            out.append(confirmed.sizing if confirmed else sizing)
+        if len(out) == 2:
+            break
+    return out
+
+
+def _drive(candidate) -> tuple:
+    return candidate.motor.name, candidate.screw.name, candidate.gear
+
+
+def _reasons_table(selection: Selection) -> str:
+    reasons = selection.reasons()
+    if not reasons:
+        return "<p>None: the recommendation is the first candidate in the ranking.</p>"
+    rank = {s.candidate.label: k for k, s in enumerate(selection.screened, start=1)}
+    rows = "".join(f"<tr><td class='n'>{rank[label]}</td><td>{html.escape(label)}</td>"
+                   f"<td>{html.escape(reason)}</td></tr>" for label, reason in reasons.items())
+    return ("<div class='scroll tall'><table><tr><th>rank</th><th>candidate</th><th>stage: the checks it fails"
+            f"</th></tr>{rows}</table></div>")
+
+
+def _bus_block(sizing: Sizing) -> str:
+    bus, worst = sizing.bus, sizing.worst
+    if bus is None:
+        return ""
+    resistor = ("no brake resistor needed" if bus.brake_resistor is None else
+                f"a brake resistor of at most {bus.brake_resistor:.0f} Ohm, rated for at least"
+                f" {bus.power_regenerative_bus:.1f} W peak and {bus.power_brake_resistor:.2f} W mean")
+    return (f"<p><b>Braking.</b> The three drives return {bus.energy_braking:.2f} J in their largest braking stretch"
+            f" (at most {bus.power_regenerative_bus:.1f} W); on the bus capacitance that lifts the bus to"
+            f" {bus.voltage_bus_peak:.1f} V. Needed: {resistor}. Per actuator, {worst.energy_regenerated:.2f} J"
+            " per cycle returned at most.</p>")
 
 
 def _candidates_table(selection: Selection) -> str:
-    names = [c.check for c in selection.screened[0].checks]
-    header = ["rank", "candidate", "screening", "co-simulation"] + [f"margin: {n}" for n in names]
     recommended = selection.recommended.candidate.label if selection.recommended else None
     body = []
     for rank, sizing in enumerate(selection.screened, start=1):
         label = sizing.candidate.label
         confirmed = selection.confirmed.get(label)
         final = confirmed.sizing if confirmed else sizing
-        margins = {c.check: c.margin for c in final.checks}
-        cosim = "" if confirmed is None else ("pass" if confirmed.sizing.passed else "fail")
-        css = "recommended" if label == recommended else ("fail" if not final.passed else "")
-        cells = [str(rank), label, "pass" if sizing.passed else "fail", cosim]
-        cells += [f"{100 * margins[n]:.1f} %" if n in margins else "" for n in names]
-        body.append(f"<tr class='{css}'>" + "".join(f"<td>{html.escape(v)}</td>" for v in cells) + "</tr>")
-    return ("<table class='wide'><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"
-            + "".join(body) + "</table>")
+        cosim = ("not run" if confirmed is None else "pass" if confirmed.sizing.passed else "fail")
+        worst = min(final.checks, key=lambda c: c.margin)
+        failed = ", ".join(c.check for c in final.failed) or "&ndash;"
+        css = " class='recommended'" if label == recommended else ""
+        body.append(f"<tr{css}><td class='n'>{rank}</td><td>{html.escape(label)}</td>"
+                    f"<td>{_verdict(sizing.passed)}</td><td>{cosim}</td>"
+                    f"<td class='n'>{100 * worst.margin:.0f} %</td><td>{html.escape(worst.check)}</td>"
+                    f"<td>{failed if failed == '&ndash;' else html.escape(failed)}</td>"
+                    f"<td class='n'>{energy_per_cycle(final):.1f} J</td></tr>")
+    return ("<div class='scroll tall'><table><tr><th>rank</th><th>candidate</th><th>screening</th>"
+            "<th>co-simulation</th><th>worst margin</th><th>of check</th><th>failed checks</th>"
+            f"<th>energy per cycle</th></tr>{''.join(body)}</table></div><p class='note'>not run: screened out, or"
+            " ranked after the recommendation; &ndash;: no check failed. Margins are of the co-simulation where it"
+            " ran, else of the screening.</p>")
+
+
+def _thresholds_table(thresholds: Thresholds) -> str:
+    rows = []
+    for name, value in vars(thresholds).items():
+        shown = ("continuous" if value is None else ("yes" if value else "no") if isinstance(value, bool)
+                 else f"{value:g}")
+        unit = quantity(name).unit
+        unit = "" if unit in ("", "1") else unit
+        rows.append(f"<tr><td><code>{html.escape(name)}</code></td><td class='n'>{shown} {html.escape(unit)}</td>"
+                    f"<td>{html.escape(quantity(name).description)}</td></tr>")
+    return ("<div class='scroll'><table><tr><th>setting</th><th>value</th><th>meaning</th></tr>"
+            f"{''.join(rows)}</table></div>")
+
+
+def _duty_text(selection: Selection) -> str:
+    duty = selection.duty
+    repeat = "continuously" if duty.repeat is None else f"{duty.repeat} times from a cold motor"
+    kind = ("a one-way motion, repeated as if carried back" + (f" after a {duty.dwell:g} s rest" if duty.dwell else "")
+            if duty.one_way else "a closed cycle")
+    return f"{html.escape(duty.name)}: {kind}, {duty.period:g} s per cycle, run {repeat}"
 
 
 def render_report(selection: Selection) -> str:
-    """One self-contained HTML page (images embedded as data URIs)."""
+    """One self-contained HTML page (images embedded as data URIs) that fits a 1366 px screen:
+    wide tables scroll inside their box, never the page."""
     thresholds = selection.thresholds
     recommended = selection.recommended
+    objective = f"{html.escape(selection.objective)} ({html.escape(OBJECTIVES[selection.objective][0])})"
     if recommended is None:
-        verdict = "<p class='fail'><b>No candidate passes every check.</b> See the reasons below.</p>"
+        verdict = ("<p class='fail'><b>No candidate passes every check.</b> Each candidate and the checks it fails"
+                   " are listed below.</p>")
+        comparison = ""
     else:
-        verdict = (f"<p class='pass'><b>Recommended: {html.escape(recommended.candidate.label)}</b> "
-                   f"({html.escape(recommended.holding)}).</p>" + _checks_table(recommended))
-    reasons = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in selection.reasons().items())
+        c = recommended.candidate
+        parts = [f"motor <b>{html.escape(c.motor.name)}</b>", f"screw <b>{html.escape(c.screw.name)}</b>",
+                 (f"gearhead <b>{html.escape(c.gearhead.name)}</b>" if c.gearhead else
+                  "direct drive" if c.gear.ratio == 1.0 else f"gear ratio {c.gear.ratio:g}")]
+        if c.amplifier:
+            parts.append(f"amplifier <b>{html.escape(c.amplifier.name)}</b>")
+        tightest = min(recommended.checks, key=lambda k: k.margin)
+        verdict = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p><p>{', '.join(parts)}; the screw"
+                   f" {html.escape(recommended.holding)}. Worst margin {100 * worst_margin(recommended):.0f} %"
+                   f" ({html.escape(tightest.check)}).</p>"
+                   + _bus_block(recommended) + _checks_table(recommended))
+        comparison = ("<h2>The recommendation and its two runners-up</h2>"
+                      + _side_by_side([recommended, *_runners_up(selection)]))
     finalists = []
     for label, confirmation in selection.confirmed.items():
-        sizing = confirmation.sizing
+        if recommended is not None and label != recommended.candidate.label:
+            continue
+        thermal = _figure_thermal(confirmation, thresholds, selection.duty.repeat)
+        plane = _figure_operating_points(confirmation, thresholds)
         finalists.append(
-            f"<section class='finalist'><h3>{html.escape(label)}: "
-            f"{'passes every check' if sizing.passed else 'fails'}</h3>{_checks_table(sizing)}"
-            f"<img alt='operating points {html.escape(label)}' "
-            f"src='{_figure_operating_points(confirmation, thresholds)}'>"
-            f"<img alt='time series {html.escape(label)}' src='{_figure_time(confirmation)}'></section>")
-    limits = "".join(f"<tr><td><code>{html.escape(name)}</code></td>"
-                     f"<td>{'continuous' if value is None else f'{value:g}'}</td></tr>"
-                     for name, value in vars(thresholds).items())
-    style = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
-table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px}
-table.wide td,table.wide th{font-size:11px}.fail{color:#a00}.pass{color:#060}tr.recommended{background:#e6ffe6}
-img{max-width:100%;display:block;margin:0.5em 0}"""
+            f"<div class='figures'><img alt='operating points of {html.escape(label)}' src='{plane}'>"
+            + (f"<img alt='winding temperature over the cycles' src='{thermal}'>" if thermal else "")
+            + f"<img alt='one cycle of {html.escape(label)}' src='{_figure_time(confirmation)}'></div>")
+    style = """body{font-family:sans-serif;max-width:1280px;margin:1em auto;padding:0 1em;color:#222;font-size:14px}
+h1{font-size:22px}h2{font-size:17px;margin-top:1.4em}.scroll{max-width:100%;overflow:auto;margin:0.5em 0}
+.tall{max-height:24em}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px;
+vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}td.n{text-align:right;white-space:nowrap}
+.fail{color:#b00}.pass{color:#060}tr.recommended{background:#e6ffe6}.note{font-size:12px;color:#555}
+.figures{display:flex;flex-wrap:wrap;gap:8px}.figures img{max-width:100%;height:auto}img{max-width:100%}"""
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
 <title>pupu3 actuator sizing: {html.escape(selection.trajectory.name)}</title>
 <style>{style}</style></head><body>
 <h1>Actuator sizing: {html.escape(selection.trajectory.name)}</h1>
+<p>Duty: {_duty_text(selection)}. Ranked feasible first, then by the objective {objective}. Screening from the force
+profile (limits widened by {100 * thresholds.screening_tolerance:g} %), then co-simulation of the best, with the
+robot's mechanics in the loop.</p>
 <h2>Recommendation</h2>{verdict}
+{"".join(finalists)}
+{comparison}
 <h2>{"Why the candidates ranked before it lost" if recommended is not None else "Why each candidate fails"}</h2>
-<ul>{reasons or '<li>none: it is the first in the ranking</li>'}</ul>
-<p>Objective <b>{html.escape(selection.objective)}</b>: feasible first, then
-{html.escape(OBJECTIVES[selection.objective][0])}. Screening from the force profile (limits widened by
-{100 * thresholds.screening_tolerance:g} %), confirmation by co-simulation through the FMUs.</p>
-<h2>Trajectory</h2><img alt="trajectory" src="{_figure_trajectory(selection)}">
-<h2>Actuator and joint forces</h2><img alt="forces" src="{_figure_forces(selection)}">
-<h2>Finalists (co-simulated)</h2>{''.join(finalists) or '<p>none passed the screening</p>'}
+{_reasons_table(selection)}
+<h2>Trajectory and forces</h2><div class='figures'><img alt="trajectory" src="{_figure_trajectory(selection)}">
+<img alt="actuator and joint forces" src="{_figure_forces(selection)}"></div>
 <h2>All candidates</h2>{_candidates_table(selection)}
-<h2>Thresholds</h2><table>{limits}</table>
+<h2>Settings</h2>{_thresholds_table(thresholds)}
 </body></html>
 """

@@ -2,10 +2,10 @@
 selection that confirms the best candidates by co-simulation."""
 
 from .figures import Candidate, Check, LegFigures, Sizing, Thresholds, size_from_cosimulation
-from .screening import screen
+from .screening import screen, screen_all
 from .selection import DEFAULT_OBJECTIVE, OBJECTIVES, Confirmation, Selection, select
 
 __all__ = [
     "DEFAULT_OBJECTIVE", "OBJECTIVES", "Candidate", "Check", "Confirmation", "LegFigures", "Selection", "Sizing",
-    "Thresholds", "screen", "select", "size_from_cosimulation",
+    "Thresholds", "screen", "screen_all", "select", "size_from_cosimulation",
 ]

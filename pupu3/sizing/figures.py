@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motor_models import DCMotor, Gear, LeadScrew
+from motor_models import Amplifier, DCMotor, Gear, Gearhead, LeadScrew
+from motor_models.components import bus_voltage_after, largest_braking_energy, longest_stretch_above
 from motor_models.drive import power_flow_weight
 from motor_models.screw import l10_life_hours, mean_cubic_load, sliding_speed
 from motor_models.thermal import periodic_winding_temperature
@@ -63,6 +64,13 @@ class Thresholds:
     - ``limit_static_safety``: the least static safety factor C0a / F_max (THK: 2 without vibration
       or impact, 5 with them), a minimum;
     - ``operating_factor``: HIWIN's f_p on the mean load in the life (1.1-1.2 without impact);
+    - ``bus_capacitance`` [F]: the capacitance on the supply bus that takes the energy the three
+      drives return while braking (the maxon amplifiers pass it to the supply);
+    - ``brake_resistor_fitted``: a shunt (brake resistor) is fitted where the braking energy would lift
+      the bus above the amplifier's supply limit, and its resistance and power are reported
+      (True), or the bus voltage is checked against that limit (False);
+    - ``thrust_bearing``: the screw has its own thrust bearing (True), or is coupled straight to
+      the gearhead, whose output bearing then carries the axial load (False, checked);
     - ``dwell`` [s]: holding time at the end pose between repeated cycles of a one-way motion (a
       closed cycle's rests are its own segments);
     - ``repeat``: how many cycles the thermal figures cover from ambient (None: continuous duty,
@@ -82,6 +90,9 @@ class Thresholds:
     limit_screw_life: float = 20000.0
     limit_static_safety: float = 2.0
     operating_factor: float = 1.2
+    bus_capacitance: float = 1e-3
+    brake_resistor_fitted: bool = True
+    thrust_bearing: bool = False
     dwell: float = 0.0
     repeat: int | None = None
     screening_tolerance: float = 0.15
@@ -116,19 +127,68 @@ class Check:
 
 @dataclass(frozen=True)
 class Candidate:
-    """A motor, screw and gear that drive every leg."""
+    """A motor, screw and gear driving every leg, and optionally the catalog gearhead that is the
+    gear (its limits checked) and the servo amplifier feeding each motor."""
 
     motor: DCMotor
     screw: LeadScrew
     gear: Gear = field(default_factory=Gear)
+    gearhead: Gearhead | None = None
+    amplifier: Amplifier | None = None
+
+    def __post_init__(self) -> None:
+        if self.gearhead is not None:
+            object.__setattr__(self, "gear", self.gearhead.gear)
 
     @property
     def label(self) -> str:
-        ratio = "" if self.gear.ratio == 1.0 else f" / gear {self.gear.ratio:g}"
-        return f"{self.motor.name} + {self.screw.name}{ratio}"
+        gear = (f" / {self.gearhead.name}" if self.gearhead is not None
+                else "" if self.gear.ratio == 1.0 else f" / gear {self.gear.ratio:g}")
+        amplifier = f" / {self.amplifier.name}" if self.amplifier is not None else ""
+        return f"{self.motor.name} + {self.screw.name}{gear}{amplifier}"
 
     def to_json(self) -> dict:
-        return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear}
+        return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear,
+                "gearhead": None if self.gearhead is None else self.gearhead.name,
+                "amplifier": None if self.amplifier is None else self.amplifier.name}
+
+
+@dataclass(frozen=True)
+class BusFigures:
+    """The supply bus the three drives share, when they brake (SI units; names in the glossary).
+
+    ``energy_braking`` [J]: the most energy the three return together in one stretch;
+    ``voltage_bus_peak`` [V]: the bus voltage once the bus capacitance has taken it;
+    ``power_regenerative_bus`` [W]: the largest power the three return together;
+    ``brake_resistor`` [Ohm]: the largest shunt resistance that holds the bus at the amplifier's
+    supply limit at that power, V_max^2 / P, where the capacitance alone would let the bus rise
+    above that limit (None: no amplifier, or no shunt needed);
+    ``power_brake_resistor`` [W]: the mean power the drives return over the cycle, what such a
+    shunt dissipates (an upper bound: the capacitance takes some of it).
+    """
+
+    energy_braking: float
+    voltage_bus_peak: float
+    power_regenerative_bus: float
+    brake_resistor: float | None
+    power_brake_resistor: float
+
+
+def bus_figures(candidate: Candidate, t: np.ndarray, p_el: np.ndarray, thresholds: Thresholds,
+                period: float) -> BusFigures:
+    """:class:`BusFigures` from the three drives' electrical power (N, 3) [W] at ``t`` [s]; the
+    bus at the motors' supply voltage, ``period`` [s] the cycle's."""
+    total = np.sum(p_el, axis=1)
+    energy = largest_braking_energy(t, total)
+    supply = candidate.motor.supply_voltage
+    regenerative = float(max(0.0, -np.min(total)))
+    returned = float(np.sum(np.minimum(0.5 * (total[1:] + total[:-1]), 0.0) * np.diff(t)))
+    limit = candidate.amplifier.supply_max if candidate.amplifier is not None else None
+    peak = bus_voltage_after(energy, supply, thresholds.bus_capacitance)
+    needed = limit is not None and regenerative > 0.0 and peak > limit
+    return BusFigures(energy_braking=energy, voltage_bus_peak=peak, power_regenerative_bus=regenerative,
+                      brake_resistor=limit**2 / regenerative if needed else None,
+                      power_brake_resistor=-returned / period)
 
 
 @dataclass(frozen=True)
@@ -155,6 +215,8 @@ class LegFigures:
     peak_power_screw_loss: float = 0.0
     screw_life: float | None = field(default=None, metadata={"worst": min})
     static_safety_factor: float | None = field(default=None, metadata={"worst": min})
+    rms_screw_torque: float = 0.0
+    peak_current_duration: float | None = None
     max_tracking_error_settled: float | None = None
 
     @classmethod
@@ -178,6 +240,7 @@ class Sizing:
     worst: LegFigures
     checks: tuple[Check, ...]
     holding: str  # how the screw holds the end pose
+    bus: BusFigures | None = None
     passed: bool = field(init=False)
 
     def __post_init__(self) -> None:
@@ -193,7 +256,7 @@ class Sizing:
 
     def to_json(self) -> dict:
         return {**self.candidate.to_json(), "source": self.source, "passed": self.passed, "holding": self.holding,
-                "legs": dict(self.legs), "worst": self.worst, "checks": list(self.checks)}
+                "legs": dict(self.legs), "worst": self.worst, "bus": self.bus, "checks": list(self.checks)}
 
 
 def moved_mass(params: RobotParameters) -> float:
@@ -266,13 +329,16 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
                 thresholds.operating_factor)),
             static_safety_factor=None if not screw.static_load else screw.static_load / max(
                 float(np.max(np.abs(f_load[:, j]))), screw.static_load / LIFE_CAP),
+            rms_screw_torque=cycle_rms(at_screw, t, dwell, hold_torque * gear.ratio / gear.efficiency),
+            peak_current_duration=None if candidate.amplifier is None else longest_stretch_above(
+                t, current[:, j], candidate.amplifier.continuous_current),
             max_tracking_error_settled=None if error is None else max_settled(error[:, j], t),
         )
     return legs
 
 
 def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
-           tolerance: float, tracking: bool) -> tuple[Check, ...]:
+           tolerance: float, tracking: bool, bus: BusFigures | None = None) -> tuple[Check, ...]:
     """Every sizing check of the worst leg's figures; limits widened by ``tolerance`` (screening)."""
     motor, screw = candidate.motor, candidate.screw
     grace = 1.0 + tolerance
@@ -300,6 +366,35 @@ def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thr
     if worst.static_safety_factor is not None:
         out.append(Check("static safety C0a / F_max (THK)", "static_safety_factor", worst.static_safety_factor,
                          thresholds.limit_static_safety / grace, "1", bound="at least"))
+    gearhead, amplifier = candidate.gearhead, candidate.amplifier
+    if gearhead is not None:
+        if gearhead.max_input_speed is not None:
+            out.append(Check("gearhead input speed", "peak_speed", worst.peak_speed, grace * gearhead.max_input_speed,
+                             "rad/s"))
+        out += [Check("gearhead output torque (continuous)", "rms_screw_torque", worst.rms_screw_torque,
+                      grace * gearhead.max_continuous_torque, "N.m"),
+                Check("gearhead output torque (intermittent)", "peak_screw_torque", worst.peak_screw_torque,
+                      grace * gearhead.max_intermittent_torque, "N.m")]
+        if gearhead.max_axial_load is not None and not thresholds.thrust_bearing:
+            out.append(Check("gearhead output bearing axial load", "peak_axial_force", worst.peak_axial_force,
+                             grace * gearhead.max_axial_load, "N"))
+    if amplifier is not None:
+        supply = motor.supply_voltage
+        out += [Check("amplifier supply (most)", "motor.supply_voltage", supply, amplifier.supply_max, "V"),
+                Check("amplifier supply (least)", "motor.supply_voltage", supply, amplifier.supply_min, "V",
+                      bound="at least"),
+                Check("amplifier continuous current", "rms_current", worst.rms_current,
+                      grace * amplifier.continuous_current, "A"),
+                Check("amplifier peak current", "peak_current", worst.peak_current, grace * amplifier.peak_current,
+                      "A"),
+                Check("amplifier output voltage (PWM duty)", "peak_voltage", worst.peak_voltage,
+                      grace * amplifier.max_output_voltage(supply), "V")]
+        if worst.peak_current_duration is not None:
+            out.append(Check("amplifier peak current duration", "peak_current_duration", worst.peak_current_duration,
+                             grace * amplifier.peak_duration, "s"))
+        if bus is not None and not thresholds.brake_resistor_fitted:
+            out.append(Check("bus voltage when braking", "voltage_bus_peak", bus.voltage_bus_peak,
+                             grace * amplifier.supply_max, "V"))
     if worst.temperature_winding_peak is not None:
         limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
         out.append(Check("winding temperature (repeated cycles)", "temperature_rise_winding",
@@ -318,12 +413,12 @@ def holding(candidate: Candidate) -> str:
 
 
 def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: dict[str, LegFigures],
-              thresholds: Thresholds, tolerance: float) -> Sizing:
+              thresholds: Thresholds, tolerance: float, bus: BusFigures | None = None) -> Sizing:
     """The :class:`Sizing` of per-leg figures: the worst leg and its checks."""
     worst = LegFigures.worst_of(legs)
     return Sizing(candidate, source, legs, worst,
-                  checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation"),
-                  holding(candidate))
+                  checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation", bus=bus),
+                  holding(candidate), bus)
 
 
 def size_from_cosimulation(candidate: Candidate, params: RobotParameters, columns: Mapping[str, np.ndarray],
@@ -337,4 +432,5 @@ def size_from_cosimulation(candidate: Candidate, params: RobotParameters, column
     t = np.asarray(columns["t"])
     legs = leg_figures(candidate, t, stack("torque"), stack("current"), stack("speed"), stack("u"), stack("f10"),
                        stack("power_electrical"), stack("power_mechanical"), thresholds, error=stack("error"))
-    return sizing_of(candidate, params, "co-simulation", legs, thresholds, 0.0)
+    bus = bus_figures(candidate, t, stack("power_electrical"), thresholds, float(t[-1] - t[0]) + thresholds.dwell)
+    return sizing_of(candidate, params, "co-simulation", legs, thresholds, 0.0, bus)

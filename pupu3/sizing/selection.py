@@ -27,7 +27,7 @@ from pupu3_model.cycles import DutyCycle, one_way
 
 from ..cosim import CosimConfig, CosimResult, on_grid, run_cosimulation
 from .figures import Candidate, Check, Sizing, Thresholds, size_from_cosimulation
-from .screening import screen
+from .screening import screen_all
 
 
 def _motor_size(sizing: Sizing) -> tuple[float, float]:
@@ -151,10 +151,10 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
     trajectory = duty.trajectory
     motion = on_grid(trajectory, dt)
     forces = inverse_dynamics(params, motion)
-    screened = tuple(sorted((screen(candidate, params, forces, thresholds) for candidate in candidates),
-                            key=OBJECTIVES[objective][1]))
+    screened = tuple(sorted(screen_all(candidates, params, forces, thresholds), key=OBJECTIVES[objective][1]))
     confirmed: dict[str, Confirmation] = {}
     undesignable: dict[str, str] = {}
+    runs: dict[tuple, CosimResult | DesignError] = {}  # one co-simulation per drive, whatever its amplifier
     recommended = None
     for sizing in screened:
         if not sizing.passed:
@@ -162,11 +162,17 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
         if len(confirmed) >= confirm and recommended is not None:
             break
         candidate = sizing.candidate
-        config = CosimConfig(motor=candidate.motor, screw=candidate.screw, gear=candidate.gear, dt=dt)
-        try:
-            result = run_cosimulation(params, motion, config, backend=backend, fmu_dir=fmu_dir, progress=progress)
-        except DesignError as error:  # no position loop for this drive: it cannot do the job
-            undesignable[candidate.label] = str(error)
+        drive = (candidate.motor, candidate.screw, candidate.gear)
+        if drive not in runs:
+            config = CosimConfig(motor=candidate.motor, screw=candidate.screw, gear=candidate.gear, dt=dt)
+            try:
+                runs[drive] = run_cosimulation(params, motion, config, backend=backend, fmu_dir=fmu_dir,
+                                               progress=progress)
+            except DesignError as error:  # no position loop for this drive: it cannot do the job
+                runs[drive] = error
+        result = runs[drive]
+        if isinstance(result, DesignError):
+            undesignable[candidate.label] = str(result)
             continue
         confirmation = Confirmation(size_from_cosimulation(candidate, params, result.columns, thresholds), result)
         confirmed[candidate.label] = confirmation
