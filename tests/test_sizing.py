@@ -156,8 +156,8 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
     for needle in ("alt=\"trajectory\"", "alt=\"actuator and joint forces\"", "Recommended:", "All candidates",
                    "Why the candidates", "by the objective size (smallest motor"):
         assert needle in report
-    for label in selection.confirmed:
-        assert f"alt='operating points {label}'" in report and f"alt='time series {label}'" in report
+    label = selection.recommended.candidate.label  # the pictures are the recommendation's
+    assert f"alt='operating points of {label}'" in report and f"alt='one cycle of {label}'" in report
     import csv
 
     with open(tmp_path / "candidates.csv", newline="") as handle:
