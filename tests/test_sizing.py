@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import math
-import re
-import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from browser import render_in_chromium
 
-from motor_models import Drive, load_catalog, load_motor, load_screw, motor_ids, screw_ids
+from motor_models import Drive, load_catalog, load_motor, load_screw, screw_ids
 from motor_models.drive import POWER_FLOW_SPEED
 from motor_models.thermal import periodic_winding_temperature, winding_temperature_history
 from pupu3.cosim.master import CosimConfig, run_cosimulation
@@ -22,8 +20,9 @@ from pupu3.sizing import OBJECTIVES, screen, select
 from pupu3.sizing.figures import Candidate, Thresholds, screw_torque, size_from_cosimulation
 from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
 
-ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
-CATALOG = [Candidate(load_motor(m), load_screw(s)) for m in motor_ids() for s in screw_ids()]
+CATALOG_MOTORS = ("RE25-118743-12V", "RE30-48V", "RE35-30V", "RE40-148867-24V", "RE40-48V")
+"""The motors whose every pairing is co-simulated here (the suite's time allows 70 co-simulations)."""
+CATALOG = [Candidate(load_motor(m), load_screw(s)) for m in CATALOG_MOTORS for s in screw_ids()]
 
 
 @pytest.fixture(scope="module")
@@ -182,41 +181,9 @@ def test_the_sizing_report_fits_a_laptop_screen_in_chromium(tmp_path, paper):
     write_selection(select(paper, motion, candidates, dt=2e-3, backend="python", progress=False), tmp_path)
     text = render_in_chromium(tmp_path / "report.html", "sizing_report.png")
     for words in ("Recommended: RE30-48V", "runner-up 1", "runner-up 2", "pass</span>", " mm</td>", " N.m</td>",
-                  "Why the candidates ranked before it lost", "Winding over repeated cycles"):
+                  "Why the candidates ranked before it lost", "alt='winding temperature over the cycles'"):
         assert words in text, words
     assert "True" not in text and "False" not in text
-
-
-def render_in_chromium(page: Path, shot_name: str) -> str:
-    """Render ``page`` in headless chromium at 1366 px: a screenshot in tests/artifacts, no console
-    error, and the page no wider than the window; returns the page's text."""
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    assert browser, "chromium is needed to check the report (.ci/run installs it)"
-    ARTIFACTS.mkdir(exist_ok=True)
-    shot = ARTIFACTS / shot_name
-    shot.unlink(missing_ok=True)
-    common = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-              "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars",
-              f"--user-data-dir={ARTIFACTS / 'chromium-profile'}", "--enable-logging=stderr", "--v=0",
-              "--window-size=1366,3000"]
-    done = subprocess.run([*common, f"--screenshot={shot}", page.as_uri()], capture_output=True, text=True,
-                          timeout=120, check=False)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert shot.exists() and shot.stat().st_size > 20_000
-    page_errors = [line for line in done.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line]
-    assert not page_errors, page_errors
-    # the page's width beyond the window, measured by the browser once everything is laid out
-    probe = page.with_name("overflow-probe.html")
-    probe.write_text(page.read_text().replace("</body>", (
-        "<script>window.addEventListener('load', () => document.body.setAttribute('data-overflow',"
-        " String(document.documentElement.scrollWidth - window.innerWidth)))</script></body>")))
-    dom = subprocess.run([*common, "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()], capture_output=True,
-                         text=True, timeout=120, check=False)
-    probe.unlink()
-    found = re.search(r'data-overflow="(-?\d+)"', dom.stdout)
-    assert found, dom.stderr[-2000:]
-    assert int(found.group(1)) <= 0, f"the page is {found.group(1)} px wider than a 1366 px window"
-    return page.read_text()
 
 
 def test_pupu3_size_command(tmp_path):
@@ -257,7 +224,7 @@ def test_size_exits_3_with_one_line_when_nothing_passes(tmp_path):
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 3, done.stderr
     assert len(lines) == 1 and lines[0].startswith("pupu3: no candidate passes every check; the best by size,")
-    assert "RE25-118743-12V + R25-10, fails screening: RMS torque" in lines[0]
+    assert "RE25-118743-12V + R25-10 / EPOS4-50-5, fails screening: RMS torque" in lines[0]
     assert (tmp_path / "out" / "report.html").exists()  # the verdict comes with its report
     assert "Why each candidate fails" in (tmp_path / "out" / "report.html").read_text()
 

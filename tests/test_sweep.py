@@ -55,7 +55,8 @@ def test_local_cluster_gives_the_serial_results(tmp_path):
         if ok and payload > 0:
             assert passed[motor, screw, duration, 0.0], (motor, screw, duration)
     page = render_sweep_report(tmp_path / "dask").read_text()
-    assert "feasible region vertical" in page and page.count("<tr>") == 25
+    every_case = page.split("<h2>Every case</h2>")[1]
+    assert "<h2>vertical</h2>" in page and every_case.count("<tr>") == 25 and str(tmp_path) not in page
 
 
 @pytest.mark.slow
@@ -150,3 +151,27 @@ def test_the_default_sweep_runs_the_closed_cycles_and_scales_them_whole(tmp_path
     assert quick.peak_speed == pytest.approx(2.0 * own.peak_speed, rel=1e-3)
     with pytest.raises(ParameterError, match="dwell = 1 s is for one-way motions, but vertical-cycle"):
         SweepConfig(motors=("RE30-48V",), screws=("R12-05",), dwell=1.0).validate()
+
+
+@pytest.mark.browser
+def test_the_sweep_report_names_the_smallest_drive_and_fits_a_laptop_screen(tmp_path):
+    """A screening sweep over two trajectories, one a CSV file: per trajectory the smallest passing
+    motor and its screw in each cell, the failing cases with their reasons, no absolute path, and
+    nothing wider than a 1366 px window."""
+    from browser import render_in_chromium
+
+    from pupu3_model import example
+
+    move = example("horizontal", dt=0.01)
+    source = tmp_path / "shuffle.csv"
+    rows = np.column_stack([move.time, move.position])
+    source.write_text("t,x,y,z\n" + "\n".join(",".join(map(repr, r.tolist())) for r in rows) + "\n")
+    config = SweepConfig(motors=("RE25-118743-12V", "RE30-48V", "RE40-48V"), screws=("R12-05", "R16-10", "Tr12x3"),
+                         payloads=(0.0, 3.0), durations=(2.0, 3.5), trajectories=("vertical-cycle", str(source)),
+                         cosimulate=False)
+    run_sweep(config, tmp_path / "study", serial=True, progress=False)
+    page = render_in_chromium(render_sweep_report(tmp_path / "study"), "sweep_report.png")
+    assert "<h2>vertical-cycle</h2>" in page and "<h2>shuffle.csv</h2>" in page and str(tmp_path) not in page
+    assert "<b>RE30-48V</b>" in page and "R12-05" in page
+    assert "Cases that fail" in page and "RMS torque (continuous)" in page
+    assert "rms torque [N.m]" in page and "max tracking error settled [mm]" in page
