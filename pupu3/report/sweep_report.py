@@ -125,8 +125,8 @@ def render_sweep_report(out_dir: str | Path) -> Path:
 td,th{border:1px solid #ccc;padding:3px 6px;font-size:12px;vertical-align:top;text-align:left}
 th{background:#f3f3f3;position:sticky;top:0}td.n{text-align:right;white-space:nowrap}td.ok{background:#e6ffe6}
 td.none{background:#ffe9e9;color:#900}.note{font-size:12px;color:#555}"""
-    page = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
-<title>pupu3 sweep</title><style>{style}</style></head><body>
+    page = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width"><title>pupu3 sweep</title><style>{style}</style></head><body>
 <h1>Sizing sweep: {len(rows)} cases</h1>{''.join(sections)}
 <h2>Every case</h2><div class='scroll tall'><table><tr>{''.join(_header(f) for f in SHOWN_FIELDS)}</tr>{body}
 </table></div><p class='note'>&ndash;: not computed (the case stopped, or the motor has no thermal figures, or the
