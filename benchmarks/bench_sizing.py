@@ -2,8 +2,9 @@
 
     python benchmarks/bench_sizing.py
 
-Targets: screening the catalog (every motor x every screw) on the vertical example in under 1 s;
-near-linear scaling of a sweep from 1 to 2 workers.
+Targets: screening the whole catalog (every motor x screw x gear, direct or through every
+gearhead, x amplifier) on the built-in vertical cycle in under 1 s; a sweep of at least 200
+co-simulated cases, in cases per minute on 1 and 2 Dask workers (near-linear scaling).
 """
 
 from __future__ import annotations
@@ -15,31 +16,39 @@ from pathlib import Path
 
 from dask.distributed import LocalCluster
 
-from motor_models import load_motor, load_screw, motor_ids, screw_ids
-from pupu3.sizing import Candidate, screen
+from motor_models import Gear, load_catalog
+from pupu3.sizing import Candidate, screen_all
 from pupu3.sweep import SweepConfig, run_sweep
-from pupu3_model import RobotParameters, example, inverse_dynamics
+from pupu3_model import RobotParameters, builtin_cycle, inverse_dynamics
 
 SWEEP = """
 [sweep]
-motors = ["RE25-118743-12V", "RE30-48V", "RE40-48V", "RE40-148867-24V"]
-screws = ["R12-05", "R16-10"]
-payloads = [0.0, 2.0, 4.0]
-durations = [2.0, 3.0]
+motors = ["RE25-118743-12V", "RE30-48V", "RE40-48V", "RE40-148867-24V", "DCX32L-GB-KL-48V"]
+screws = ["R12-05", "R16-05", "R16-10", "Tr12x3"]
+payloads = [0.0, 3.0]
+durations = [2.0, 2.5, 3.0, 3.5, 4.0]
+trajectories = ["vertical"]
 dt = 0.002
 """
 
 
 def main() -> None:
     params = RobotParameters()
-    forces = inverse_dynamics(params, example("vertical", params, dt=1e-3))
-    candidates = [Candidate(load_motor(m), load_screw(s)) for m in motor_ids() for s in screw_ids()]
-    start = time.perf_counter()
-    for candidate in candidates:
-        screen(candidate, params, forces)
-    screening = time.perf_counter() - start
-    print(f"screening {len(candidates)} candidates on the vertical example (3001 samples): {screening:.3f} s"
-          " (target < 1 s)")
+    catalog = load_catalog(None)
+    cycle = builtin_cycle("vertical-cycle", params, dt=1e-3).trajectory
+    forces = inverse_dynamics(params, cycle)
+    gears = [(Gear(), None)] + [(None, catalog.gearhead(i)) for i in catalog.gearhead_ids()]
+    candidates = [Candidate(catalog.motor(m), catalog.screw(s), gear or Gear(), gearhead=head,
+                            amplifier=catalog.amplifier(a))
+                  for m in catalog.motor_ids() for s in catalog.screw_ids() for gear, head in gears
+                  for a in catalog.amplifier_ids()]
+    direct = [c for c in candidates if c.gearhead is None]
+    for label, subset in (("direct drive", direct), ("every gearhead too", candidates)):
+        start = time.perf_counter()
+        screen_all(subset, params, forces)
+        screening = time.perf_counter() - start
+        print(f"screening {len(subset):5d} candidates ({label}) on vertical-cycle ({len(cycle)} samples):"
+              f" {screening:6.2f} s, {screening / len(subset) * 1e3:.2f} ms each (target < 1 s for the whole catalog)")
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "sweep.toml"
         path.write_text(SWEEP)
