@@ -18,6 +18,7 @@ from dask.distributed import LocalCluster
 
 from motor_models import Gear, load_catalog
 from pupu3.sizing import Candidate, screen_all
+from pupu3.sizing.screening import screening_forces
 from pupu3.sweep import SweepConfig, run_sweep
 from pupu3_model import RobotParameters, builtin_cycle, inverse_dynamics
 
@@ -36,7 +37,7 @@ def main() -> None:
     params = RobotParameters()
     catalog = load_catalog(None)
     cycle = builtin_cycle("vertical-cycle", params, dt=1e-3).trajectory
-    forces = inverse_dynamics(params, cycle)
+    forces = screening_forces(inverse_dynamics(params, cycle))  # what pupu3 size screens
     gears = [(Gear(), None)] + [(None, catalog.gearhead(i)) for i in catalog.gearhead_ids()]
     candidates = [Candidate(catalog.motor(m), catalog.screw(s), gear or Gear(), gearhead=head,
                             amplifier=catalog.amplifier(a))
@@ -47,8 +48,9 @@ def main() -> None:
         start = time.perf_counter()
         screen_all(subset, params, forces)
         screening = time.perf_counter() - start
-        print(f"screening {len(subset):5d} candidates ({label}) on vertical-cycle ({len(cycle)} samples):"
-              f" {screening:6.2f} s, {screening / len(subset) * 1e3:.2f} ms each (target < 1 s for the whole catalog)")
+        print(f"screening {len(subset):5d} candidates ({label}) on vertical-cycle ({len(forces.trajectory)} of"
+              f" {len(cycle)} samples): {screening:6.2f} s, {screening / len(subset) * 1e3:.2f} ms each"
+              " (target < 1 s for the whole catalog)")
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "sweep.toml"
         path.write_text(SWEEP)

@@ -59,7 +59,11 @@ def _response(motor: DCMotor, times: np.ndarray, current: np.ndarray, dwell: flo
     prefix = np.vstack([np.ones(2), np.cumprod(decay, axis=0)])  # (K + 1, 2)
     last = math.inf if repeat is None else repeat - 1
     winding, total = motor.ambient_temperature, steps.sum()
+    previous = math.inf
     for _ in range(iterations):
+        if abs(winding - previous) < 1e-4:  # converged: the resistance no longer changes the heat
+            break
+        previous = winding
         power = motor.resistance_at(winding) * squared
         response = _CycleResponse(prefix, np.vstack([np.zeros(2), np.cumsum(gain * power[:, None] / prefix[1:],
                                                                              axis=0)]), vectors[0], steps)

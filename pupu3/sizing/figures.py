@@ -298,10 +298,11 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
     motor, gear, screw = candidate.motor, candidate.gear, candidate.screw
     legs = {}
     dwell = thresholds.dwell
+    screw_torques = screw_torque(candidate, f_load, speed)  # all legs in one call
     for j, leg in enumerate(LEGS):
         hold_torque = holding_torque(candidate, f_load[-1, j])
         hold_current = hold_torque / motor.torque_constant
-        at_screw = screw_torque(candidate, f_load[:, j], speed[:, j])
+        at_screw = screw_torques[:, j]
         legs[leg] = LegFigures(
             peak_torque=float(np.max(np.abs(torque[:, j]))),
             peak_screw_torque=float(np.max(np.abs(at_screw))),
@@ -413,9 +414,10 @@ def holding(candidate: Candidate) -> str:
 
 
 def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: dict[str, LegFigures],
-              thresholds: Thresholds, tolerance: float, bus: BusFigures | None = None) -> Sizing:
-    """The :class:`Sizing` of per-leg figures: the worst leg and its checks."""
-    worst = LegFigures.worst_of(legs)
+              thresholds: Thresholds, tolerance: float, bus: BusFigures | None = None,
+              worst: LegFigures | None = None) -> Sizing:
+    """The :class:`Sizing` of per-leg figures: the worst leg (``worst`` when known) and its checks."""
+    worst = worst or LegFigures.worst_of(legs)
     return Sizing(candidate, source, legs, worst,
                   checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation", bus=bus),
                   holding(candidate), bus)

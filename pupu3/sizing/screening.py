@@ -9,10 +9,39 @@ that screening never rejects a candidate the co-simulation would pass.
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
+
 from motor_models import Drive
 from pupu3_model import InverseDynamics, RobotParameters
 
-from .figures import Candidate, Sizing, Thresholds, bus_figures, leg_figures, sizing_of
+from .figures import Candidate, LegFigures, Sizing, Thresholds, bus_figures, leg_figures, sizing_of
+
+SCREENING_SPACING = 5e-3
+"""[s] the sample spacing screening works at: the drives' figures change over tens of
+milliseconds, and the peaks are kept exactly (:func:`screening_forces`)."""
+
+
+def screening_forces(forces: InverseDynamics, spacing: float = SCREENING_SPACING) -> InverseDynamics:
+    """``forces`` on a coarser grid for screening: every k-th sample (k dt about ``spacing``), the
+    last one, and every sample where a leg's |f10|, |lambda_dot| or |lambda_ddot| peaks, so that
+    the peak figures are the full grid's; RMS, energy, life and heat integrate the coarser grid."""
+    time = forces.trajectory.time
+    step = float(np.min(np.diff(time))) if time.size > 1 else spacing
+    stride = max(1, int(spacing / step + 1e-9))
+    if stride == 1:
+        return forces
+    keep = [np.arange(0, time.size, stride), [time.size - 1]]
+    for array in (forces.f10, forces.lambda_dot, forces.lambda_ddot):
+        keep.append(np.argmax(np.abs(array), axis=0))
+    index = np.unique(np.concatenate(keep))
+    motion = forces.trajectory
+    coarse = type(motion)(motion.time[index], motion.position[index], motion.velocity[index],
+                          motion.acceleration[index], name=motion.name)
+    return dataclasses.replace(forces, trajectory=coarse, **{
+        item.name: getattr(forces, item.name)[index] for item in dataclasses.fields(forces)
+        if item.name != "trajectory"})
 
 
 def screen_all(candidates: list[Candidate], params: RobotParameters, forces: InverseDynamics,
@@ -29,23 +58,25 @@ def screen_all(candidates: list[Candidate], params: RobotParameters, forces: Inv
                None if amplifier is None else amplifier.continuous_current)
         if key not in done:
             done[key] = _figures(candidate, forces, thresholds)
-        legs, t, power = done[key]
+        legs, worst, t, power = done[key]
         bus = bus_figures(candidate, t, power, thresholds, float(t[-1] - t[0]) + thresholds.dwell)
-        out.append(sizing_of(candidate, params, "screening", legs, thresholds, thresholds.screening_tolerance, bus))
+        out.append(sizing_of(candidate, params, "screening", legs, thresholds, thresholds.screening_tolerance, bus,
+                             worst))
     return out
 
 
 def _figures(candidate: Candidate, forces: InverseDynamics, thresholds: Thresholds):
     drive = Drive(candidate.motor, candidate.screw, candidate.gear)
     f_load, lambda_dot, lambda_ddot = forces.f10, forces.lambda_dot, forces.lambda_ddot
+    motor = candidate.motor
     torque = drive.torque_demand(f_load, lambda_dot, lambda_ddot)
-    voltage = drive.voltage_demand(f_load, lambda_dot, lambda_ddot)
-    current = torque / candidate.motor.torque_constant
     speed = lambda_dot / drive.travel_per_radian
+    voltage = motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed  # voltage_demand's
+    current = torque / motor.torque_constant
     t = forces.trajectory.time
     power = voltage * current
-    return leg_figures(candidate, t, torque, current, speed, voltage, f_load, power, f_load * lambda_dot,
-                       thresholds), t, power
+    legs = leg_figures(candidate, t, torque, current, speed, voltage, f_load, power, f_load * lambda_dot, thresholds)
+    return legs, LegFigures.worst_of(legs), t, power
 
 
 def screen(candidate: Candidate, params: RobotParameters, forces: InverseDynamics,

@@ -27,7 +27,7 @@ from pupu3_model.cycles import DutyCycle, one_way
 
 from ..cosim import CosimConfig, CosimResult, on_grid, run_cosimulation
 from .figures import Candidate, Check, Sizing, Thresholds, size_from_cosimulation
-from .screening import screen_all
+from .screening import screen_all, screening_forces
 
 
 def _motor_size(sizing: Sizing) -> tuple[float, float]:
@@ -151,7 +151,8 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
     trajectory = duty.trajectory
     motion = on_grid(trajectory, dt)
     forces = inverse_dynamics(params, motion)
-    screened = tuple(sorted(screen_all(candidates, params, forces, thresholds), key=OBJECTIVES[objective][1]))
+    screened = tuple(sorted(screen_all(candidates, params, screening_forces(forces), thresholds),
+                            key=OBJECTIVES[objective][1]))
     confirmed: dict[str, Confirmation] = {}
     undesignable: dict[str, str] = {}
     runs: dict[tuple, CosimResult | DesignError] = {}  # one co-simulation per drive, whatever its amplifier
