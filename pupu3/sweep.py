@@ -4,7 +4,9 @@ A sweep is the product of its axes (SWEEP.toml, section ``[sweep]``)::
 
     motors = ["RE30-48V", "RE40-48V"]       # catalog ids (default: every motor)
     screws = ["R12-05", "R16-10"]           # catalog ids (default: every screw)
-    gears = [1.0]                           # motor turns per screw turn
+    gears = [1.0]                           # motor turns per screw turn (plain gears, no limits)
+    gearheads = ["GP32C-166936"]            # catalog gearheads, their limits checked (default none)
+    amplifiers = ["ESCON-50-5"]             # catalog amplifiers, their limits checked (default none)
     payloads = [0.0, 2.0, 4.0]              # kg added to the platform
     durations = [6.0, 7.0]                  # s, every motion run faster or slower (default: its own)
     trajectories = ["vertical-cycle"]       # duty cycles (built-in or .toml), one-way examples or .csv
@@ -66,6 +68,8 @@ class Case:
     payload: float
     duration: float
     trajectory: str
+    gearhead: str = ""  # a catalog gearhead (then ``gear`` is its ratio, efficiency, inertia), or none
+    amplifier: str = ""  # a catalog amplifier, or none
 
 
 @dataclass(frozen=True)
@@ -116,6 +120,8 @@ def _text(value: object) -> bool:
 _SWEEP_KEYS = {  # key: (a list or one value, the test of a value, what a good value is)
     "motors": ("list", _text, "a catalog id (a string)"),
     "screws": ("list", _text, "a catalog id (a string)"),
+    "gearheads": ("list", _text, "a catalog id (a string)"),
+    "amplifiers": ("list", _text, "a catalog id (a string)"),
     "gears": ("list", lambda v: _number(v) and 0.0 < v <= MAX_GEAR_RATIO, f"a gear ratio in (0, {MAX_GEAR_RATIO:g}]"),
     "payloads": ("list", lambda v: _number(v) and 0.0 <= v <= PLAUSIBLE["mass"],
                  f"a payload in [0, {PLAUSIBLE['mass']:g}] kg"),
@@ -137,6 +143,8 @@ class SweepConfig:
     motors: tuple[str, ...]
     screws: tuple[str, ...]
     gears: tuple[float, ...] = (1.0,)
+    gearheads: tuple[str, ...] = ()
+    amplifiers: tuple[str, ...] = ()
     payloads: tuple[float, ...] = (0.0,)
     durations: tuple[float, ...] = ()  # empty: each motion at its own duration (3 s for the examples)
     trajectories: tuple[str, ...] = CYCLES
@@ -197,7 +205,7 @@ class SweepConfig:
             values["params"] = {name: getattr(robot, name) for name in robot.__dataclass_fields__}
         values["trajectories"] = [item if item in EXAMPLES + CYCLES else str((path.parent / item).resolve())
                                   for item in values.get("trajectories", list(CYCLES))]
-        for name in ("motors", "screws", "gears", "payloads", "durations", "trajectories"):
+        for name in ("motors", "screws", "gearheads", "amplifiers", "gears", "payloads", "durations", "trajectories"):
             if name in values:
                 values[name] = tuple(float(v) if name in ("gears", "payloads", "durations") else v
                                      for v in values[name])
@@ -219,6 +227,8 @@ class SweepConfig:
         catalog = load_catalog(self.catalog)
         problems = [f"unknown motor {m!r}" for m in self.motors if m not in catalog.motor_ids()]
         problems += [f"unknown screw {s!r}" for s in self.screws if s not in catalog.screw_ids()]
+        problems += [f"unknown gearhead {g!r}" for g in self.gearheads if g not in catalog.gearhead_ids()]
+        problems += [f"unknown amplifier {a!r}" for a in self.amplifiers if a not in catalog.amplifier_ids()]
         problems += [f"trajectory {t!r} is neither a cycle ({', '.join(CYCLES)}), an example"
                      f" ({', '.join(EXAMPLES)}), nor an existing .toml cycle or .csv motion file"
                      for t in self.trajectories if t not in EXAMPLES + CYCLES and not Path(t).is_file()]
@@ -230,9 +240,9 @@ class SweepConfig:
             kind, test, wanted = _SWEEP_KEYS[key]
             items = getattr(self, key) if kind == "list" else [getattr(self, key)]
             problems += [f"{key}: {item!r} is not {wanted}" for item in items if not test(item)]
-        for key in ("motors", "screws", "gears", "payloads", "durations", "trajectories"):
+        for key in ("motors", "screws", "gearheads", "amplifiers", "gears", "payloads", "durations", "trajectories"):
             items = list(getattr(self, key))
-            if not items and key != "durations":  # no durations: each motion at its own
+            if not items and key not in ("durations", "gearheads", "amplifiers"):  # optional axes
                 problems.append(f"{key} is empty: every axis needs at least one value")
             repeated = sorted({repr(item) for item in items if items.count(item) > 1})
             if repeated:
@@ -251,18 +261,24 @@ class SweepConfig:
         out = []
         grid = [(trajectory, duration) for trajectory in self.trajectories
                 for duration in (self.durations or (own_duration(trajectory),))]
-        for motor, screw, gear, payload, (trajectory, duration) in product(
-                self.motors, self.screws, self.gears, self.payloads, grid):
-            inputs = {"motor": motor, "screw": screw, "gear": float(gear), "payload": float(payload),
+        from motor_models import load_catalog
+
+        catalog = load_catalog(self.catalog)
+        gears = [(Gear(ratio=float(g)), "") for g in self.gears]
+        gears += [(catalog.gearhead(g).gear, g) for g in self.gearheads]
+        for motor, screw, (gear, gearhead), amplifier, payload, (trajectory, duration) in product(
+                self.motors, self.screws, gears, self.amplifiers or ("",), self.payloads, grid):
+            inputs = {"motor": motor, "screw": screw, "gear": gear.ratio, "payload": float(payload),
                       "duration": float(duration), "trajectory": trajectory}
+            inputs.update({k: v for k, v in (("gearhead", gearhead), ("amplifier", amplifier)) if v})  # ids stay
             settings = {"dt": self.dt, "cosimulate": self.cosimulate, "backend": self.backend, "dwell": self.dwell,
                         "params": self.params}
             if self.catalog is not None:  # the figures, not the file's name, make the case (ids stay without one)
                 settings["catalog"] = hashlib.sha1(Path(self.catalog).read_bytes()).hexdigest()
             key = json.dumps({**inputs, **settings}, sort_keys=True, default=str)
             out.append(Case(case=hashlib.sha1(key.encode()).hexdigest()[:16], motor=motor, screw=screw,
-                            gear=Gear(ratio=float(gear)), payload=float(payload), duration=float(duration),
-                            trajectory=trajectory))
+                            gear=gear, payload=float(payload), duration=float(duration),
+                            trajectory=trajectory, gearhead=gearhead, amplifier=amplifier))
         return out
 
 
@@ -288,7 +304,9 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
         duty = named_motion(case.trajectory, params, dt=config.dt, dwell=config.dwell, duration=case.duration)
         motion = on_grid(duty.trajectory, config.dt)
         catalog = load_catalog(config.catalog)
-        candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear)
+        candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear,
+                              gearhead=catalog.gearhead(case.gearhead) if case.gearhead else None,
+                              amplifier=catalog.amplifier(case.amplifier) if case.amplifier else None)
         thresholds = Thresholds(dwell=duty.dwell, repeat=duty.repeat)
         screened = screen(candidate, params, inverse_dynamics(params, motion), thresholds)
         sizing = screened
@@ -337,6 +355,7 @@ def _schema():
     import pyarrow as pa
 
     types = {"case": pa.string(), "motor": pa.string(), "screw": pa.string(), "trajectory": pa.string(),
+             "gearhead": pa.string(), "amplifier": pa.string(),
              "failed_checks": pa.string(), "failure": pa.string(), "passed": pa.bool_(), "screening_passed": pa.bool_()}
     return pa.schema([(name, types.get(name, pa.float64())) for name in RESULT_FIELDS])
 

@@ -175,3 +175,26 @@ def test_the_sweep_report_names_the_smallest_drive_and_fits_a_laptop_screen(tmp_
     assert "<b>RE30-48V</b>" in page and "R12-05" in page
     assert "Cases that fail" in page and "RMS torque (continuous)" in page
     assert "rms torque [N.m]" in page and "max tracking error settled [mm]" in page
+
+
+def test_a_sweep_pairs_drives_with_gearheads_and_amplifiers(tmp_path):
+    """gearheads extend the gear axis with the gearhead's own ratio, amplifiers multiply the
+    drives; their checks reach the case's failed checks; an unknown id is refused by name."""
+    from pupu3.sweep import SweepConfig, run_case
+    from pupu3_model import ParameterError
+
+    config = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), gearheads=("GP22C-143971",),
+                         amplifiers=("ESCON-50-5", "EPOS4-50-5"), trajectories=("vertical",), cosimulate=False)
+    cases = config.cases()
+    assert [(c.gear.ratio, c.gearhead, c.amplifier) for c in cases] == [
+        (1.0, "", "ESCON-50-5"), (1.0, "", "EPOS4-50-5"), (3.75, "GP22C-143971", "ESCON-50-5"),
+        (3.75, "GP22C-143971", "EPOS4-50-5")]
+    plain = SweepConfig(motors=("RE30-48V",), screws=("R12-05",), trajectories=("vertical",), cosimulate=False)
+    assert plain.cases()[0].case not in {c.case for c in cases}  # ids stay those of a sweep without the keys
+    results = [run_case(c, config) for c in cases]
+    assert all(r.failure == "" for r in results)
+    # a GP 22 C carries 0.5 N m continuous, 0.8 N m intermittent: the lift's screw torque (0.05 N m) stays under
+    assert "gearhead output torque" not in results[2].failed_checks
+    assert results[2].peak_speed == pytest.approx(3.75 * results[0].peak_speed, rel=1e-6)
+    with pytest.raises(ParameterError, match="unknown gearhead 'GP99'.*unknown amplifier 'AMP'"):
+        SweepConfig(motors=("RE30-48V",), screws=("R12-05",), gearheads=("GP99",), amplifiers=("AMP",)).validate()

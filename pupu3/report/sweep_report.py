@@ -13,7 +13,8 @@ from pupu3_model.quantities import quantity
 from ..io import atomic_open
 from ..sweep import RESULT_FIELDS, read_results, results_dir
 
-SHOWN_FIELDS = ("trajectory", "duration", "payload", "motor", "screw", "gear.ratio", "passed", "screening_passed",
+SHOWN_FIELDS = ("trajectory", "duration", "payload", "motor", "screw", "gear.ratio", "gearhead", "amplifier", "passed",
+                "screening_passed",
                 "rms_torque", "peak_torque", "peak_voltage", "peak_speed", "temperature_winding_peak",
                 "max_tracking_error_settled", "failed_checks", "failure", "wall_time")
 """Columns of the every-case table, in order (all of the results but the case's id)."""
@@ -31,8 +32,10 @@ def _name(trajectory: str) -> str:
 
 
 def _drive(row: dict) -> str:
-    gear = "" if row["gear.ratio"] == 1.0 else f" / gear {row['gear.ratio']:g}"
-    return f"{row['motor']} + {row['screw']}{gear}"
+    gear = (f" / {row['gearhead']}" if row.get("gearhead") else
+            "" if row["gear.ratio"] == 1.0 else f" / gear {row['gear.ratio']:g}")
+    amplifier = f" / {row['amplifier']}" if row.get("amplifier") else ""
+    return f"{row['motor']} + {row['screw']}{gear}{amplifier}"
 
 
 def _motor_size(motor_id: str, catalog) -> tuple[float, float]:
@@ -55,7 +58,7 @@ def _grid(rows: list[dict], catalog) -> str:
         for payload in payloads:
             cell = [r for r in rows if r["duration"] == duration and r["payload"] == payload]
             passing = sorted((r for r in cell if r["passed"]),
-                             key=lambda r: (*_motor_size(r["motor"], catalog), r["gear.ratio"]))
+                             key=lambda r: (*_motor_size(r["motor"], catalog), r["gear.ratio"], r["amplifier"]))
             if passing:
                 cells.append(f"<td class='ok'><b>{html.escape(passing[0]['motor'])}</b><br>"
                              f"{html.escape(_drive(passing[0]).split(' + ', 1)[1])}<br>"
