@@ -196,5 +196,5 @@ def test_a_sweep_pairs_drives_with_gearheads_and_amplifiers(tmp_path):
     # a GP 22 C carries 0.5 N m continuous, 0.8 N m intermittent: the lift's screw torque (0.05 N m) stays under
     assert "gearhead output torque" not in results[2].failed_checks
     assert results[2].peak_speed == pytest.approx(3.75 * results[0].peak_speed, rel=1e-6)
-    with pytest.raises(ParameterError, match="unknown gearhead 'GP99'.*unknown amplifier 'AMP'"):
+    with pytest.raises(ParameterError, match=r"unknown gearhead 'GP99'.*unknown amplifier 'AMP'"):
         SweepConfig(motors=("RE30-48V",), screws=("R12-05",), gearheads=("GP99",), amplifiers=("AMP",)).validate()
