@@ -37,6 +37,11 @@ class LeadScrew:
     end_fixity : one of :data:`END_FIXITY` (default fixed-supported).
     inertia : rotating inertia [kg m^2]; default ``pi rho d^4 L / 32`` of a steel shaft.
     dynamic_load, static_load : load ratings [N] (ball screws), None when unknown.
+    thread_depth, nut_length : a sliding nut's flank engagement depth H1 and length [m] (None:
+        unknown; both give the nut's bearing area, hence its pressure and PV).
+    starts : the thread's number of starts (pitch = lead / starts).
+    max_nut_pressure [Pa], max_pv [Pa m/s], max_sliding_speed [m/s] : a sliding nut's limits
+        from its maker, None when unknown (then the figures are reported, not checked).
     """
 
     name: str
@@ -51,6 +56,12 @@ class LeadScrew:
     dynamic_load: float | None = None
     static_load: float | None = None
     rolled: bool = True
+    thread_depth: float | None = None
+    nut_length: float | None = None
+    starts: int = 1
+    max_nut_pressure: float | None = None
+    max_pv: float | None = None
+    max_sliding_speed: float | None = None
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -68,10 +79,32 @@ class LeadScrew:
                             f" got {self.end_fixity!r}")
         if self.inertia is not None and not self.inertia >= 0:
             problems.append(f"screw {self.name}: inertia must be >= 0, got {self.inertia!r}")
+        for name in ("thread_depth", "nut_length", "max_nut_pressure", "max_pv", "max_sliding_speed"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                          and math.isfinite(value) and value > 0):
+                problems.append(f"screw {self.name}: {name} must be a positive number or unknown, got {value!r}")
+        if not (isinstance(self.starts, int) and not isinstance(self.starts, bool) and 1 <= self.starts <= 10):
+            problems.append(f"screw {self.name}: starts must be a whole number in [1, 10], got {self.starts!r}")
         if problems:
             raise ParameterError(problems)
         if self.inertia is None:
             object.__setattr__(self, "inertia", math.pi * STEEL_DENSITY * self.diameter**4 * self.length / 32.0)
+
+    @property
+    def pitch_diameter(self) -> float:
+        """d2 [m], taken as the mean of the nominal and core diameters."""
+        return 0.5 * (self.diameter + self.core_diameter)
+
+    @property
+    def nut_bearing_area(self) -> float | None:
+        """[m^2] the flank area a sliding nut bears its load on: pi d2 H1 z, z = nut length /
+        pitch engaged turns (the usual lead-screw nut pressure rule, p = F / (pi d2 H1 z)); None
+        when the thread depth or the nut length is unknown."""
+        if self.thread_depth is None or self.nut_length is None:
+            return None
+        turns = self.nut_length / (self.lead / self.starts)
+        return math.pi * self.pitch_diameter * self.thread_depth * turns
 
     @property
     def self_locking(self) -> bool:

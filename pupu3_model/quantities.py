@@ -199,6 +199,9 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("peak_axial_force", "N", "largest |f_load| on the screw"),
         ("holding_current", "A", "least current that holds the end pose against its load"),
         ("peak_sliding_speed", "m/s", "largest flank sliding speed of a sliding (trapezoidal) nut"),
+        ("peak_nut_pressure", "Pa", "largest flank pressure of a sliding nut, F / (pi d2 H1 z) (null: its thread"
+         " depth or length unknown)"),
+        ("peak_pv", "Pa.m/s", "largest product of a sliding nut's flank pressure and sliding speed (PV)"),
         ("peak_power_screw_loss", "W", "largest power the screw's friction turns to heat (its nut's loss)"),
         ("energy_regenerated", "J", "energy the drive returns to the supply per cycle (the negative part of u i)"),
         ("peak_power_regenerative", "W", "largest power the drive returns to the supply (the most negative u i)"),

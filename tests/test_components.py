@@ -104,3 +104,25 @@ def test_the_bus_when_braking(paper):
     assert next(c for c in big.checks if c.check == "bus voltage when braking").passed
     # the bus's largest braking stretch is no more than the three legs' regenerated energy together
     assert bus.energy_braking <= sum(leg.energy_regenerated for leg in fitted.legs.values()) + 1e-9
+
+
+def test_a_sliding_nut_pressure_and_pv_and_their_limits(paper):
+    """p = F / (pi d2 H1 z) with z = nut length / pitch engaged turns, PV = p v_sliding; checked
+    only where the nut's maker gives the limit, else reported as figures."""
+    forces = inverse_dynamics(paper, builtin_cycle("vertical-cycle", paper, dt=2e-3).trajectory)
+    motor = CATALOG.motor("RE30-48V")
+    plain = CATALOG.screw("Tr12x3")
+    assert plain.thread_depth == 0.0015 and plain.nut_bearing_area is None  # no nut length: no pressure
+    unknown = screen_all([Candidate(motor, plain)], paper, forces)[0]
+    assert unknown.worst.peak_nut_pressure is None and unknown.worst.peak_sliding_speed > 0
+    nut = CATALOG.screw("Tr12x3", nut_length=0.024, max_pv=1e5, max_nut_pressure=1e9, max_sliding_speed=10.0)
+    area = math.pi * 0.5 * (0.012 + 0.0085) * 0.0015 * (0.024 / 0.003)  # 8 engaged turns
+    assert nut.nut_bearing_area == pytest.approx(area)
+    sized = screen_all([Candidate(motor, nut)], paper, forces)[0]
+    assert sized.worst.peak_nut_pressure == pytest.approx(sized.worst.peak_axial_force / area)
+    assert sized.worst.peak_pv <= sized.worst.peak_nut_pressure * sized.worst.peak_sliding_speed
+    checks = {c.check: c for c in sized.checks}
+    assert checks["nut pressure"].passed and checks["nut sliding speed"].passed and not checks["nut PV"].passed
+    assert all(name not in {c.check for c in unknown.checks} for name in ("nut pressure", "nut PV"))
+    with pytest.raises(ParameterError, match="nut_length must be a positive number"):
+        CATALOG.screw("Tr12x3", nut_length=-1.0)

@@ -212,6 +212,8 @@ class LegFigures:
     energy_regenerated: float = 0.0
     peak_power_regenerative: float = 0.0
     peak_sliding_speed: float | None = None
+    peak_nut_pressure: float | None = None
+    peak_pv: float | None = None
     peak_power_screw_loss: float = 0.0
     screw_life: float | None = field(default=None, metadata={"worst": min})
     static_safety_factor: float | None = field(default=None, metadata={"worst": min})
@@ -299,6 +301,8 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
     legs = {}
     dwell = thresholds.dwell
     screw_torques = screw_torque(candidate, f_load, speed)  # all legs in one call
+    sliding = sliding_speed(speed / gear.ratio, screw.lead, screw.pitch_diameter)
+    area = None if screw.dynamic_load else screw.nut_bearing_area  # a sliding nut's, when known
     for j, leg in enumerate(LEGS):
         hold_torque = holding_torque(candidate, f_load[-1, j])
         hold_current = hold_torque / motor.torque_constant
@@ -320,8 +324,9 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
             peak_screw_speed=float(np.max(np.abs(speed[:, j]))) / gear.ratio,
             peak_axial_force=float(np.max(np.abs(f_load[:, j]))),
             holding_current=hold_current,
-            peak_sliding_speed=None if screw.dynamic_load else float(np.max(sliding_speed(
-                speed[:, j] / gear.ratio, screw.lead, 0.5 * (screw.diameter + screw.core_diameter)))),
+            peak_sliding_speed=None if screw.dynamic_load else float(np.max(sliding[:, j])),
+            peak_nut_pressure=None if area is None else float(np.max(np.abs(f_load[:, j]))) / area,
+            peak_pv=None if area is None else float(np.max(np.abs(f_load[:, j]) / area * sliding[:, j])),
             peak_power_screw_loss=float(max(0.0, np.max(at_screw * speed[:, j] / gear.ratio - p_mech[:, j]))),
             energy_regenerated=regenerated_energy(t, voltage[:, j], current[:, j]),
             peak_power_regenerative=float(max(0.0, -np.min(p_el[:, j]))),
@@ -367,6 +372,12 @@ def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thr
     if worst.static_safety_factor is not None:
         out.append(Check("static safety C0a / F_max (THK)", "static_safety_factor", worst.static_safety_factor,
                          thresholds.limit_static_safety / grace, "1", bound="at least"))
+    for name, quantity, limit, unit in (("nut sliding speed", "peak_sliding_speed", screw.max_sliding_speed, "m/s"),
+                                        ("nut pressure", "peak_nut_pressure", screw.max_nut_pressure, "Pa"),
+                                        ("nut PV", "peak_pv", screw.max_pv, "Pa.m/s")):
+        figure = getattr(worst, quantity)
+        if figure is not None and limit is not None:  # a sliding nut whose maker gives the limit
+            out.append(Check(name, quantity, figure, grace * limit, unit))
     gearhead, amplifier = candidate.gearhead, candidate.amplifier
     if gearhead is not None:
         if gearhead.max_input_speed is not None:
