@@ -201,12 +201,15 @@ def test_ctrl_c_during_a_sweep_is_one_line_and_the_sweep_resumes(tmp_path):
                    'screws = ["R12-05", "R16-10", "R16-05"]\npayloads = [0.0, 1.0, 2.0]\ndurations = [2.0, 3.0]\n'
                    'trajectories = ["vertical"]\n')
     out = tmp_path / "out"
+    # a foreground job of an interactive shell: SIGINT at its default, whatever this test run inherited (a CI
+    # runner or a background job may start with SIGINT ignored, and an ignored signal survives exec)
     process = subprocess.Popen([sys.executable, "-m", "pupu3", "sweep", "--config", str(config), "--out", str(out),
                                 "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
-    deadline = time.monotonic() + 120
+                               start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 300  # a loaded machine starts the cluster slowly: wait for the cases themselves
     while time.monotonic() < deadline and len(list((out / "results").glob("*.parquet"))) < 3:
         time.sleep(0.2)
+    assert len(list((out / "results").glob("*.parquet"))) >= 3 and process.poll() is None, "not mid-sweep"
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C does: the whole foreground group
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130
