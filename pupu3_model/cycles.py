@@ -97,11 +97,17 @@ def reversed_motion(trajectory: Trajectory) -> Trajectory:
                       trajectory.acceleration[::-1], name=f"{trajectory.name} reversed")
 
 
+def whole_step(duration: float, dt: float) -> float:
+    """[s] the step nearest ``dt`` that divides ``duration`` into whole steps (at least one): each
+    segment is sampled on its own grid, both ends included."""
+    return duration / max(1, round(duration / dt))
+
+
 def dwell_at(position: np.ndarray, duration: float, dt: float) -> Trajectory:
     """Rest at ``position`` [m] for ``duration`` [s], sampled about every ``dt`` [s] (the whole
     steps nearest to it)."""
-    steps = max(1, round(duration / dt))
-    time = np.arange(steps + 1) * (duration / steps)
+    step = whole_step(duration, dt)
+    time = np.arange(round(duration / step) + 1) * step
     zeros = np.zeros((time.size, 3))
     return Trajectory(time, np.tile(position, (time.size, 1)), zeros, zeros, name=f"dwell {duration:g} s")
 
@@ -147,8 +153,7 @@ def builtin_cycle(name: str, params: RobotParameters | None = None, dt: float = 
         raise TrajectoryError(f"unknown cycle {name!r} (built-in: {', '.join(CYCLES)})")
     scale = 1.0 if duration is None else duration / (2.0 * (PAPER_DURATION + BUILTIN_DWELL))
     seconds = PAPER_DURATION * scale
-    steps = max(1, round(seconds / dt))
-    out = example(name.removesuffix("-cycle"), params, seconds / steps, duration=seconds)
+    out = example(name.removesuffix("-cycle"), params, whole_step(seconds, dt), duration=seconds)
     back = reversed_motion(out)
     rest = BUILTIN_DWELL * scale
     segments = [("out", out), ("dwell", dwell_at(out.position[-1], rest, dt)),
@@ -206,16 +211,14 @@ def _segment(index: int, spec: object, where: Path, params: RobotParameters, dt:
             raise TrajectoryError(f"{at}: profile = {profile!r} is not one of {', '.join(PROFILES)}")
         if position is None:
             raise TrajectoryError(f"{at}: a move needs a start: give [cycle] start, or a motion before it")
-        steps = max(1, round(duration / dt))
         return (f"move to {_pose(np.array(target, dtype=float))}",
-                straight_move(position, target, duration, dt=duration / steps, kind=profile))
+                straight_move(position, target, duration, dt=whole_step(duration, dt), kind=profile))
     if kind == "example":
         name = spec["example"]
         if name not in EXAMPLES:
             raise TrajectoryError(f"{at}: example = {name!r} is not one of {', '.join(EXAMPLES)}")
         seconds = float(duration) if duration is not None else PAPER_DURATION
-        steps = max(1, round(seconds / dt))
-        motion = example(name, params, dt=seconds / steps, duration=seconds)
+        motion = example(name, params, dt=whole_step(seconds, dt), duration=seconds)
         label = f"example {name}"
     else:
         file = spec["csv"]
@@ -309,8 +312,7 @@ def named_motion(spec: str | Path, params: RobotParameters | None = None, dt: fl
     if text in CYCLES:
         return builtin_cycle(text, params, dt, duration)
     if text in EXAMPLES:
-        steps = max(1, round((duration or PAPER_DURATION) / dt))
-        return one_way(example(text, params, (duration or PAPER_DURATION) / steps,
-                               duration=duration or PAPER_DURATION), dwell)
+        seconds = duration or PAPER_DURATION
+        return one_way(example(text, params, whole_step(seconds, dt), duration=seconds), dwell)
     cycle = read_cycle(text, params, dt) if text.endswith(".toml") else one_way(read_csv(text), dwell)
     return cycle if duration is None else cycle.time_scaled(duration)
