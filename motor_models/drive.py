@@ -206,8 +206,13 @@ class Drive:
         """Terminal voltage [V] that makes the motor give :meth:`torque_demand` at the nut's speed:
         R T / k + k w, the electrical equation in steady state (L di/dt, a fraction of a
         millisecond, left out) with the winding at 25 degC."""
+        return self.steady_voltage(self.torque_demand(f_load, lambda_dot, lambda_ddot), lambda_dot)
+
+    def steady_voltage(self, torque, lambda_dot):
+        """Terminal voltage [V] at which the motor gives ``torque`` [N m] while the nut moves at
+        ``lambda_dot`` [m/s]: R T / k + k w at 25 degC (the electrical equation in steady state);
+        floats or arrays of one shape."""
         motor = self.motor
-        torque = self.torque_demand(f_load, lambda_dot, lambda_ddot)
         speed = lambda_dot / self.travel_per_radian
         return motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed
 

@@ -71,7 +71,7 @@ def _figures(candidate: Candidate, forces: InverseDynamics, thresholds: Threshol
     motor = candidate.motor
     torque = drive.torque_demand(f_load, lambda_dot, lambda_ddot)
     speed = lambda_dot / drive.travel_per_radian
-    voltage = motor.resistance * torque / motor.torque_constant + motor.torque_constant * speed  # voltage_demand's
+    voltage = drive.steady_voltage(torque, lambda_dot)  # voltage_demand without computing the torque again
     current = torque / motor.torque_constant
     t = forces.trajectory.time
     power = voltage * current
