@@ -65,6 +65,9 @@ class Catalog:
     gearheads: Mapping[str, dict] = field(default_factory=lambda: dict(_table("gearheads.toml")))
     amplifiers: Mapping[str, dict] = field(default_factory=lambda: dict(_table("amplifiers.toml")))
     source: str = "the built-in catalog"
+    _built: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    """Entries built without overrides, by (kind, id): the parts are frozen, so one object serves
+    every candidate that uses it (and a screening's lookups by part find it by identity)."""
 
     def motor_ids(self) -> list[str]:
         return list(self.motors)
@@ -90,16 +93,22 @@ class Catalog:
         entries = getattr(self, kind)
         if item_id not in entries:
             raise ParameterError(f"unknown {kind[:-1]} {item_id!r} (catalog: {', '.join(entries)})")
-        return _build(kind, item_id, entries[item_id], self.source)
+        if (kind, item_id) not in self._built:
+            self._built[kind, item_id] = _build(kind, item_id, entries[item_id], self.source)
+        return self._built[kind, item_id]
 
     def motor(self, motor_id: str, **overrides) -> DCMotor:
         """Motor ``motor_id``, validated; ``overrides`` change figures."""
+        if not overrides:
+            return self._entry("motors", motor_id)
         if motor_id not in self.motors:
             raise ParameterError(f"unknown motor {motor_id!r} (catalog: {', '.join(self.motors)})")
         return _build("motors", motor_id, {**self.motors[motor_id], **overrides}, self.source)
 
     def screw(self, screw_id: str, **overrides) -> LeadScrew:
         """Screw ``screw_id``, validated; ``overrides`` change figures."""
+        if not overrides:
+            return self._entry("screws", screw_id)
         if screw_id not in self.screws:
             raise ParameterError(f"unknown screw {screw_id!r} (catalog: {', '.join(self.screws)})")
         return _build("screws", screw_id, {**self.screws[screw_id], **overrides}, self.source)

@@ -17,6 +17,7 @@ import numpy as np
 
 from pupu3_model.errors import ParameterError
 
+from .sampled import interval_steps, longest_stretch
 from .screw import MAX_GEAR_RATIO, Gear
 
 
@@ -113,32 +114,32 @@ class Amplifier:
         return self.max_duty * supply - self.voltage_drop
 
 
-def longest_stretch_above(t: np.ndarray, values: np.ndarray, limit: float) -> float:
+def longest_stretch_above(t: np.ndarray, values: np.ndarray, limit) -> float | np.ndarray:
     """[s] the longest stretch of time over which |values| stays above ``limit`` (each sample's
-    value held over its interval); 0 if it never does."""
+    value held over its interval); 0 if it never does. One series, or each column of (N, M)
+    with one limit or one per column."""
     above = np.abs(np.asarray(values, dtype=float))[:-1] > limit
-    if not above.any():
-        return 0.0
-    steps = np.diff(np.asarray(t, dtype=float))
-    # cumulative time, restarted at every sample below the limit
-    total = np.cumsum(np.where(above, steps, 0.0))
-    restart = np.maximum.accumulate(np.where(above, 0.0, total))
-    return float(np.max(total - restart))
+    if above.ndim == 1:
+        return longest_stretch(np.where(above, interval_steps(t, values), 0.0))
+    stretch = np.zeros(above.shape[1])
+    exceeds = above.any(axis=0)  # the running sums only where the limit is ever exceeded
+    if exceeds.any():
+        stretch[exceeds] = longest_stretch(np.where(above[:, exceeds], interval_steps(t, values), 0.0))
+    return stretch
 
 
-def largest_braking_energy(t: np.ndarray, power: np.ndarray) -> float:
+def largest_braking_energy(t: np.ndarray, power: np.ndarray) -> float | np.ndarray:
     """[J] the most energy returned in one stretch of negative ``power`` [W] (the bus's power,
-    sampled at ``t``, trapezoid rule): what the bus capacitance must take before the motors draw again."""
+    sampled at ``t``, trapezoid rule): what the bus capacitance must take before the motors draw
+    again. One series, or each column of (N, M)."""
     power = np.asarray(power, dtype=float)
-    flow = 0.5 * (power[1:] + power[:-1]) * np.diff(np.asarray(t, dtype=float))
-    returned = np.where(flow < 0.0, -flow, 0.0)
-    total = np.cumsum(returned)
-    restart = np.maximum.accumulate(np.where(flow < 0.0, 0.0, total))
-    return float(np.max(total - restart, initial=0.0))
+    flow = 0.5 * (power[1:] + power[:-1]) * interval_steps(t, power)
+    return longest_stretch(np.where(flow < 0.0, -flow, 0.0))
 
 
-def bus_voltage_after(energy: float, supply: float, capacitance: float) -> float:
+def bus_voltage_after(energy, supply, capacitance: float) -> float | np.ndarray:
     """[V] the bus voltage once ``energy`` [J] is pushed into ``capacitance`` [F] charged to
     ``supply`` [V]: sqrt(V^2 + 2 E / C) (energy of a capacitor, C V^2 / 2; a supply that takes
-    no current back)."""
-    return math.sqrt(supply**2 + 2.0 * energy / capacitance)
+    no current back). Floats or arrays alike."""
+    sqrt = math.sqrt if isinstance(energy, float) and isinstance(supply, float) else np.sqrt  # one drive: stay lean
+    return sqrt(supply**2 + 2.0 * energy / capacitance)

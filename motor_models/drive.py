@@ -34,7 +34,9 @@ the step's mean copper loss; the winding's resistance follows its temperature.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -43,7 +45,7 @@ from pupu3_model.errors import DriveError
 from .linear2 import expm2, step_affine, step_integrals
 from .motor import REFERENCE_TEMPERATURE, DCMotor
 from .screw import Gear, LeadScrew
-from .thermal import thermal_matrix
+from .thermal import MAX_WINDING_TEMPERATURE, thermal_matrix  # a hotter step is refused
 
 COULOMB_SPEED = 0.5
 """[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
@@ -56,9 +58,6 @@ UNRATED_FORCE_LIMIT = 1e5
 MAX_STEP = 3600.0
 """[s] the longest step the drive takes (an hour: a thermal study's step)."""
 _MAX_SUBSTEPS = 2000  # a long step near zero speed is cut into at most this many sub-steps, not h / _SUBSTEP
-MAX_WINDING_TEMPERATURE = 1000.0
-"""[degC] a step ending with the winding hotter than this is refused: the winding would have burnt
-long before (insulation classes end near 200 degC), so the model is past its validity."""
 MAX_NUT_SPEED = 100.0
 """[m/s] a step ending with the nut faster than this is refused (a runaway, beyond any screw)."""
 MAX_LOAD_MASS = 1e6
@@ -103,6 +102,18 @@ class Energy:
         return self.electrical - (self.copper + self.friction + self.screw + self.mechanical + stored_change)
 
 
+def _drive_constants(motor: DCMotor, screw: LeadScrew, gear: Gear) -> tuple[float, float, float, float]:
+    """(c [m/rad] the nut's travel per motor radian, J [kg m^2] the rotating inertia at the motor
+    shaft, the load torque per newton when the motor drives the load, c / (eta eta_gear), and
+    when the load drives the motor, c eta_low eta_gear [m]): the module docstring's figures.
+    Lowering on a self-locking screw is driven too (a negative efficiency:
+    :attr:`LeadScrew.lowering_efficiency`)."""
+    travel = screw.lead / (2.0 * math.pi * gear.ratio)
+    inertia = motor.rotor_inertia + gear.inertia + screw.inertia / gear.ratio**2
+    return (travel, inertia, travel / (screw.efficiency * gear.efficiency),
+            travel * screw.lowering_efficiency * gear.efficiency)
+
+
 class Drive:
     """Motor + gear + lead screw as one dynamic model, stepped in plain floats.
 
@@ -116,14 +127,7 @@ class Drive:
         self.motor = motor
         self.screw = screw
         self.gear = gear or Gear()
-        g = self.gear
-        self.travel_per_radian = screw.lead / (2.0 * math.pi * g.ratio)
-        """c [m/rad]: nut travel per motor radian."""
-        self.inertia = motor.rotor_inertia + g.inertia + screw.inertia / g.ratio**2
-        """J [kg m^2]: rotating inertia at the motor shaft."""
-        self._forward = self.travel_per_radian / (screw.efficiency * g.efficiency)
-        # lowering on a self-locking screw is driven too (a negative efficiency: LeadScrew.lowering_efficiency)
-        self._backward = self.travel_per_radian * screw.lowering_efficiency * g.efficiency
+        self.travel_per_radian, self.inertia, self._forward, self._backward = _drive_constants(motor, screw, self.gear)
         # thermal model d(rise)/dt = A rise + (P / C_w, 0), winding and housing above ambient
         self._thermal = thermal_matrix(motor) if motor.thermal_known else None
         self._thermal_h = None
@@ -195,12 +199,24 @@ class Drive:
         friction T_c tanh(w / w_s): the mechanical equation of the module docstring solved for
         k i. The feedforward and the sizing's screening both use it.
         """
+        return self.torque_of(*self.torque_terms(f_load, lambda_dot, lambda_ddot))
+
+    def torque_terms(self, f_load, lambda_dot, lambda_ddot):
+        """The terms of :meth:`torque_demand` that depend on the screw and gear, not the motor:
+        (the load torque through screw and gear [N m], the motor's angular acceleration
+        [rad/s^2], its speed w [rad/s], tanh(w / w_s)). Screening computes them once for every
+        motor that may drive that screw."""
         c = self.travel_per_radian
         speed = lambda_dot / c
         coulomb = (math.tanh if speed.__class__ is float else np.tanh)(speed / COULOMB_SPEED)
+        return f_load * self._load_factor(f_load, speed), lambda_ddot / c, speed, coulomb
+
+    def torque_of(self, load, angular_acceleration, speed, coulomb):
+        """Motor torque k i [N m] from :meth:`torque_terms`: J w_dot + b w + T_c tanh(w / w_s)
+        + the load torque."""
         motor = self.motor
-        return (f_load * self._load_factor(f_load, speed) + self.inertia * lambda_ddot / c
-                + motor.viscous_friction * speed + motor.coulomb_friction * coulomb)
+        return (load + self.inertia * angular_acceleration + motor.viscous_friction * speed
+                + motor.coulomb_friction * coulomb)
 
     def voltage_demand(self, f_load, lambda_dot, lambda_ddot):
         """Terminal voltage [V] that makes the motor give :meth:`torque_demand` at the nut's speed:
@@ -408,3 +424,29 @@ class Drive:
         cm = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
         return control.ss(a, b, cm, [[0.0, 0.0]] * 3, inputs=["u", "f_load"], outputs=["lambda", "current", "speed"],
                           states=["current", "speed", "lambda"])
+
+
+class DriveColumns:
+    """The inverse model of many drives at once, one drive per column (the sizing's screening).
+
+    Holds, as (M,) arrays, exactly the figures :meth:`Drive.torque_demand` and
+    :meth:`Drive.steady_voltage` read, so that those very methods broadcast over (N, M) samples
+    of the nut's force and motion: one formula for one drive and for a whole catalog.
+    """
+
+    torque_demand = Drive.torque_demand
+    torque_of = Drive.torque_of
+    torque_terms = Drive.torque_terms
+    steady_voltage = Drive.steady_voltage
+    _load_factor = Drive._load_factor
+
+    def __init__(self, parts: Sequence[tuple[DCMotor, LeadScrew, Gear]], columns_each: int = 1):
+        """A drive of each (motor, screw, gear) of ``parts``, in ``columns_each`` columns each (its
+        three legs side by side, say)."""
+        constants = np.repeat(np.array([_drive_constants(*part) for part in parts], dtype=float).reshape(-1, 4),
+                              columns_each, axis=0)
+        self.travel_per_radian, self.inertia, self._forward, self._backward = constants.T
+        motors = [part[0] for part in parts]
+        self.motor = SimpleNamespace(**{
+            name: np.repeat(np.array([getattr(m, name) for m in motors], dtype=float), columns_each)
+            for name in ("viscous_friction", "coulomb_friction", "resistance", "torque_constant")})

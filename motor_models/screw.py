@@ -10,6 +10,8 @@ import numpy as np
 
 from pupu3_model.errors import ParameterError
 
+from .sampled import per_column, trapezoid
+
 STEEL_DENSITY = 7800.0  # kg/m^3
 # end fixity -> (buckling factor f_k, critical-speed factor f_n), HIWIN catalogue
 END_FIXITY = {
@@ -183,38 +185,40 @@ class Gear:
             raise ParameterError(problems)
 
 
-def mean_cubic_load(force, screw_speed, t, dwell: float = 0.0) -> tuple[float, float]:
+def mean_cubic_load(force, screw_speed, t, dwell: float = 0.0):
     """HIWIN's mean load and mean speed of a ball screw over one duty cycle (catalogue
     BS-08-2-EN, F 3.19 and F 3.20 in integral form).
 
     ``force`` [N] is the axial load and ``screw_speed`` [rad/s] the screw's speed, sampled at
-    ``t`` [s]; a ``dwell`` [s] at rest follows (it lowers the mean speed, not the mean load).
-    Returns (F_m [N], n_m [rad/s]): F_m = (int |F|^3 |n| dt / int |n| dt)^(1/3), the load that
-    gives the same life as the varying one, and n_m = int |n| dt / (duration + dwell).
+    ``t`` [s], one series (N,) or columns (N, M); a ``dwell`` [s] at rest follows (it lowers the
+    mean speed, not the mean load). Returns (F_m [N], n_m [rad/s]), floats or (M,) arrays:
+    F_m = (int |F|^3 |n| dt / int |n| dt)^(1/3), the load that gives the same life as the
+    varying one, and n_m = int |n| dt / (duration + dwell); both 0 where the screw never turns.
     """
     force, speed = np.abs(np.asarray(force, dtype=float)), np.abs(np.asarray(screw_speed, dtype=float))
-    turned = float(np.trapezoid(speed, t))
-    if turned <= 0.0:
-        return 0.0, 0.0
-    cubed = float(np.trapezoid(force**3 * speed, t))
-    return (cubed / turned) ** (1.0 / 3.0), turned / (float(t[-1] - t[0]) + dwell)
+    turned = np.asarray(trapezoid(speed, t))
+    cubed = np.asarray(trapezoid(force**3 * speed, t))
+    turns = turned > 0.0
+    mean_load = np.where(turns, np.cbrt(cubed / np.where(turns, turned, 1.0)), 0.0)
+    return per_column(mean_load), per_column(turned / (float(t[-1] - t[0]) + dwell))
 
 
-def l10_life_hours(dynamic_load: float, mean_load: float, mean_speed: float, operating_factor: float) -> float:
+def l10_life_hours(dynamic_load, mean_load, mean_speed, operating_factor: float):
     """Nominal (L10, 90 % reliability) life of a ball screw in hours, HIWIN's F 3.17 and F 3.24:
     L = (C_dyn / (F_m f_p))^3 10^6 revolutions at the mean speed ``mean_speed`` [rad/s]:
     L_h = L / (60 n_m[rpm]). ``operating_factor`` f_p: 1.1-1.2 without impact, 1.3-1.8 normal.
-    Infinite when the screw does not turn or carries no load."""
-    if mean_speed <= 0.0 or mean_load <= 0.0:
-        return math.inf
-    revolutions = (dynamic_load / (mean_load * operating_factor)) ** 3 * 1e6
-    return revolutions / (mean_speed * 60.0 / (2.0 * math.pi) * 60.0)
+    Infinite when the screw does not turn or carries no load. Floats or arrays alike."""
+    mean_load, mean_speed = np.asarray(mean_load, dtype=float), np.asarray(mean_speed, dtype=float)
+    works = (mean_speed > 0.0) & (mean_load > 0.0)
+    revolutions = (dynamic_load / (np.where(works, mean_load, 1.0) * operating_factor)) ** 3 * 1e6
+    hours = revolutions / (np.where(works, mean_speed, 1.0) * 60.0 / (2.0 * math.pi) * 60.0)
+    return per_column(np.where(works, hours, math.inf))
 
 
-def sliding_speed(screw_speed, lead: float, pitch_diameter: float):
+def sliding_speed(screw_speed, lead, pitch_diameter):
     """[m/s] speed at which the flanks of a sliding (trapezoidal) nut slide on the thread: the
     helix's circumferential speed over the cosine of the lead angle, pi d2 n / cos(lambda) with
     n = screw_speed / (2 pi) [rev/s] and tan(lambda) = lead / (pi d2) (thread geometry; d2 [m]
-    the pitch diameter). Float or array alike."""
-    lead_angle = math.atan(lead / (math.pi * pitch_diameter))
-    return np.abs(screw_speed) / (2.0 * math.pi) * math.pi * pitch_diameter / math.cos(lead_angle)
+    the pitch diameter). Floats or arrays alike (lead and d2 one per column)."""
+    lead_angle = np.arctan(lead / (math.pi * pitch_diameter))
+    return np.abs(screw_speed) / (2.0 * math.pi) * math.pi * pitch_diameter / np.cos(lead_angle)

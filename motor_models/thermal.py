@@ -1,5 +1,5 @@
 """The motor's two-node thermal model over a repeated duty cycle: after N cycles from ambient, or
-at its periodic steady state."""
+at its periodic steady state; for one current or many at once (columns of one motor)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motor import DCMotor
+from .motor import REFERENCE_TEMPERATURE, DCMotor
+from .sampled import running_sum, trapezoid
+
+MAX_WINDING_TEMPERATURE = 1000.0
+"""[degC] the hottest winding the models speak of: the winding would have burnt long before
+(insulation classes end near 200 degC), so beyond this the model is past its validity. A duty
+whose copper loss grows with the resistance faster than the motor sheds it (thermal runaway)
+is reported at this temperature."""
 
 
 def thermal_matrix(motor: DCMotor) -> tuple[float, float, float, float, float]:
@@ -20,34 +27,45 @@ def thermal_matrix(motor: DCMotor) -> tuple[float, float, float, float, float]:
 
 @dataclass(frozen=True)
 class _CycleResponse:
-    """The thermal model's response to one cycle, in its two modes: ``prefix`` (K + 1, 2) the
-    decay from the cycle's start to each sample, ``drive`` (K + 1, 2) the heat's response from a
-    cold start, ``to_winding`` (2,) the winding's rise per modal coordinate."""
+    """The thermal model's response to one cycle of M currents, in its two modes m: ``prefix``
+    (K + 1, 2) the decay from the cycle's start to each sample, ``drive[m]`` (K + 1, M) the
+    response to the copper loss per ohm (i^2) from a cold start, ``to_winding`` (2,) the winding's
+    rise per modal coordinate, ``resistance`` (M,) [Ohm] the resistance the loss is taken at."""
 
     prefix: np.ndarray
-    drive: np.ndarray
+    drive: tuple[np.ndarray, np.ndarray]
     to_winding: np.ndarray
     steps: np.ndarray
+    resistance: np.ndarray
+    hottest_per_ohm: tuple[float, np.ndarray] | None = None  # (cycles_before, the rise's max per ohm) known
 
-    def start(self, cycles_before: float) -> np.ndarray:
-        """Modal state at the start of a cycle after ``cycles_before`` from ambient:
-        sum_{k<n} D^k (D drive_K) (n = inf: the periodic state z_0 = z_K)."""
-        decay = self.prefix[-1]
-        growth = 1.0 if math.isinf(cycles_before) else 1.0 - decay**cycles_before
-        return decay * self.drive[-1] * growth / (1.0 - decay)
+    def rise_per_ohm(self, cycles_before: float) -> np.ndarray:
+        """[K/Ohm] (K + 1, M) the winding's rise above ambient at each sample of the cycle after
+        ``cycles_before`` from ambient, per ohm of resistance. The modal state at that cycle's
+        start is sum_{k<n} D^k (D drive_K) (n = inf: the periodic state z_0 = z_K)."""
+        rise = 0.0
+        for mode in range(2):
+            decay = self.prefix[-1, mode]
+            growth = 1.0 if math.isinf(cycles_before) else 1.0 - decay**cycles_before
+            start = decay * self.drive[mode][-1] * growth / (1.0 - decay)
+            rise = rise + (self.to_winding[mode] * self.prefix[:, mode])[:, None] * (start + self.drive[mode])
+        return rise
 
     def rise(self, cycles_before: float) -> np.ndarray:
-        """[K] the winding's rise above ambient at each sample of that cycle."""
-        return (self.prefix * (self.start(cycles_before) + self.drive)) @ self.to_winding
+        """[K] (K + 1, M) the winding's rise above ambient at each sample of that cycle."""
+        return self.rise_per_ohm(cycles_before) * self.resistance
 
 
-def _response(motor: DCMotor, times: np.ndarray, current: np.ndarray, dwell: float, dwell_current: float,
-              repeat: int | None, iterations: int) -> _CycleResponse:
+def _response(motor: DCMotor, times: np.ndarray, currents: np.ndarray, dwell: float, dwell_currents,
+              repeat: int | None) -> _CycleResponse:
+    """The cycle response of ``currents`` (K + 1, M) [A] sampled at ``times`` [s], each held over
+    its interval, with a ``dwell`` [s] at ``dwell_currents`` (M,) [A] after the cycle."""
     a, b, c, d, c_w = thermal_matrix(motor)
     steps = np.diff(np.asarray(times, dtype=float))
-    squared = np.asarray(current, dtype=float)[:-1] ** 2
+    squared = np.asarray(currents, dtype=float)[:-1] ** 2
     if dwell > 0:
-        steps, squared = np.append(steps, dwell), np.append(squared, dwell_current**2)
+        steps = np.append(steps, dwell)
+        squared = np.vstack([squared, np.square(np.broadcast_to(dwell_currents, squared.shape[1:]))])
     # modes of the 2 x 2 system (an RC network: two real negative eigenvalues)
     eigenvalues, vectors = np.linalg.eig(np.array([[a, b], [c, d]]))
     eigenvalues, vectors = eigenvalues.real, vectors.real
@@ -57,41 +75,63 @@ def _response(motor: DCMotor, times: np.ndarray, current: np.ndarray, dwell: flo
     # z_{k+1} = decay_k z_k + gain_k P_k; with prefix products D_k = decay_0 ... decay_{k-1}:
     # z_k = D_k (z_0 + sum_{j<k} gain_j P_j / D_{j+1})
     prefix = np.vstack([np.ones(2), np.cumprod(decay, axis=0)])  # (K + 1, 2)
-    last = math.inf if repeat is None else repeat - 1
-    winding, total = motor.ambient_temperature, steps.sum()
-    previous = math.inf
-    for _ in range(iterations):
-        if abs(winding - previous) < 1e-4:  # converged: the resistance no longer changes the heat
-            break
-        previous = winding
-        power = motor.resistance_at(winding) * squared
-        response = _CycleResponse(prefix, np.vstack([np.zeros(2), np.cumsum(gain * power[:, None] / prefix[1:],
-                                                                             axis=0)]), vectors[0], steps)
-        rise = response.rise(last)
-        # mean over the (last) cycle: each interval by the trapezoid of its ends (the rise is smooth)
-        winding = motor.ambient_temperature + float(np.sum(0.5 * (rise[1:] + rise[:-1]) * steps) / total)
-    return response
+    weight = gain / prefix[1:]
+    zero = np.zeros((1, squared.shape[1]))
+    drive = tuple(np.vstack([zero, running_sum(squared * weight[:, mode, None])]) for mode in range(2))
+    unit = _CycleResponse(prefix, drive, vectors[0], steps, np.ones(squared.shape[1]))
+    # The loss is R(T) i^2 with R(T) = R_25 (1 + alpha (T - 25)) at the winding's mean temperature
+    # over the (last) cycle, and the rise is linear in the loss: the mean rise x = R(amb + x) m,
+    # with m the mean rise per ohm, solved for x in closed form (the fixed point of iterating R).
+    rise = unit.rise_per_ohm(math.inf if repeat is None else repeat - 1)
+    mean = np.asarray(trapezoid(rise, np.append(0.0, np.cumsum(steps)))) / steps.sum()
+    alpha, r_25 = motor.copper_temperature_coefficient, motor.resistance
+    at_ambient = r_25 * (1.0 + alpha * (motor.ambient_temperature - REFERENCE_TEMPERATURE))
+    shed = 1.0 - alpha * r_25 * mean  # > 0: the motor sheds the extra loss a hotter winding makes
+    runaway = MAX_WINDING_TEMPERATURE - motor.ambient_temperature
+    mean_rise = np.where(shed > 0.0, at_ambient * mean / np.where(shed > 0.0, shed, 1.0), runaway)
+    resistance = motor.resistance_at(motor.ambient_temperature + np.minimum(mean_rise, runaway))
+    return _CycleResponse(prefix, drive, vectors[0], steps, np.where(shed > 0.0, resistance, np.inf),
+                          (math.inf if repeat is None else repeat - 1, rise.max(axis=0)))
+
+
+def _hottest(motor: DCMotor, response: _CycleResponse, cycles_before: float) -> np.ndarray:
+    """[degC] (M,) the hottest winding temperature over that cycle, at most
+    :data:`MAX_WINDING_TEMPERATURE` (a thermal runaway)."""
+    known = response.hottest_per_ohm
+    per_ohm = known[1] if known is not None and known[0] == cycles_before else \
+        response.rise_per_ohm(cycles_before).max(axis=0)
+    runaway = ~np.isfinite(response.resistance)
+    hottest = motor.ambient_temperature + per_ohm * np.where(runaway, 0.0, response.resistance)
+    return np.where(runaway, MAX_WINDING_TEMPERATURE, np.minimum(hottest, MAX_WINDING_TEMPERATURE))
+
+
+def periodic_winding_temperatures(motor: DCMotor, times: np.ndarray, currents: np.ndarray, dwell: float = 0.0,
+                                  dwell_currents=0.0, repeat: int | None = None) -> np.ndarray | None:
+    """:func:`periodic_winding_temperature` of each column of ``currents`` (K + 1, M) [A], all
+    through ``motor``, with ``dwell_currents`` (M,) [A] (or one for all) over the dwell: (M,)
+    [degC], or None when the motor has no thermal figures."""
+    if not motor.thermal_known:
+        return None
+    response = _response(motor, times, currents, dwell, dwell_currents, repeat)
+    return _hottest(motor, response, math.inf if repeat is None else repeat - 1)
 
 
 def periodic_winding_temperature(motor: DCMotor, times: np.ndarray, current: np.ndarray, dwell: float = 0.0,
-                                 dwell_current: float = 0.0, iterations: int = 6,
-                                 repeat: int | None = None) -> float | None:
+                                 dwell_current: float = 0.0, repeat: int | None = None) -> float | None:
     """Highest winding temperature [degC] over ``repeat`` cycles from ambient (None: once the cycle
     has repeated long enough to be periodic).
 
     ``current`` [A] is sampled at ``times`` [s] (held over each interval); a ``dwell`` [s] at
     ``dwell_current`` follows each cycle. The copper loss uses the resistance at the winding's
-    mean temperature over the last cycle of the previous iteration (a fixed point: a few
-    iterations converge, the resistance changing by 0.4 %/K; for a few cycles from cold it is the
-    hottest cycle's, so the figure errs warm). The winding is hottest in the last cycle: an RC
-    network heated from ambient only warms, cycle after cycle. Exact for the held losses,
-    vectorized over the samples in the thermal model's two modes. Returns None when the motor
-    has no thermal figures.
+    mean temperature over the last cycle, the fixed point solved in closed form (for a few cycles
+    from cold that is the hottest cycle's mean, so the figure errs warm). The winding is hottest
+    in the last cycle: an RC network heated from ambient only warms, cycle after cycle. Exact for
+    the held losses, vectorized over the samples in the thermal model's two modes. Returns None
+    when the motor has no thermal figures; :data:`MAX_WINDING_TEMPERATURE` in a thermal runaway.
     """
-    if not motor.thermal_known:
-        return None
-    response = _response(motor, times, current, dwell, dwell_current, repeat, iterations)
-    return motor.ambient_temperature + float(response.rise(math.inf if repeat is None else repeat - 1).max())
+    hottest = periodic_winding_temperatures(motor, times, np.asarray(current, dtype=float)[:, None], dwell,
+                                            dwell_current, repeat)
+    return None if hottest is None else float(hottest[0])
 
 
 def winding_temperature_history(motor: DCMotor, times: np.ndarray, current: np.ndarray, dwell: float = 0.0,
@@ -104,12 +144,12 @@ def winding_temperature_history(motor: DCMotor, times: np.ndarray, current: np.n
     resistance is the one :func:`periodic_winding_temperature` settles on."""
     if not motor.thermal_known:
         return None
-    response = _response(motor, times, current, dwell, dwell_current, repeat, 6)
+    response = _response(motor, times, np.asarray(current, dtype=float)[:, None], dwell, dwell_current, repeat)
     period = float(response.steps.sum())
     if repeat is None:
         slowest = max(motor.tau_housing, motor.tau_winding)
         repeat = max(1, math.ceil(5.0 * slowest / period))
     shown = np.unique(np.round(np.linspace(0, repeat - 1, min(points, repeat))).astype(int))
-    hottest = np.array([response.rise(float(k)).max() for k in shown]) + motor.ambient_temperature
-    steady = motor.ambient_temperature + float(response.rise(math.inf).max())
+    hottest = np.array([_hottest(motor, response, float(k))[0] for k in shown])
+    steady = float(_hottest(motor, response, math.inf)[0])
     return (shown + 1) * period, hottest, steady

@@ -66,7 +66,7 @@ def test_figures_equal_independent_computations_from_the_timeseries_file(cosims,
         driving = f10 * speed > 0
         expected = np.where(driving, f10 * screw.lead / (2 * math.pi * screw.efficiency),
                             f10 * screw.lead * screw.back_efficiency / (2 * math.pi))
-        at_screw = screw_torque(candidate, f10, speed)
+        at_screw = screw_torque(candidate.screw, f10, speed)
         np.testing.assert_allclose(at_screw[moving], expected[moving], rtol=1e-3)
         assert moving.mean() > 0.3  # a good part of the move is compared (leg B turns back slowly)
         # the peak lies between the peak of the moving samples and the forward formula's bound

@@ -14,6 +14,7 @@ import numpy as np
 
 from motor_models import Gear
 from motor_models.control_design import LoopMargins, PidDesign
+from motor_models.sampled import held_sum, per_column, trapezoid
 from pupu3_model import LEGS
 
 SETTLING_TIME = 0.05
@@ -21,25 +22,34 @@ SETTLING_TIME = 0.05
 settling time of the co-simulation summary and of the sizing's tracking check."""
 
 
-def cycle_rms(values: np.ndarray, t: np.ndarray, dwell: float = 0.0, dwell_value: float = 0.0) -> float:
+def cycle_rms(values: np.ndarray, t: np.ndarray, dwell: float = 0.0, dwell_value=0.0) -> float | np.ndarray:
     """RMS over the samples (trapezoid rule) and a ``dwell`` [s] at ``dwell_value`` after them:
-    sqrt((integral of v^2 dt + dwell v_dwell^2) / (duration + dwell))."""
-    squared = np.trapezoid(np.asarray(values) ** 2, t) + dwell * dwell_value**2
-    return float(math.sqrt(squared / (t[-1] - t[0] + dwell)))
+    sqrt((integral of v^2 dt + dwell v_dwell^2) / (duration + dwell)); of one series (N,) or of
+    each column (N, M), with one ``dwell_value`` or one per column."""
+    squared = trapezoid(np.square(values), t) + dwell * np.square(dwell_value)
+    return per_column(np.sqrt(squared / (t[-1] - t[0] + dwell)))
 
 
-def electrical_energy(t: np.ndarray, voltage: np.ndarray, current: np.ndarray) -> float:
+def electrical_energy(t: np.ndarray, voltage: np.ndarray, current: np.ndarray) -> float | np.ndarray:
     """Energy [J] drawn over the samples: each row's voltage, held over the interval that ends at
-    it (the co-simulation's zero-order hold), times the trapezoid of the current."""
+    it (the co-simulation's zero-order hold), times the trapezoid of the current; of one series
+    or of each column."""
+    return held_sum(held_power(voltage, current), t)
+
+
+def held_power(voltage: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """[W] (N - 1, ...) the power of each interval as :func:`electrical_energy` counts it: the
+    voltage at its end times the mean of the current at its ends."""
     voltage, current = np.asarray(voltage), np.asarray(current)
-    return float(np.sum(voltage[1:] * 0.5 * (current[1:] + current[:-1]) * np.diff(t)))
+    return voltage[1:] * 0.5 * (current[1:] + current[:-1])
 
 
-def max_settled(values: np.ndarray, t: np.ndarray) -> float | None:
-    """Largest |value| from :data:`SETTLING_TIME` after the start on; None when the motion ends
-    before that (no settled sample: not measured, never reported as zero)."""
+def max_settled(values: np.ndarray, t: np.ndarray) -> float | np.ndarray | None:
+    """Largest |value| from :data:`SETTLING_TIME` after the start on, of one series or of each
+    column; None when the motion ends before that (no settled sample: not measured, never
+    reported as zero)."""
     settled = t >= t[0] + SETTLING_TIME
-    return float(np.max(np.abs(values[settled]))) if settled.any() else None
+    return per_column(np.max(np.abs(np.asarray(values)[settled]), axis=0)) if settled.any() else None
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,23 +24,16 @@ import numpy as np
 from motor_models import Amplifier, DCMotor, Gear, Gearhead, LeadScrew
 from motor_models.components import bus_voltage_after, largest_braking_energy, longest_stretch_above
 from motor_models.drive import power_flow_weight
+from motor_models.sampled import held_sum
 from motor_models.screw import l10_life_hours, mean_cubic_load, sliding_speed
-from motor_models.thermal import periodic_winding_temperature
+from motor_models.thermal import periodic_winding_temperatures
 from pupu3_model import LEGS, RobotParameters
 
-from ..cosim.summary import cycle_rms, electrical_energy, max_settled
+from ..cosim.summary import cycle_rms, held_power, max_settled
 
 LIFE_CAP = 1e9
 """[h] a screw life or safety factor beyond this is reported as this: the screw hardly turns or
 carries nothing (an infinity is no number JSON or Parquet hold)."""
-
-
-def regenerated_energy(t: np.ndarray, voltage: np.ndarray, current: np.ndarray) -> float:
-    """[J] energy the drive returns to the supply per cycle: the negative part of u i, integrated
-    as :func:`pupu3.cosim.summary.electrical_energy` integrates the whole."""
-    voltage, current = np.asarray(voltage), np.asarray(current)
-    power = voltage[1:] * 0.5 * (current[1:] + current[:-1])
-    return max(0.0, float(-np.sum(np.minimum(power, 0.0) * np.diff(t))))
 
 
 @dataclass(frozen=True)
@@ -98,7 +91,7 @@ class Thresholds:
     screening_tolerance: float = 0.15
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: screening makes tens of thousands, and frozen ones cost twice as much
 class Check:
     """One sizing check: ``value`` of ``quantity`` against ``limit`` (same ``unit``). ``bound`` "at
     most": ``margin`` = 1 - value / limit, ``passed`` = value <= limit; "at least" (a life, a
@@ -116,13 +109,12 @@ class Check:
     def __post_init__(self) -> None:
         if self.bound == "at least":  # a minimum (a life, a safety factor): margin = 1 - limit / value
             margin = 1.0 - self.limit / self.value if self.value > 0 else -1.0
-            object.__setattr__(self, "margin", margin if math.isfinite(margin) else 1.0)
-            object.__setattr__(self, "passed", bool(self.value >= self.limit))
+            self.margin = margin if math.isfinite(margin) else 1.0
+            self.passed = bool(self.value >= self.limit)
             return
         # a limit of zero or less (an ambient at the winding's limit) leaves no margin to speak of
-        margin = 1.0 - self.value / self.limit if self.limit > 0 else (0.0 if self.value <= self.limit else -1.0)
-        object.__setattr__(self, "margin", margin)
-        object.__setattr__(self, "passed", bool(self.value <= self.limit))
+        self.margin = 1.0 - self.value / self.limit if self.limit > 0 else (0.0 if self.value <= self.limit else -1.0)
+        self.passed = bool(self.value <= self.limit)
 
 
 @dataclass(frozen=True)
@@ -174,21 +166,36 @@ class BusFigures:
     power_brake_resistor: float
 
 
-def bus_figures(candidate: Candidate, t: np.ndarray, p_el: np.ndarray, thresholds: Thresholds,
-                period: float) -> BusFigures:
-    """:class:`BusFigures` from the three drives' electrical power (N, 3) [W] at ``t`` [s]; the
-    bus at the motors' supply voltage, ``period`` [s] the cycle's."""
-    total = np.sum(p_el, axis=1)
-    energy = largest_braking_energy(t, total)
+def bus_flows(t: np.ndarray, p_el: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The shared bus of each of K drives from their legs' electrical power (N, 3 K) [W] at
+    ``t`` [s], legs side by side: (the most energy returned in one stretch [J], the largest
+    power returned [W], the energy returned over the cycle [J]), each (K,)."""
+    total = np.sum(p_el.reshape(p_el.shape[0], -1, len(LEGS)), axis=2)
+    energy = np.atleast_1d(largest_braking_energy(t, total))
+    regenerative = np.maximum(0.0, -np.min(total, axis=0))
+    returned = -np.asarray(held_sum(np.minimum(0.5 * (total[1:] + total[:-1]), 0.0), t))
+    return energy, regenerative, returned
+
+
+def bus_of(candidate: Candidate, energy: float, regenerative: float, returned: float, thresholds: Thresholds,
+           period: float) -> BusFigures:
+    """:class:`BusFigures` of one drive's :func:`bus_flows`; the bus at the motors' supply
+    voltage, ``period`` [s] the cycle's."""
     supply = candidate.motor.supply_voltage
-    regenerative = float(max(0.0, -np.min(total)))
-    returned = float(np.sum(np.minimum(0.5 * (total[1:] + total[:-1]), 0.0) * np.diff(t)))
     limit = candidate.amplifier.supply_max if candidate.amplifier is not None else None
     peak = bus_voltage_after(energy, supply, thresholds.bus_capacitance)
     needed = limit is not None and regenerative > 0.0 and peak > limit
     return BusFigures(energy_braking=energy, voltage_bus_peak=peak, power_regenerative_bus=regenerative,
                       brake_resistor=limit**2 / regenerative if needed else None,
-                      power_brake_resistor=-returned / period)
+                      power_brake_resistor=returned / period)
+
+
+def bus_figures(candidate: Candidate, t: np.ndarray, p_el: np.ndarray, thresholds: Thresholds,
+                period: float) -> BusFigures:
+    """:class:`BusFigures` from the three drives' electrical power (N, 3) [W] at ``t`` [s]; the
+    bus at the motors' supply voltage, ``period`` [s] the cycle's."""
+    energy, regenerative, returned = (float(flow[0]) for flow in bus_flows(t, p_el))
+    return bus_of(candidate, energy, regenerative, returned, thresholds, period)
 
 
 @dataclass(frozen=True)
@@ -225,11 +232,39 @@ class LegFigures:
     def worst_of(cls, legs: Mapping[str, LegFigures]) -> LegFigures:
         """Figure by figure, the worst over the legs: the largest, or the smallest for a life and a
         safety factor (None where a leg has none)."""
-        values = {}
-        for item in dataclasses.fields(cls):
-            column = [getattr(legs[leg], item.name) for leg in LEGS]
-            values[item.name] = None if any(v is None for v in column) else item.metadata.get("worst", max)(column)
-        return cls(**values)
+        values = {name: np.array([_number(getattr(legs[leg], name)) for leg in LEGS]) for name in FIGURES}
+        return figures_of(worst_columns(values), 0, 1)[0]
+
+
+def _number(value: float | None) -> float:
+    return math.nan if value is None else value
+
+
+FIGURES = tuple(item.name for item in dataclasses.fields(LegFigures))
+OPTIONAL = frozenset(item.name for item in dataclasses.fields(LegFigures) if "None" in str(item.type))
+"""The figures some drives do not have (no thermal data, a ball screw's sliding, no amplifier):
+NaN in the columns, None in a :class:`LegFigures`."""
+_SMALLEST = frozenset(item.name for item in dataclasses.fields(LegFigures) if item.metadata.get("worst") is min)
+
+
+def worst_columns(values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Of :func:`column_figures` for K drives (3 K columns, legs side by side), each drive's worst
+    leg, figure by figure: (K,) arrays, NaN where a leg has none."""
+    return {name: (np.min if name in _SMALLEST else np.max)(np.reshape(column, (-1, len(LEGS))), axis=1)
+            for name, column in values.items()}
+
+
+def figures_of(values: Mapping[str, np.ndarray], start: int, count: int) -> list[LegFigures]:
+    """``count`` :class:`LegFigures` from columns ``start`` on of figure arrays (NaN: None)."""
+    rows = np.column_stack([np.asarray(values[name], dtype=float)[start:start + count] for name in FIGURES]).tolist()
+    for row in rows:
+        for i in _OPTIONAL_AT:
+            if row[i] != row[i]:  # NaN
+                row[i] = None
+    return [LegFigures(*row) for row in rows]
+
+
+_OPTIONAL_AT = tuple(i for i, name in enumerate(FIGURES) if name in OPTIONAL)
 
 
 @dataclass(frozen=True)
@@ -281,71 +316,180 @@ def holding_torque(candidate: Candidate, f_load: float) -> float:
     return abs(f_load) * c * candidate.screw.back_efficiency * candidate.gear.efficiency
 
 
-def screw_torque(candidate: Candidate, f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
+def screw_torque(screw: LeadScrew | ActuatorColumns, f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
     """Torque at the screw shaft the load asks for [N m]: F lead / (2 pi eta) where the motor
     drives the load, F lead eta_low / (2 pi) where the load moves with its force (eta_low the
     screw's lowering efficiency: negative for a self-locking screw), blended as the drive does
-    (:func:`motor_models.drive.power_flow_weight`)."""
-    screw = candidate.screw
+    (:func:`motor_models.drive.power_flow_weight`). ``screw`` a screw, or columns of them."""
     weight = power_flow_weight(f_load, motor_speed)
     return f_load * screw.lead / (2 * math.pi) * (weight / screw.efficiency + (1 - weight) * screw.lowering_efficiency)
+
+
+@dataclass(frozen=True)
+class ActuatorColumns:
+    """The figures' parameters, one column per actuator: each candidate's three legs side by
+    side (columns 3 k to 3 k + 2 for candidate k), as (M,) arrays; NaN where a part lacks a
+    figure (a ball screw's pitch diameter, a rating the catalog does not give, no amplifier)."""
+
+    motors: tuple[DCMotor, ...]
+    gear_ratio: np.ndarray
+    gear_efficiency: np.ndarray
+    lead: np.ndarray
+    efficiency: np.ndarray
+    lowering_efficiency: np.ndarray
+    back_efficiency: np.ndarray
+    torque_constant: np.ndarray
+    resistance: np.ndarray
+    sliding_diameter: np.ndarray  # [m] a sliding nut's pitch diameter (NaN for a ball screw)
+    nut_bearing_area: np.ndarray  # [m^2] a sliding nut's, when known
+    dynamic_load: np.ndarray
+    static_load: np.ndarray
+    continuous_current: np.ndarray  # [A] the amplifier's
+
+    @classmethod
+    def of(cls, candidates: Sequence[Candidate]) -> ActuatorColumns:
+        def column(figure) -> np.ndarray:
+            return np.repeat(np.array([_number(figure(c)) for c in candidates], dtype=float), len(LEGS))
+
+        def sliding(figure):  # a sliding nut's figure: a screw without a dynamic load rating
+            return column(lambda c: None if c.screw.dynamic_load else figure(c.screw))
+
+        return cls(
+            motors=tuple(c.motor for c in candidates for _ in LEGS),
+            gear_ratio=column(lambda c: c.gear.ratio), gear_efficiency=column(lambda c: c.gear.efficiency),
+            lead=column(lambda c: c.screw.lead), efficiency=column(lambda c: c.screw.efficiency),
+            lowering_efficiency=column(lambda c: c.screw.lowering_efficiency),
+            back_efficiency=column(lambda c: c.screw.back_efficiency),
+            torque_constant=column(lambda c: c.motor.torque_constant), resistance=column(lambda c: c.motor.resistance),
+            sliding_diameter=sliding(lambda screw: screw.pitch_diameter),
+            nut_bearing_area=sliding(lambda screw: screw.nut_bearing_area),
+            dynamic_load=column(lambda c: c.screw.dynamic_load or None),
+            static_load=column(lambda c: c.screw.static_load or None),
+            continuous_current=column(lambda c: None if c.amplifier is None else c.amplifier.continuous_current))
+
+
+def holding_torques(columns: ActuatorColumns, end_force: np.ndarray) -> np.ndarray:
+    """[N m] (M,) the least motor torque that holds each nut at rest against ``end_force`` (M,)
+    [N]: |F| lead eta_back eta_gear / (2 pi N), 0 if self-locking."""
+    c = columns
+    return np.abs(end_force) * c.lead / (2 * math.pi * c.gear_ratio) * c.back_efficiency * c.gear_efficiency
+
+
+def screw_figures(columns: ActuatorColumns, t: np.ndarray, f_load: np.ndarray, speed: np.ndarray,
+                  p_mech: np.ndarray, thresholds: Thresholds) -> dict[str, np.ndarray]:
+    """The figures of :class:`LegFigures` that do not depend on the motor, of each column of
+    (N, M) arrays (nut force [N], motor speed [rad/s], mechanical power [W]): (M,) arrays, NaN
+    where a column has none (a ball screw's sliding, a rating the catalog does not give)."""
+    c = columns
+    dwell = thresholds.dwell
+    at_screw = screw_torque(c, f_load, speed)
+    screw_speed = speed / c.gear_ratio
+    force = np.abs(f_load)
+    peak_force = np.max(force, axis=0)
+    peak_speed = np.max(np.abs(speed), axis=0)
+    sliding = sliding_speed(screw_speed, c.lead, c.sliding_diameter)  # NaN for a ball screw
+    life = np.full(force.shape[1], math.nan)
+    ball = np.isfinite(c.dynamic_load)
+    if ball.any():
+        mean_load, mean_speed = mean_cubic_load(force[:, ball], screw_speed[:, ball], t, dwell)
+        life[ball] = np.minimum(LIFE_CAP, l10_life_hours(c.dynamic_load[ball], mean_load, mean_speed,
+                                                         thresholds.operating_factor))
+    hold_torque = holding_torques(c, f_load[-1])
+    with np.errstate(invalid="ignore"):  # NaN where a part lacks the figure, by design
+        return {
+            "peak_screw_torque": np.max(np.abs(at_screw), axis=0),
+            "peak_speed": peak_speed,
+            "peak_power_mechanical": np.max(np.abs(p_mech), axis=0),
+            "peak_screw_speed": peak_speed / c.gear_ratio,
+            "peak_axial_force": peak_force,
+            "peak_sliding_speed": np.max(sliding, axis=0),
+            "peak_nut_pressure": peak_force / c.nut_bearing_area,
+            "peak_pv": np.max(force * sliding, axis=0) / c.nut_bearing_area,
+            "peak_power_screw_loss": np.maximum(0.0, np.max(at_screw * screw_speed - p_mech, axis=0)),
+            "screw_life": life,
+            "static_safety_factor": c.static_load / np.maximum(peak_force, c.static_load / LIFE_CAP),
+            "rms_screw_torque": cycle_rms(at_screw, t, dwell, hold_torque * c.gear_ratio / c.gear_efficiency),
+        }
+
+
+def motor_figures(columns: ActuatorColumns, t: np.ndarray, torque: np.ndarray, current: np.ndarray,
+                  voltage: np.ndarray, p_el: np.ndarray, hold_torque: np.ndarray, thresholds: Thresholds,
+                  error: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The figures of :class:`LegFigures` that depend on the motor, of each column of (N, M)
+    arrays (motor torque [N m], current [A], voltage [V], electrical power [W], tracking error
+    [m]) and the :func:`holding_torques` (M,) [N m]: (M,) arrays, NaN where a column has none."""
+    c = columns
+    dwell = thresholds.dwell
+    count = torque.shape[1]
+    hold_current = hold_torque / c.torque_constant
+    temperature = np.full(count, math.nan)
+    by_object: dict[int, tuple[DCMotor, list[int]]] = {}
+    for index, motor in enumerate(c.motors):  # by identity first: comparing motors by value costs
+        by_object.setdefault(id(motor), (motor, []))[1].append(index)
+    by_motor: dict[DCMotor, list[int]] = {}
+    for motor, own in by_object.values():
+        by_motor.setdefault(motor, []).extend(own)
+    for motor, own in by_motor.items():
+        hottest = periodic_winding_temperatures(motor, t, current[:, own], dwell, hold_current[own],
+                                                repeat=thresholds.repeat)
+        if hottest is not None:
+            temperature[own] = hottest
+    duration = np.full(count, math.nan)
+    amplified = np.isfinite(c.continuous_current)
+    if amplified.any():
+        duration[amplified] = longest_stretch_above(t, current[:, amplified], c.continuous_current[amplified])
+    settled = np.full(count, math.nan)
+    if error is not None and (measured := max_settled(error, t)) is not None:
+        settled[:] = measured
+    power = held_power(voltage, current)
+    return {
+        "peak_torque": np.max(np.abs(torque), axis=0),
+        "rms_torque": cycle_rms(torque, t, dwell, hold_torque),
+        "peak_current": np.max(np.abs(current), axis=0),
+        "rms_current": cycle_rms(current, t, dwell, hold_current),
+        "peak_voltage": np.max(np.abs(voltage), axis=0),
+        "peak_power_electrical": np.max(np.abs(p_el), axis=0),
+        "energy_per_cycle": np.asarray(held_sum(power, t)) + c.resistance * hold_current**2 * dwell,
+        "temperature_winding_peak": temperature,
+        "holding_current": hold_current,
+        # what the drive returns to the supply per cycle: the negative part of the same sum
+        "energy_regenerated": np.maximum(0.0, -np.asarray(held_sum(np.minimum(power, 0.0), t))),
+        "peak_power_regenerative": np.maximum(0.0, -np.min(p_el, axis=0)),
+        "peak_current_duration": duration,
+        "max_tracking_error_settled": settled,
+    }
 
 
 def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current: np.ndarray, speed: np.ndarray,
                 voltage: np.ndarray, f_load: np.ndarray, p_el: np.ndarray, p_mech: np.ndarray,
                 thresholds: Thresholds, error: np.ndarray | None = None) -> dict[str, LegFigures]:
-    """Per-leg figures from (N, 3) arrays (motor torque [N m], current [A], speed [rad/s],
-    voltage [V], nut force [N], powers [W], tracking error [m]); shared by screening and the
-    co-simulation sizing."""
-    motor, gear, screw = candidate.motor, candidate.gear, candidate.screw
-    legs = {}
-    dwell = thresholds.dwell
-    screw_torques = screw_torque(candidate, f_load, speed)  # all legs in one call
-    sliding = sliding_speed(speed / gear.ratio, screw.lead, screw.pitch_diameter)
-    area = None if screw.dynamic_load else screw.nut_bearing_area  # a sliding nut's, when known
-    for j, leg in enumerate(LEGS):
-        hold_torque = holding_torque(candidate, f_load[-1, j])
-        hold_current = hold_torque / motor.torque_constant
-        at_screw = screw_torques[:, j]
-        legs[leg] = LegFigures(
-            peak_torque=float(np.max(np.abs(torque[:, j]))),
-            peak_screw_torque=float(np.max(np.abs(at_screw))),
-            rms_torque=cycle_rms(torque[:, j], t, dwell, hold_torque),
-            peak_current=float(np.max(np.abs(current[:, j]))),
-            rms_current=cycle_rms(current[:, j], t, dwell, hold_current),
-            peak_speed=float(np.max(np.abs(speed[:, j]))),
-            peak_voltage=float(np.max(np.abs(voltage[:, j]))),
-            peak_power_electrical=float(np.max(np.abs(p_el[:, j]))),
-            peak_power_mechanical=float(np.max(np.abs(p_mech[:, j]))),
-            energy_per_cycle=electrical_energy(t, voltage[:, j], current[:, j]) + motor.resistance * hold_current**2
-            * dwell,
-            temperature_winding_peak=periodic_winding_temperature(motor, t, current[:, j], dwell, hold_current,
-                                                                  repeat=thresholds.repeat),
-            peak_screw_speed=float(np.max(np.abs(speed[:, j]))) / gear.ratio,
-            peak_axial_force=float(np.max(np.abs(f_load[:, j]))),
-            holding_current=hold_current,
-            peak_sliding_speed=None if screw.dynamic_load else float(np.max(sliding[:, j])),
-            peak_nut_pressure=None if area is None else float(np.max(np.abs(f_load[:, j]))) / area,
-            peak_pv=None if area is None else float(np.max(np.abs(f_load[:, j]) / area * sliding[:, j])),
-            peak_power_screw_loss=float(max(0.0, np.max(at_screw * speed[:, j] / gear.ratio - p_mech[:, j]))),
-            energy_regenerated=regenerated_energy(t, voltage[:, j], current[:, j]),
-            peak_power_regenerative=float(max(0.0, -np.min(p_el[:, j]))),
-            screw_life=None if not screw.dynamic_load else min(LIFE_CAP, l10_life_hours(
-                screw.dynamic_load, *mean_cubic_load(f_load[:, j], speed[:, j] / gear.ratio, t, dwell),
-                thresholds.operating_factor)),
-            static_safety_factor=None if not screw.static_load else screw.static_load / max(
-                float(np.max(np.abs(f_load[:, j]))), screw.static_load / LIFE_CAP),
-            rms_screw_torque=cycle_rms(at_screw, t, dwell, hold_torque * gear.ratio / gear.efficiency),
-            peak_current_duration=None if candidate.amplifier is None else longest_stretch_above(
-                t, current[:, j], candidate.amplifier.continuous_current),
-            max_tracking_error_settled=None if error is None else max_settled(error[:, j], t),
-        )
-    return legs
+    """Per-leg figures of one candidate from (N, 3) arrays (motor torque [N m], current [A],
+    speed [rad/s], voltage [V], nut force [N], powers [W], tracking error [m]): its
+    :func:`screw_figures` and :func:`motor_figures`, by leg."""
+    columns = ActuatorColumns.of([candidate])
+    values = {**screw_figures(columns, t, f_load, speed, p_mech, thresholds),
+              **motor_figures(columns, t, torque, current, voltage, p_el, holding_torques(columns, f_load[-1]),
+                              thresholds, error)}
+    return dict(zip(LEGS, figures_of(values, 0, len(LEGS)), strict=True))
 
 
 def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
-           tolerance: float, tracking: bool, bus: BusFigures | None = None) -> tuple[Check, ...]:
-    """Every sizing check of the worst leg's figures; limits widened by ``tolerance`` (screening)."""
+           tolerance: float, tracking: bool, bus: BusFigures | None = None,
+           drive: tuple[Check, ...] | None = None) -> tuple[Check, ...]:
+    """Every sizing check of the worst leg's figures; limits widened by ``tolerance`` (screening).
+    ``drive``: the :func:`drive_checks` when known (candidates that differ in the amplifier only
+    share them)."""
+    drive = drive if drive is not None else drive_checks(candidate, params, worst, thresholds, tolerance)
+    out = list(drive) + amplifier_checks(candidate, worst, thresholds, tolerance, bus)
+    if tracking and worst.max_tracking_error_settled is not None:
+        out.append(Check("tracking error after settling", "max_tracking_error_settled",
+                         worst.max_tracking_error_settled, thresholds.limit_tracking_error, "m"))
+    return tuple(out)
+
+
+def drive_checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
+                 tolerance: float) -> tuple[Check, ...]:
+    """The checks of the motor, screw, gearhead and winding, which no amplifier changes."""
     motor, screw = candidate.motor, candidate.screw
     grace = 1.0 + tolerance
     max_speed = motor.max_speed if motor.max_speed is not None else motor.no_load_speed
@@ -378,7 +522,7 @@ def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thr
         figure = getattr(worst, quantity)
         if figure is not None and limit is not None:  # a sliding nut whose maker gives the limit
             out.append(Check(name, quantity, figure, grace * limit, unit))
-    gearhead, amplifier = candidate.gearhead, candidate.amplifier
+    gearhead = candidate.gearhead
     if gearhead is not None:
         if gearhead.max_input_speed is not None:
             out.append(Check("gearhead input speed", "peak_speed", worst.peak_speed, grace * gearhead.max_input_speed,
@@ -390,6 +534,20 @@ def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thr
         if gearhead.max_axial_load is not None and not thresholds.thrust_bearing:
             out.append(Check("gearhead output bearing axial load", "peak_axial_force", worst.peak_axial_force,
                              grace * gearhead.max_axial_load, "N"))
+    if worst.temperature_winding_peak is not None:
+        limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
+        out.append(Check("winding temperature (repeated cycles)", "temperature_rise_winding",
+                         worst.temperature_winding_peak - motor.ambient_temperature,
+                         grace * (limit - motor.ambient_temperature), "K"))
+    return tuple(out)
+
+
+def amplifier_checks(candidate: Candidate, worst: LegFigures, thresholds: Thresholds, tolerance: float,
+                     bus: BusFigures | None) -> list[Check]:
+    """The checks of the servo amplifier (none without one) and of the bus it feeds."""
+    motor, amplifier = candidate.motor, candidate.amplifier
+    grace = 1.0 + tolerance
+    out: list[Check] = []
     if amplifier is not None:
         supply = motor.supply_voltage
         out += [Check("amplifier supply (most)", "motor.supply_voltage", supply, amplifier.supply_max, "V"),
@@ -407,15 +565,7 @@ def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thr
         if bus is not None and not thresholds.brake_resistor_fitted:
             out.append(Check("bus voltage when braking", "voltage_bus_peak", bus.voltage_bus_peak,
                              grace * amplifier.supply_max, "V"))
-    if worst.temperature_winding_peak is not None:
-        limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
-        out.append(Check("winding temperature (repeated cycles)", "temperature_rise_winding",
-                         worst.temperature_winding_peak - motor.ambient_temperature,
-                         grace * (limit - motor.ambient_temperature), "K"))
-    if tracking and worst.max_tracking_error_settled is not None:
-        out.append(Check("tracking error after settling", "max_tracking_error_settled",
-                         worst.max_tracking_error_settled, thresholds.limit_tracking_error, "m"))
-    return tuple(out)
+    return out
 
 
 def holding(candidate: Candidate) -> str:
@@ -426,11 +576,13 @@ def holding(candidate: Candidate) -> str:
 
 def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: dict[str, LegFigures],
               thresholds: Thresholds, tolerance: float, bus: BusFigures | None = None,
-              worst: LegFigures | None = None) -> Sizing:
-    """The :class:`Sizing` of per-leg figures: the worst leg (``worst`` when known) and its checks."""
+              worst: LegFigures | None = None, drive: tuple[Check, ...] | None = None) -> Sizing:
+    """The :class:`Sizing` of per-leg figures: the worst leg (``worst`` when known) and its checks
+    (``drive``: the :func:`drive_checks` when known)."""
     worst = worst or LegFigures.worst_of(legs)
     return Sizing(candidate, source, legs, worst,
-                  checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation", bus=bus),
+                  checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation", bus=bus,
+                         drive=drive),
                   holding(candidate), bus)
 
 
