@@ -30,6 +30,8 @@ from .guard.build import BINARIES as GUARD_BINARIES
 from .guard.build import LIBRARY
 
 HERE = Path(__file__).resolve().parent
+SHARED_SLAVE = HERE / "pupu3_slave.py"
+"""The slaves' shared base class (bundled next to each slave script in the FMU's resources)."""
 ROOT_PACKAGES = {"pupu3_model": Path(pupu3_model.__file__).resolve().parent,
                  "motor_models": Path(motor_models.__file__).resolve().parent}
 
@@ -72,8 +74,23 @@ _BASE_UNITS: dict[str, dict[str, int]] = {
 def _load_slave_class(script: Path, model_name: str):
     spec = importlib.util.spec_from_file_location(f"_pupu3_build_{script.stem}", script)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    modules = set(sys.modules)
+    sys.path.insert(0, str(SHARED_SLAVE.parent))  # the slave imports its base as the FMU will: top level
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(SHARED_SLAVE.parent))
+        _forget_checkout_modules(modules)
     return getattr(module, model_name)
+
+
+def _forget_checkout_modules(before: set[str], script: Path | None = None) -> None:
+    """Drop the modules imported since ``before`` from this folder (the slave scripts and their
+    base): an FMU loaded later in the same process must import the ones it carries."""
+    for name in set(sys.modules) - before:
+        module_file = getattr(sys.modules[name], "__file__", None) or ""
+        if (script is not None and name == script.stem) or Path(module_file).parent == HERE:
+            del sys.modules[name]
 
 
 def _documentation(source: FmuSource, variables: list[tuple[str, str, str, str]],
@@ -190,10 +207,7 @@ def _build_isolated(script: Path, dest: Path, project_files: list[Path]) -> Path
         return FmuBuilder.build_FMU(script, dest=dest, project_files=project_files, documentation_folder=None)
     finally:
         sys.path[:] = path
-        for name in set(sys.modules) - modules:
-            module_file = getattr(sys.modules[name], "__file__", None) or ""
-            if name == script.stem or Path(module_file).parent == HERE:
-                del sys.modules[name]
+        _forget_checkout_modules(modules, script)
 
 
 def build_fmu(source: FmuSource, out_dir: Path) -> Path:
@@ -209,6 +223,7 @@ def build_fmu(source: FmuSource, out_dir: Path) -> Path:
             target = scratch / "packages" / package
             shutil.copytree(ROOT_PACKAGES[package], target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
             staged.append(target)
+        staged.append(SHARED_SLAVE)  # the base class every slave script imports
         raw = _build_isolated(source.script, scratch / "raw", staged)
         with zipfile.ZipFile(raw) as archive:
             xml_text, listing = _complete_model_description(archive.read("modelDescription.xml"), slave_class, source)

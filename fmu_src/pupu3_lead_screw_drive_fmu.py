@@ -27,8 +27,7 @@ Refusals (each logged with its reason, whatever the host's logging settings; doc
 import math
 from typing import ClassVar
 
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
-from pythonfmu.default_experiment import DefaultExperiment
+from pupu3_slave import Pupu3Slave
 from pythonfmu.enums import Fmi2Status
 
 from motor_models import (
@@ -43,54 +42,22 @@ from motor_models import (
     load_screw,
 )
 from motor_models.quantities import DRIVE_INPUTS, GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS, drive_parameters
-from pupu3_model import DriveError, Pupu3Error, __version__
-from pupu3_model.quantities import description
+from pupu3_model import DriveError, Pupu3Error
 
 _OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing",
              "max_winding_temperature", "dynamic_load", "static_load"}  # 0 in the FMU means unknown (None)
 
 
-class LeadScrewDrive(Fmi2Slave):
-    author = "pupu3 developers"
-    license = "MIT"
-    version = __version__
+class LeadScrewDrive(Pupu3Slave):
     description = "Brushed DC motor turning a lead screw through a gear: voltage and nut force in, nut motion out"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
     dependencies: ClassVar[dict[str, tuple[str, ...]]] = {
         **{name: () for name in OUTPUTS}, "power_electrical": ("u",), "power_mechanical": ("f_load", "load_mass")}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._values = drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0)
-        self._inputs = [0.0, 0.0, 0.0]
         self._drive = None
-        self._failure = None
-        self._initialized = False
-        self._time = 0.0
-        for name in self._values:
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                initial=Fmi2Initial.exact, description=description(name),
-                getter=lambda name=name: self._values[name],
-                setter=lambda value, name=name: self._set_parameter(name, value)), nested=False)
-        for index, name in enumerate(DRIVE_INPUTS):
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                description=description(name), getter=lambda index=index: self._inputs[index],
-                setter=lambda value, index=index: self._set_input(index, value)))
-        for index, name in enumerate(OUTPUTS):
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                initial=Fmi2Initial.calculated, description=description(name),
-                getter=lambda index=index: self._output(index)))
-
-        # get_real is called for every read: compute the outputs once per call, not once per variable
-        self._output_index = {v.value_reference: i for i, v in enumerate(
-            v for v in self.vars.values() if v.causality == Fmi2Causality.output)}
-        self._getters = {vr: v.getter for vr, v in self.vars.items()}
-        self._setters = {vr: v.setter for vr, v in self.vars.items() if v.setter is not None}
-        self._input_vrs = [v.value_reference for v in self.vars.values() if v.causality == Fmi2Causality.input]
-        self._output_vrs = [v.value_reference for v in self.vars.values() if v.causality == Fmi2Causality.output]
+        self._register(drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0),
+                       DRIVE_INPUTS, [0.0, 0.0, 0.0], OUTPUTS, nested=False)
 
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # u, f_load and load_mass at once: the master's usual call
@@ -100,27 +67,17 @@ class LeadScrewDrive(Fmi2Slave):
                 return
             self._inputs[:] = values
             return
-        setters = self._setters
-        for vr, value in zip(vrs, values, strict=True):
-            if vr not in setters:
-                self._refuse(f"value reference {vr} is not a variable this FMU lets you set")
-                return
-            setters[vr](value)
+        self._set_each(vrs, values)
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:  # every output in order: the master's usual call
             return list(self._outputs())
         index, getters = self._output_index, self._getters
-        unknown = [vr for vr in vrs if vr not in getters]
-        if unknown:
-            self._refuse(f"value reference {unknown[0]} is not a variable of this FMU")
+        if any(vr not in getters for vr in vrs):
+            self._get_each(vrs)  # refuses the unknown reference
             return [0.0] * len(vrs)
         outputs = self._outputs() if any(vr in index for vr in vrs) else None
         return [outputs[index[vr]] if vr in index else float(getters[vr]()) for vr in vrs]
-
-    def _refuse(self, message, status=Fmi2Status.error):
-        """Log why this call fails: the pupu3 FMI guard (fmu_src/guard) returns the status logged."""
-        self.log(f"{message} (at t = {self._time:.6g} s)", status)
 
     def _input_problem(self, values):
         drive = self._build(report=False)
@@ -147,19 +104,12 @@ class LeadScrewDrive(Fmi2Slave):
         u, f_load, load_mass = self._inputs
         return drive.outputs(u, f_load + load_mass * drive.nut_acceleration)
 
-    def _set_parameter(self, name, value):
-        if self._initialized:
-            self._refuse(f"parameter {name} is fixed once initialization is over: reset the instance to change it")
-            return
-        if not math.isfinite(value):
-            self._refuse(f"parameter {name} must be finite, got {value!r}")
-            return
-        self._values[name] = float(value)
+    def _parameters_changed(self):
         self._drive, self._failure = None, None
 
     def _build(self, report=True):
         if self._drive is None and self._failure is None:
-            v = self._values
+            v = self._parameters
             try:
                 motor = DCMotor(name="motor", **{
                     n: (None if n in _OPTIONAL and v[f"motor.{n}"] == 0.0 else v[f"motor.{n}"])
@@ -177,9 +127,6 @@ class LeadScrewDrive(Fmi2Slave):
 
     def _output(self, index):
         return self._outputs()[index]
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._time = start_time
 
     def exit_initialization_mode(self):
         if self._build() is not None:

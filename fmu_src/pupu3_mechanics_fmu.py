@@ -19,17 +19,13 @@ Refusals (each logged with its reason, whatever the host's logging settings; doc
   valid values (never NaN). Valid inputs afterwards give valid outputs again.
 """
 
-import math
 from typing import ClassVar
 
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
-from pythonfmu.default_experiment import DefaultExperiment
+from pupu3_slave import Pupu3Slave
 from pythonfmu.enums import Fmi2Status
 
-from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, ParameterError, Pupu3Error, RobotParameters, __version__
+from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, ParameterError, Pupu3Error, RobotParameters
 from pupu3_model.mechanics import NUT_INPUTS, ActuatorSpaceModel
-from pupu3_model.parameters import LIMIT_FIELDS, SCALAR_FIELDS
-from pupu3_model.quantities import description
 
 FORCES = tuple(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS)
 MASSES = tuple(f"mass_{row}{col}" for row in LEGS for col in LEGS)
@@ -46,79 +42,32 @@ def _dependencies(output: str) -> tuple[str, ...]:
     return NUT_INPUTS
 
 
-class PUPU3Mechanics(Fmi2Slave):
-    author = "pupu3 developers"
-    license = "MIT"
-    version = __version__
+class PUPU3Mechanics(Pupu3Slave):
     description = "The 3-PUU robot in actuator space: nut motions in, pose, forces, M and h out"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
     dependencies: ClassVar[dict[str, tuple[str, ...]]] = {name: _dependencies(name) for name in OUTPUTS}
     """Output -> the inputs it depends on directly (read by the builder for ModelStructure)."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._parameters = RobotParameters().scalars()
-        self._inputs = [0.0] * len(NUT_INPUTS)
+        scalars = RobotParameters().scalars()
         self._motion = (0.0, 0.0, RobotParameters().h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self._forces = (0.0,) * len(FORCES)
         self._mass = (0.0,) * len(MASSES) + (0.0,) * len(BIASES)
         self._model = None
         self._pose = None  # the last pose found: the next forward kinematics starts there
-        self._stale = self._mass_stale = True
-        self._failure = None  # (message, status) while the inputs or parameters cannot be evaluated
-        self._initialized = False
-        self._time = 0.0
-        for name in (*SCALAR_FIELDS, *LIMIT_FIELDS):
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                initial=Fmi2Initial.exact, description=description(name),
-                getter=lambda name=name: self._parameters[name],
-                setter=lambda value, name=name: self._set_parameter(name, value)))
-        for index, name in enumerate(NUT_INPUTS):
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                description=description(name), getter=lambda index=index: self._inputs[index],
-                setter=lambda value, index=index: self._set_input(index, value)))
-        for index, name in enumerate(OUTPUTS):
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                initial=Fmi2Initial.calculated, description=description(name),
-                getter=lambda index=index: self._output(index)))
-        self._getters = {vr: v.getter for vr, v in self.vars.items()}
-        self._setters = {vr: v.setter for vr, v in self.vars.items() if v.setter is not None}
-
-    def _refuse(self, message, status):
-        """Log why this call fails: the pupu3 FMI guard (fmu_src/guard) returns the status logged."""
-        self.log(message, status)
-
-    def set_real(self, vrs, values):
-        setters = self._setters
-        for vr, value in zip(vrs, values, strict=True):
-            if vr not in setters:
-                self._refuse(f"value reference {vr} is not a variable this FMU lets you set", Fmi2Status.error)
-                return
-            setters[vr](value)
+        self._mass_stale = True
+        self._register(scalars, NUT_INPUTS,
+                       [0.0] * len(NUT_INPUTS), OUTPUTS)
 
     def get_real(self, vrs):
-        getters = self._getters
-        unknown = [vr for vr in vrs if vr not in getters]
-        if unknown:
-            self._refuse(f"value reference {unknown[0]} is not a variable of this FMU", Fmi2Status.error)
+        values = self._get_each(vrs)
+        if values is None:
             return [0.0] * len(vrs)
-        values = [float(getters[vr]()) for vr in vrs]
         if self._failure is not None:
             self._refuse(*self._failure)
         return values
 
-    def _set_parameter(self, name, value):
-        if self._initialized:
-            self._refuse(f"parameter {name} is fixed once initialization is over: reset the instance to"
-                         " change it", Fmi2Status.error)
-            return
-        if not math.isfinite(value):
-            self._refuse(f"parameter {name} must be finite, got {value!r}", Fmi2Status.error)
-            return
-        self._parameters[name] = float(value)
+    def _parameters_changed(self):
         self._model, self._pose = None, None
         self._stale = self._mass_stale = True
 
@@ -174,24 +123,3 @@ class PUPU3Mechanics(Fmi2Slave):
             self._mass = (*(value for row in state.mass_matrix for value in row), *state.bias)
         except (Pupu3Error, ArithmeticError, ValueError) as error:
             self._fail(error)
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._time = start_time
-
-    def exit_initialization_mode(self):
-        if self._stale:
-            self._refresh()
-        if self._failure is not None:
-            self._refuse(*self._failure)
-            return
-        self._initialized = True
-
-    def do_step(self, current_time, step_size):
-        self._time = current_time
-        if self._stale:
-            self._refresh()
-        if self._failure is not None:
-            self._refuse(*self._failure)
-            return False  # fmi2Discard: the inputs of this step could not be evaluated
-        self._time = current_time + step_size
-        return True

@@ -99,11 +99,12 @@ def _resources(fmu: Path) -> set[str]:
 
 def test_each_fmu_carries_only_what_it_needs(fmu_dir):
     assert _resources(fmu_dir / "PUPU3InverseDynamics.fmu") == {
-        "pythonfmu", "pupu3_model", "pupu3_inverse_dynamics_fmu.py", "slavemodule.txt"}
+        "pythonfmu", "pupu3_model", "pupu3_slave.py", "pupu3_inverse_dynamics_fmu.py", "slavemodule.txt"}
     assert _resources(fmu_dir / "PUPU3Mechanics.fmu") == {
-        "pythonfmu", "pupu3_model", "pupu3_mechanics_fmu.py", "slavemodule.txt"}
+        "pythonfmu", "pupu3_model", "pupu3_slave.py", "pupu3_mechanics_fmu.py", "slavemodule.txt"}
     assert _resources(fmu_dir / "LeadScrewDrive.fmu") == {
-        "pythonfmu", "pupu3_model", "motor_models", "pupu3_lead_screw_drive_fmu.py", "slavemodule.txt"}
+        "pythonfmu", "pupu3_model", "motor_models", "pupu3_slave.py", "pupu3_lead_screw_drive_fmu.py",
+        "slavemodule.txt"}
     with zipfile.ZipFile(fmu_dir / "LeadScrewDrive.fmu") as archive:
         assert "resources/motor_models/data/motors.toml" in archive.namelist()  # the catalog it loads
 
@@ -145,7 +146,7 @@ def test_building_leaves_no_trace_of_the_checkout_in_the_process(tmp_path):
     before = list(sys.path)
     build_all(tmp_path)
     assert sys.path == before and str(HERE) not in sys.path
-    for name in ("pupu3_inverse_dynamics_fmu", "pupu3_lead_screw_drive_fmu"):  # one an FMU loaded is its own
+    for name in ("pupu3_inverse_dynamics_fmu", "pupu3_lead_screw_drive_fmu", "pupu3_slave"):  # an FMU's own
         module = sys.modules.get(name)
         assert module is None or Path(module.__file__).parent != HERE, name
 
