@@ -89,29 +89,23 @@ class Catalog:
         """Amplifier ``amplifier_id``, validated."""
         return self._entry("amplifiers", amplifier_id)
 
-    def _entry(self, kind: str, item_id: str):
+    def _entry(self, kind: str, item_id: str, overrides: Mapping | None = None):
         entries = getattr(self, kind)
         if item_id not in entries:
             raise ParameterError(f"unknown {kind[:-1]} {item_id!r} (catalog: {', '.join(entries)})")
+        if overrides:
+            return _build(kind, item_id, {**entries[item_id], **overrides}, self.source)
         if (kind, item_id) not in self._built:
             self._built[kind, item_id] = _build(kind, item_id, entries[item_id], self.source)
         return self._built[kind, item_id]
 
     def motor(self, motor_id: str, **overrides) -> DCMotor:
         """Motor ``motor_id``, validated; ``overrides`` change figures."""
-        if not overrides:
-            return self._entry("motors", motor_id)
-        if motor_id not in self.motors:
-            raise ParameterError(f"unknown motor {motor_id!r} (catalog: {', '.join(self.motors)})")
-        return _build("motors", motor_id, {**self.motors[motor_id], **overrides}, self.source)
+        return self._entry("motors", motor_id, overrides)
 
     def screw(self, screw_id: str, **overrides) -> LeadScrew:
         """Screw ``screw_id``, validated; ``overrides`` change figures."""
-        if not overrides:
-            return self._entry("screws", screw_id)
-        if screw_id not in self.screws:
-            raise ParameterError(f"unknown screw {screw_id!r} (catalog: {', '.join(self.screws)})")
-        return _build("screws", screw_id, {**self.screws[screw_id], **overrides}, self.source)
+        return self._entry("screws", screw_id, overrides)
 
 
 def load_catalog(path: str | Path | None) -> Catalog:
