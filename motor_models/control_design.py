@@ -88,11 +88,54 @@ def sampled_margins(controller, plant, period: float) -> LoopMargins:
     import control
 
     loop = controller * control.sample_system(plant, period, method="zoh")
-    with warnings.catch_warnings():  # it may say that it falls back to the frequency-response method
-        warnings.simplefilter("ignore", UserWarning)
-        gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop)
+    # The polynomial method finds the crossovers on the unit circle in milliseconds, but for these
+    # loops python-control judges it at risk of rounding (and it can be off by 0.3 %) and falls
+    # back to its frequency-response method, 0.1-0.2 s a call. So each polynomial crossover is
+    # refined on the loop's own frequency response, |L| = 1 and arg L = -180 deg solved by
+    # Brent's method within 5 % of it; where that fails, the frequency-response method decides.
+    gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop, method="poly")
+    refined = _refined_margins(loop, period, w_pc, w_gc)
+    if refined is not None:
+        gm, pm, w_pc, w_gc = refined
+    else:
+        with warnings.catch_warnings():  # it may say that it falls back to the frequency-response method
+            warnings.simplefilter("ignore", UserWarning)
+            gm, pm, _, w_pc, w_gc, _ = control.stability_margins(loop)
     return LoopMargins(gain_margin=float(gm), phase_margin_deg=float(pm), crossover_hz=float(w_gc) / (2 * math.pi),
                        phase_crossover_hz=float(w_pc) / (2 * math.pi))
+
+
+def _refined_margins(loop, period: float, w_pc: float, w_gc: float) -> tuple[float, float, float, float] | None:
+    """(gain margin, phase margin [deg], phase crossover, gain crossover [rad/s]) of the sampled
+    ``loop`` with its crossovers solved on its frequency response L(e^{j w T}) (Brent's method)
+    within 5 % of the polynomial method's ``w_pc`` and ``w_gc``; None when either has no sign
+    change there (no phase crossover, or one the polynomial method missed)."""
+    from scipy.optimize import brentq
+
+    nyquist = math.pi / period
+
+    def response(w: float) -> complex:
+        return complex(loop(np.exp(1j * w * period)))
+
+    def log_gain(w: float) -> float:
+        return math.log(abs(response(w)))
+
+    def phase_from_crossing(w: float) -> float:  # arg L + 180 deg, in radians, wrapped to (-pi, pi]
+        value = response(w)
+        return math.remainder(math.atan2(value.imag, value.real) + math.pi, 2.0 * math.pi)
+
+    roots = []
+    for w, equation in ((w_gc, log_gain), (w_pc, phase_from_crossing)):
+        if not (math.isfinite(w) and 0.0 < w < nyquist):
+            return None
+        low, high = 0.95 * w, min(1.05 * w, nyquist * (1.0 - 1e-9))
+        if not equation(low) * equation(high) < 0.0:
+            return None
+        roots.append(brentq(equation, low, high, xtol=1e-12 * w, rtol=4 * np.finfo(float).eps))
+    gain_crossover, phase_crossover = roots
+    at_gc = response(gain_crossover)
+    phase_margin = math.degrees(math.remainder(math.atan2(at_gc.imag, at_gc.real) + math.pi, 2.0 * math.pi))
+    return 1.0 / abs(response(phase_crossover)), phase_margin, phase_crossover, gain_crossover
 
 
 def loop_margins(design: PidDesign, drive: Drive, load_mass: float) -> LoopMargins:

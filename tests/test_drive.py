@@ -146,6 +146,42 @@ def test_designed_loop_meets_crossover_and_phase_margin(screw, motor_id, period)
     assert np.all(np.abs(control.poles(closed)) < 1.0)
 
 
+def test_fast_margins_equal_the_frequency_response_methods():
+    """sampled_margins refines python-control's polynomial crossovers on the loop's frequency
+    response: on loops pupu3 designs (two motors on a ball and a trapezoidal screw, a carried mass
+    from 0 to 12 kg, two periods) its margins equal the frequency-response method's, an
+    independent computation, to that method's interpolation accuracy (1e-4), and |L| = 1 holds at
+    the crossover it reports."""
+    import warnings
+
+    import control
+
+    from motor_models.control_design import position_plant, sampled_margins
+
+    compared = 0
+    for motor_id in ("RE25-118743-12V", "DCX32L-GB-KL-48V"):
+        for screw_id in ("R12-05", "Tr12x3"):
+            drive = Drive(load_motor(motor_id), load_screw(screw_id))
+            for period in (1e-3, 2e-3):
+                design = design_pid(drive, None, 60.0, period, load_mass=3.9)
+                for mass in (0.0, 3.9, 12.0):
+                    plant = position_plant(drive, mass)
+                    fast = sampled_margins(design.discrete, plant, period)
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore", UserWarning)
+                        gm, pm, _, w_pc, w_gc, _ = control.stability_margins(
+                            design.discrete * control.sample_system(plant, period, method="zoh"), method="frd")
+                    assert fast.phase_margin_deg == pytest.approx(pm, rel=1e-4, abs=1e-3)
+                    assert fast.crossover_hz == pytest.approx(w_gc / (2 * math.pi), rel=1e-4)
+                    assert fast.gain_margin == pytest.approx(gm, rel=1e-4)
+                    assert fast.phase_crossover_hz == pytest.approx(w_pc / (2 * math.pi), rel=1e-4)
+                    loop = design.discrete * control.sample_system(plant, period, method="zoh")
+                    at = complex(loop(np.exp(2j * math.pi * fast.crossover_hz * period)))
+                    assert abs(at) == pytest.approx(1.0, abs=1e-4)
+                    compared += 1
+    assert compared == 24
+
+
 def test_unreachable_design_is_refused_and_auto_lowers(screw):
     drive = Drive(load_motor("RE25-118743-12V"), load_screw("R16-10"))
     with pytest.raises(DesignError, match="lower the crossover"):
