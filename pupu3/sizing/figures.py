@@ -248,7 +248,8 @@ _SMALLEST = frozenset(item.name for item in dataclasses.fields(LegFigures) if it
 
 
 def worst_columns(values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Of :func:`column_figures` for K drives (3 K columns, legs side by side), each drive's worst
+    """Of the figures of K drives (3 K columns, legs side by side: :func:`screw_figures` and
+    :func:`motor_figures`), each drive's worst
     leg, figure by figure: (K,) arrays, NaN where a leg has none."""
     return {name: (np.min if name in _SMALLEST else np.max)(np.reshape(column, (-1, len(LEGS))), axis=1)
             for name, column in values.items()}

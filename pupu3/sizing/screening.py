@@ -6,10 +6,11 @@ drive's inverse model (:meth:`motor_models.Drive.torque_demand` and ``steady_vol
 same functions the feedforward runs). The limits are widened by the screening tolerance, so
 that screening never rejects a candidate the co-simulation would pass.
 
-Every distinct drive (motor, screw, gear) is a group of three columns, one per leg, and the
-drives of one motor are screened together: the inverse model and every figure run once over
-(N, 3 K) arrays (:class:`motor_models.drive.DriveColumns`,
-:func:`pupu3.sizing.figures.column_figures`), and only the checks are per candidate.
+Every distinct drive (motor, screw, gear) is a group of three columns, one per leg. What depends
+only on the screw and gear (the inverse model's terms, :meth:`motor_models.Drive.torque_terms`,
+and :func:`pupu3.sizing.figures.screw_figures`) is computed once per pair; the drives of one
+motor then run together over (N, 3 K) arrays (:class:`motor_models.drive.DriveColumns`,
+:func:`pupu3.sizing.figures.motor_figures`), and only the checks are per candidate.
 """
 
 from __future__ import annotations
@@ -40,9 +41,9 @@ from .figures import (
 
 SCREENING_SPACING = 1e-2
 """[s] the sample spacing screening works at: the drives' figures change over tens of
-milliseconds, and the peaks are kept exactly (:func:`screening_forces`). On the built-in cycles
-and the whole catalog, screening at 10 ms gives the verdicts of the full 1 ms grid, and its RMS
-and thermal figures within 0.3 % (tests/test_sizing.py)."""
+milliseconds, and the peaks of the force and motion are kept exactly (:func:`screening_forces`).
+On the built-in cycles and the catalog, screening at 10 ms gives the verdicts of the full 1 ms
+grid, its RMS figures within 0.5 % and the winding's rise within 1 % (tests/test_screening.py)."""
 _BATCH = 256
 """Drives screened in one set of arrays at most: (N, 3 x 256) samples of each quantity, a few MB."""
 
