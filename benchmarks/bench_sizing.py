@@ -45,12 +45,15 @@ def main() -> None:
                   for a in catalog.amplifier_ids()]
     direct = [c for c in candidates if c.gearhead is None]
     for label, subset in (("direct drive", direct), ("every gearhead too", candidates)):
-        start = time.perf_counter()
-        screen_all(subset, params, forces)
-        screening = time.perf_counter() - start
+        runs = []
+        for _ in range(3):  # the best of three, as bench_cosim: the first run also pays one-time imports
+            start = time.perf_counter()
+            screen_all(subset, params, forces)
+            runs.append(time.perf_counter() - start)
+        screening = min(runs)
         print(f"screening {len(subset):5d} candidates ({label}) on vertical-cycle ({len(forces.trajectory)} of"
               f" {len(cycle)} samples): {screening:6.2f} s, {screening / len(subset) * 1e3:.2f} ms each"
-              " (target < 1 s for the whole catalog)")
+              f" (best of 3; first run {runs[0]:.2f} s; target < 1 s for the whole catalog)")
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "sweep.toml"
         path.write_text(SWEEP)
