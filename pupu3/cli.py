@@ -195,7 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="comma-separated gear ratios, motor turns per screw turn, without limits (default 1:"
                            " direct drive)")
     size.add_argument("--gearheads", type=_id_list, default=[], metavar="IDS|all",
-                      help="catalog gearheads to try as well, their limits checked (maxon GP; default none)")
+                      help="catalog gearheads to try as well, their limits checked (maxon GP; default none). Each"
+                           " is paired with every motor: list those that mount on your motors (docs/sizing.md)")
     size.add_argument("--amplifiers", type=_id_list, default=["all"], metavar="IDS|all|none",
                       help="catalog servo amplifiers to pair with each drive (default all; none: no amplifier"
                            " checks)")
