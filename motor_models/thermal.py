@@ -3,6 +3,7 @@ at its periodic steady state; for one current or many at once (columns of one mo
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -82,7 +83,8 @@ def _response(motor: DCMotor, times: np.ndarray, currents: np.ndarray, dwell: fl
     # The loss is R(T) i^2 with R(T) = R_25 (1 + alpha (T - 25)) at the winding's mean temperature
     # over the (last) cycle, and the rise is linear in the loss: the mean rise x = R(amb + x) m,
     # with m the mean rise per ohm, solved for x in closed form (the fixed point of iterating R).
-    rise = unit.rise_per_ohm(math.inf if repeat is None else repeat - 1)
+    last = _cycles_before_last(repeat)
+    rise = unit.rise_per_ohm(last)
     mean = np.asarray(trapezoid(rise, np.append(0.0, np.cumsum(steps)))) / steps.sum()
     alpha, r_25 = motor.copper_temperature_coefficient, motor.resistance
     at_ambient = r_25 * (1.0 + alpha * (motor.ambient_temperature - REFERENCE_TEMPERATURE))
@@ -90,8 +92,13 @@ def _response(motor: DCMotor, times: np.ndarray, currents: np.ndarray, dwell: fl
     runaway = MAX_WINDING_TEMPERATURE - motor.ambient_temperature
     mean_rise = np.where(shed > 0.0, at_ambient * mean / np.where(shed > 0.0, shed, 1.0), runaway)
     resistance = motor.resistance_at(motor.ambient_temperature + np.minimum(mean_rise, runaway))
-    return _CycleResponse(prefix, drive, vectors[0], steps, np.where(shed > 0.0, resistance, np.inf),
-                          (math.inf if repeat is None else repeat - 1, rise.max(axis=0)))
+    return dataclasses.replace(unit, resistance=np.where(shed > 0.0, resistance, np.inf),
+                               hottest_per_ohm=(last, rise.max(axis=0)))
+
+
+def _cycles_before_last(repeat: int | None) -> float:
+    """Cycles from ambient before the last one of ``repeat`` (None: continuous, the periodic state)."""
+    return math.inf if repeat is None else repeat - 1
 
 
 def _hottest(motor: DCMotor, response: _CycleResponse, cycles_before: float) -> np.ndarray:
@@ -113,7 +120,7 @@ def periodic_winding_temperatures(motor: DCMotor, times: np.ndarray, currents: n
     if not motor.thermal_known:
         return None
     response = _response(motor, times, currents, dwell, dwell_currents, repeat)
-    return _hottest(motor, response, math.inf if repeat is None else repeat - 1)
+    return _hottest(motor, response, _cycles_before_last(repeat))
 
 
 def periodic_winding_temperature(motor: DCMotor, times: np.ndarray, current: np.ndarray, dwell: float = 0.0,
