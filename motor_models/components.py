@@ -21,17 +21,15 @@ from .sampled import interval_steps, longest_stretch
 from .screw import MAX_GEAR_RATIO, Gear
 
 
+def _positive(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+
+
 def _problems(owner: str, item: object, positive: tuple[str, ...], optional: tuple[str, ...]) -> list[str]:
-    problems = []
-    for name in positive:
-        value = getattr(item, name)
-        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
-            problems.append(f"{owner}: {name} must be a positive number, got {value!r}")
-    for name in optional:
-        value = getattr(item, name)
-        if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
-                                      and math.isfinite(value) and value > 0):
-            problems.append(f"{owner}: {name} must be a positive number or unknown, got {value!r}")
+    problems = [f"{owner}: {name} must be a positive number, got {getattr(item, name)!r}"
+                for name in positive if not _positive(getattr(item, name))]
+    problems += [f"{owner}: {name} must be a positive number or unknown, got {getattr(item, name)!r}"
+                 for name in optional if getattr(item, name) is not None and not _positive(getattr(item, name))]
     return problems
 
 
