@@ -140,7 +140,7 @@ class _Parts:
 
 class _ScrewTerms:
     """What the motion asks of each (screw, gear) pair, whatever the motor: the inverse model's
-    terms (:meth:`motor_models.Drive.torque_of`) and the :func:`screw_figures`, for all pairs at
+    terms (:meth:`motor_models.Drive.torque_terms`) and the :func:`screw_figures`, for all pairs at
     once, three leg columns each (column-major: the drives' columns are gathered from them)."""
 
     def __init__(self, forces: InverseDynamics, pairs: list[Candidate], thresholds: Thresholds):
