@@ -242,10 +242,19 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.set_defaults(run=run_sweep_command)
 
     build = commands.add_parser(
-        "build-fmu", help="build the project's FMUs (FMI 2.0 co-simulation, pythonfmu)",
-        description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model.")
-    build.add_argument("--out", type=Path, default=Path("build") / "fmu", metavar="DIR",
-                       help="where to write the .fmu files (default build/fmu/)")
+        "build-fmu", help="build the project's FMUs (FMI 2.0 co-simulation, pythonfmu; or native C)",
+        description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model. With"
+                    " --native: the FMUs that have a native build, as C generated from the same Python model"
+                    " (CasADi), compiled for linux64 and win64, with their sources; no Python where they run.")
+    build.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="where to write the .fmu files (default build/fmu/, native: build/fmu-native/ for FMI"
+                            " 2.0, build/fmu-native-fmi3/ for FMI 3.0)")
+    build.add_argument("--native", action="store_true",
+                       help="build native C FMUs instead of pythonfmu ones (needs gcc, and mingw-w64 for win64)")
+    build.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                       help="FMI version of the native FMUs: 2 (default) or 3, co-simulation")
+    build.add_argument("--platforms", default="linux64,win64", metavar="LIST",
+                       help="native binaries to build, comma-separated from linux64, win64 (default both)")
     build.set_defaults(run=run_build_fmu)
 
     glossary = commands.add_parser(
@@ -343,10 +352,32 @@ def run_sweep_command(args: argparse.Namespace) -> None:
 
 
 def run_build_fmu(args: argparse.Namespace) -> None:
-    from fmu_src.builder import build_all
+    if not args.native:
+        if args.fmi_version != 2:
+            raise UserError("--fmi-version 3 needs --native: the pythonfmu FMUs are FMI 2.0")
+        from fmu_src.builder import build_all
 
-    for path in build_all(args.out):
-        print(f"built {path}")
+        for path in build_all(args.out or Path("build") / "fmu"):
+            print(f"built {path}")
+        return
+    from fmu_src.builder import FMUS
+    from fmu_src.native.build import PLATFORMS, NativeBuildError, build_native_fmu
+    from fmu_src.native.models import TRACERS
+
+    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
+    unknown = [p for p in platforms if p not in PLATFORMS[2]]
+    if unknown or not platforms:
+        raise UserError(f"--platforms: {', '.join(unknown) or 'none given'}: choose from {', '.join(PLATFORMS[2])}")
+    out = args.out or Path("build") / ("fmu-native" if args.fmi_version == 2 else "fmu-native-fmi3")
+    for source in FMUS:
+        if source.model_name not in TRACERS:
+            print(f"skipped {source.model_name}: no native build yet (its pythonfmu FMU: pupu3 build-fmu)")
+            continue
+        try:
+            path = build_native_fmu(source, out, args.fmi_version, platforms)
+        except NativeBuildError as error:
+            raise UserError(str(error).splitlines()[0]) from None
+        print(f"built {path} (native, FMI {args.fmi_version}.0, {', '.join(platforms)})")
 
 
 def run_glossary(args: argparse.Namespace) -> None:

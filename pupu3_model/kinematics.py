@@ -9,14 +9,16 @@ in the order A, B, C; all vectors in base coordinates (z0 down).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
 from ._engine import LegConstants, LegMotion, Masses, leg_motion
 from .errors import SingularityError, WorkspaceError
-from .parameters import LEGS, RobotParameters, rotation_z
+from .parameters import FLOAT_OPS, LEG_ANGLES, LEGS, RobotParameters, central_discriminant, rotation_z
 from .trajectories import Trajectory
 
 DEFAULT_MAX_CONDITION = 1e3
@@ -37,15 +39,33 @@ class Setup:
     l1: float
 
 
+def leg_constants(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> tuple[tuple[LegConstants, ...], Any, tuple]:
+    """The engine's leg constants from the scalar parameters ``values`` (by name), with l1 [m]
+    (eq. (1)'s central rail position) and leg A's central rod direction w (unit, base frame).
+
+    ``ops`` gives sin, cos and sqrt: plain floats here, CasADi's symbols when the native FMUs'
+    build traces this very function (fmu_src/native). The same numbers as
+    :attr:`RobotParameters.geometry`, in the layout of :class:`LegConstants`.
+    """
+    r, l0, l2, h = values["r"], values["l0"], values["l2"], values["h"]
+    st, ct = ops.sin(values["theta"]), ops.cos(values["theta"])
+    sn, cn = ops.sin(values["nu"]), ops.cos(values["nu"])
+    l1 = h * st + (l0 - r * cn) * ct - ops.sqrt(central_discriminant(values, ops))
+    # leg A: z1 = (ct, 0, -st), z2 = (-st, 0, -ct), G -> A5 = r (cn, sn, 0)
+    shared = (l0, ct, -st, -st, -ct, r * cn, r * sn, l2**2)
+    legs = tuple(LegConstants(math.cos(alpha), math.sin(alpha), *shared) for alpha in LEG_ANGLES)
+    # the central rod A1 -> A4 over l2, with the nut at A0 - l1 z1 and A4 at G + r (cn, sn, 0)
+    w_central = ((r * cn - (l0 - l1 * ct)) / l2, r * sn / l2, (h - l1 * st) / l2)
+    return legs, l1, w_central
+
+
 @lru_cache(maxsize=64)
 def setup(params: RobotParameters) -> Setup:
     """Engine constants for ``params`` (cached: a parameter set is immutable)."""
     geometry = params.geometry
-    leg_a = geometry.legs[0]
-    shared = (params.l0, float(leg_a.z1[0]), float(leg_a.z1[2]), float(leg_a.z2[0]), float(leg_a.z2[2]),
-              float(leg_a.platform_offset[0]), float(leg_a.platform_offset[1]), params.l2**2)
-    legs = tuple(LegConstants(math.cos(leg.alpha), math.sin(leg.alpha), *shared) for leg in geometry.legs)
-    stacked = LegConstants(np.array([[leg.cos_a] for leg in legs]), np.array([[leg.sin_a] for leg in legs]), *shared)
+    legs, _, _ = leg_constants(params.__dict__)
+    stacked = LegConstants(np.array([[leg.cos_a] for leg in legs]), np.array([[leg.sin_a] for leg in legs]),
+                           *legs[0][2:])
 
     def as_tuple(tensor):
         return None if tensor is None else tuple(tuple(float(x) for x in row) for row in tensor)

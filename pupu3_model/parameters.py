@@ -14,9 +14,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -41,6 +43,41 @@ PLAUSIBLE = {"length": 100.0, "mass": 1e5, "gravity": 100.0, "inertia": 1e6}
 may have: a value beyond is a typo (``1e308``), not a robot, and would overflow the forces."""
 
 Tensor = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+FLOAT_OPS = SimpleNamespace(sqrt=math.sqrt, sin=math.sin, cos=math.cos, all_of=lambda *conditions: all(conditions))
+"""The operations the scalar formulas below take, for plain floats. The native FMUs' build
+passes CasADi's symbolic ones instead (fmu_src/native), so that one formula serves both."""
+
+
+def central_discriminant(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> Any:
+    """(l2 sin beta cos delta)^2 of eq. (1) [m^2], from the scalar parameters ``values`` (by
+    name): the central configuration exists when it is positive."""
+    l2_cos_beta = values["h"] * ops.cos(values["theta"]) - (
+        values["l0"] - values["r"] * ops.cos(values["nu"])) * ops.sin(values["theta"])
+    return values["l2"] ** 2 - l2_cos_beta**2 - (values["r"] * ops.sin(values["nu"])) ** 2
+
+
+def scalar_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[tuple[Any, str, Any]]:
+    """The ranges of the scalar parameters, as ``(ok, message, value)``: ``message % value`` says
+    what is wrong when ``ok`` is false. ``values`` by name; ``ok`` a bool for floats, a symbolic
+    condition for the native FMUs' generated C, which prints the same messages."""
+    length, mass, gravity = PLAUSIBLE["length"], PLAUSIBLE["mass"], PLAUSIBLE["gravity"]
+    rules = []
+    for name in ("r", "l0", "l2", "h"):
+        v = values[name]
+        rules.append((ops.all_of(v > 0.0, v <= length), f"{name} must be a positive length up to {length:g} m,"
+                      " got %.15g", v))
+    for name in ("m1", "m2", "m3", "m4", "mp"):
+        v = values[name]
+        rules.append((ops.all_of(v > 0.0, v <= mass), f"{name} must be a positive mass up to {mass:g} kg, got %.15g",
+                      v))
+    for name in ("theta", "nu"):
+        v = values[name]
+        rules.append((ops.all_of(v > 0.0, v < math.pi / 2.0), f"{name} must lie in (0, pi/2) rad, got %.15g", v))
+    g = values["g"]
+    rules.append((ops.all_of(g >= 0.0, g <= gravity),
+                  f"g must lie in [0, {gravity:g}] m/s2 (gravity acts along +z0), got %.15g", g))
+    return rules
 
 
 def rotation_z(angle: float) -> np.ndarray:
@@ -184,21 +221,7 @@ class RobotParameters:
                 problems.append(f"{name} must be finite, got {value!r}")
         if problems:
             raise ParameterError(problems)
-        for name in ("r", "l0", "l2", "h"):
-            if not 0.0 < getattr(self, name) <= PLAUSIBLE["length"]:
-                problems.append(f"{name} must be a positive length up to {PLAUSIBLE['length']:g} m,"
-                                f" got {getattr(self, name)!r}")
-        for name in ("m1", "m2", "m3", "m4", "mp"):
-            if not 0.0 < getattr(self, name) <= PLAUSIBLE["mass"]:
-                problems.append(f"{name} must be a positive mass up to {PLAUSIBLE['mass']:g} kg,"
-                                f" got {getattr(self, name)!r}")
-        for name in ("theta", "nu"):
-            value = getattr(self, name)
-            if not 0.0 < value < math.pi / 2.0:
-                problems.append(f"{name} must lie in (0, pi/2) rad, got {value!r}")
-        if not 0.0 <= self.g <= PLAUSIBLE["gravity"]:
-            problems.append(f"g must lie in [0, {PLAUSIBLE['gravity']:g}] m/s2 (gravity acts along +z0),"
-                            f" got {self.g!r}")
+        problems.extend(message % value for ok, message, value in scalar_rules(self.__dict__, FLOAT_OPS) if not ok)
         for name in INERTIA_FIELDS:
             value = getattr(self, name)
             if value is None:
@@ -222,8 +245,7 @@ class RobotParameters:
             raise ParameterError(problems)
 
     def _central_discriminant(self) -> float:
-        l2_cos_beta = self.h * math.cos(self.theta) - (self.l0 - self.r * math.cos(self.nu)) * math.sin(self.theta)
-        return self.l2**2 - l2_cos_beta**2 - (self.r * math.sin(self.nu)) ** 2
+        return central_discriminant(self.__dict__, FLOAT_OPS)
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod

@@ -1,0 +1,346 @@
+"""Build the native FMUs: trace, generate C, compile for linux64 and win64, package.
+
+For each FMU of ``fmu_src.native.models.TRACERS`` the build
+
+1. traces the model from pupu3's Python with CasADi (``models.py``) and has CasADi generate its
+   C (``<id>_model.c``), then writes ``pupu3_native_model.h``: the variables' value references,
+   names and start values, and the checks' messages and statuses;
+2. compiles that with the hand-written glue (``glue/``: the FMI state machine and the refusals)
+   for linux64 with the system compiler and for win64 with Debian's mingw-w64
+   (``x86_64-w64-mingw32-gcc``), naming a missing compiler;
+3. writes the model description from the Python FMU's own (the same variables, value
+   references, units, descriptions, ModelStructure, parameters and start values), as FMI 2.0 or
+   FMI 3.0, and packs the binaries, the sources (FMI 2.0 ``SourceFiles``, FMI 3.0
+   ``sources/buildDescription.xml``) and the documentation.
+"""
+
+from __future__ import annotations
+
+import html
+import re
+import shutil
+import subprocess
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import casadi as ca
+
+import pupu3_model
+
+from .. import builder
+from ..guard.build import fmi_headers
+from .models import MAX_CHECK_VALUES, TRACERS, TracedModel
+
+HERE = Path(__file__).resolve().parent
+GLUE = HERE / "glue"
+CORE_SOURCES = ("pupu3_native_core.h",)
+GLUE_SOURCE = {2: "pupu3_native_fmi2.c", 3: "pupu3_native_fmi3.c"}
+PLATFORMS = {2: {"linux64": "linux64", "win64": "win64"}, 3: {"linux64": "x86_64-linux", "win64": "x86_64-windows"}}
+"""FMI version -> pupu3's platform name -> the FMU's binaries folder."""
+COMPILERS = {"linux64": ("gcc", "cc"), "win64": ("x86_64-w64-mingw32-gcc",)}
+SUFFIX = {"linux64": ".so", "win64": ".dll"}
+COMPILER_PACKAGES = {"linux64": "gcc libc6-dev", "win64": "gcc-mingw-w64-x86-64 binutils-mingw-w64-x86-64"}
+
+
+class NativeBuildError(RuntimeError):
+    """A native FMU cannot be built here (a compiler is missing or failed); the message says which."""
+
+
+def compiler(platform: str) -> str | None:
+    """The first C compiler on PATH for ``platform`` (linux64, win64), or None."""
+    return next((found for name in COMPILERS[platform] if (found := shutil.which(name))), None)
+
+
+def _require_compiler(platform: str) -> str:
+    cc = compiler(platform)
+    if cc is None:
+        raise NativeBuildError(
+            f"no C compiler for {platform}: the native FMUs need {' or '.join(COMPILERS[platform])} on PATH"
+            f" (Debian: apt-get install {COMPILER_PACKAGES[platform]}); or leave {platform} out with --platforms")
+    return cc
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _c_doubles(values) -> str:
+    return "{" + ", ".join(repr(float(v)) for v in values) + "}" if values else "{0.0}"
+
+
+def _renamed(function: ca.Function, name: str) -> ca.Function:
+    symbols = function.sx_in()
+    return ca.Function(name, symbols, function.call(symbols), function.name_in(), function.name_out())
+
+
+def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple[str, int, str, float]],
+                     token: str, folder: Path) -> list[Path]:
+    """Write the C of one native FMU into ``folder``: CasADi's model, its tables, the glue.
+
+    ``variables`` are (name, value reference, causality, start) in the model description's
+    order. Returns the sources, headers included.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    evaluate = _renamed(traced.evaluate, f"{identifier}_evaluate")
+    validate = _renamed(traced.validate, f"{identifier}_validate")
+    generator = ca.CodeGenerator(f"{identifier}_model.c", {"with_header": True, "casadi_int": "long long int"})
+    generator.add(evaluate)
+    generator.add(validate)
+    generator.generate(str(folder) + "/")
+
+    kinds = {"parameter": (0, traced.parameters), "input": (1, traced.inputs), "output": (2, traced.outputs)}
+    by_name = {name: (vr, causality, start) for name, vr, causality, start in variables}
+    for causality, (_, names) in kinds.items():
+        listed = [name for name, _, c, _ in variables if c == causality]
+        if listed != list(names):
+            raise NativeBuildError(f"{identifier}: the traced model's {causality}s {list(names)} are not the Python"
+                                   f" FMU's {listed}")
+    count = max(vr for _, vr, _, _ in variables) + 2  # the last: FMI 3.0's independent variable, the time
+    kind, index = [3] * (count - 1) + [4], [0] * count
+    for code, names in kinds.values():
+        for i, name in enumerate(names):
+            vr = by_name[name][0]
+            kind[vr], index[vr] = code, i
+
+    def sizes(attribute):
+        return max(getattr(evaluate, attribute)(), getattr(validate, attribute)())
+
+    def strings(values):
+        return "{" + ", ".join(_c_string(v) for v in values) + "}" if values else "{\"\"}"
+
+    header = f"""/* Generated by pupu3 {pupu3_model.__version__} (fmu_src/native/build.py) from the traced model. */
+#ifndef PUPU3_NATIVE_MODEL_H
+#define PUPU3_NATIVE_MODEL_H
+#include "{identifier}_model.h"
+
+#define MODEL_IDENTIFIER_STRING {_c_string(identifier)}
+#define INSTANTIATION_TOKEN {_c_string(token)}
+#define N_PARAMETERS {len(traced.parameters)}
+#define N_INPUTS {len(traced.inputs)}
+#define N_OUTPUTS {len(traced.outputs)}
+#define N_CHECKS {len(traced.checks)}
+#define N_PARAMETER_CHECKS {len(traced.parameter_checks)}
+#define N_VR {count}
+#define MODEL_EVALUATE {identifier}_evaluate
+#define MODEL_VALIDATE {identifier}_validate
+#define MODEL_SZ_ARG {sizes("sz_arg")}
+#define MODEL_SZ_RES {sizes("sz_res")}
+#define MODEL_SZ_IW {sizes("sz_iw")}
+#define MODEL_SZ_W {sizes("sz_w")}
+
+static const double PARAMETER_START[] = {_c_doubles(by_name[n][2] for n in traced.parameters)};
+static const double INPUT_START[] = {_c_doubles(by_name[n][2] for n in traced.inputs)};
+static const char *const PARAMETER_NAME[] = {strings(traced.parameters)};
+static const char *const INPUT_NAME[] = {strings(traced.inputs)};
+static const char *const OUTPUT_NAME[] = {strings(traced.outputs)};
+static const int VR_KIND[] = {{{", ".join(map(str, kind))}}};
+static const int VR_INDEX[] = {{{", ".join(map(str, index))}}};
+static const char *const CHECK_MESSAGE[] = {strings([c.message for c in traced.checks])};
+static const int CHECK_STATUS[] = {{{", ".join(str(c.status) for c in traced.checks) or "0"}}};
+static const char *const PARAMETER_CHECK_MESSAGE[] = {strings([c.message for c in traced.parameter_checks])};
+#endif
+"""
+    (folder / "pupu3_native_model.h").write_text(header)
+    for name in (*CORE_SOURCES, *GLUE_SOURCE.values()):
+        shutil.copy2(GLUE / name, folder / name)
+    assert MAX_CHECK_VALUES == 4  # the core passes four values to each message
+    return sorted(folder.iterdir())
+
+
+def compile_binary(platform: str, folder: Path, fmi_version: int, out: Path) -> None:
+    """Compile the sources in ``folder`` into the shared library ``out`` for ``platform``."""
+    cc = _require_compiler(platform)
+    sources = [folder / GLUE_SOURCE[fmi_version], *sorted(folder.glob("*_model.c"))]
+    flags = ["-std=c99", "-O2", "-shared", "-Wall", "-Wno-unused-parameter", "-Wno-unused-function",
+             f"-I{folder}", f"-I{fmi_headers()}", "-DCASADI_SYMBOL_EXPORT="]
+    flags += ["-fPIC", "-fvisibility=hidden"] if platform == "linux64" else ["-static-libgcc"]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    done = subprocess.run([cc, *flags, "-o", str(out), *map(str, sources), "-lm"], capture_output=True, text=True,
+                          check=False)
+    if done.returncode != 0:
+        raise NativeBuildError(f"{cc} failed to compile the native {out.stem} for {platform}:\n{done.stderr}")
+
+
+def _python_description(source: builder.FmuSource) -> ET.Element:
+    """The Python FMU's completed model description (what ``pupu3 build-fmu`` writes)."""
+    slave_class = builder._load_slave_class(source.script, source.model_name)
+    instance = slave_class(instance_name="build", resources=str(source.script.parent))
+    raw = ET.tostring(instance.to_xml(), encoding="UTF-8", xml_declaration=True)
+    xml_text, _ = builder._complete_model_description(raw, slave_class, source)
+    return ET.fromstring(xml_text)
+
+
+def _variables(root: ET.Element) -> list[tuple[str, int, str, float]]:
+    out = []
+    for v in root.find("ModelVariables"):
+        start = v.find("Real").get("start")
+        out.append((v.get("name"), int(v.get("valueReference")), v.get("causality"),
+                    float(start) if start is not None else 0.0))
+    return out
+
+
+def _fmi2_description(root: ET.Element, identifier: str, token: str, sources: list[str]) -> bytes:
+    root.set("guid", token)
+    root.set("generationTool", f"pupu3 {pupu3_model.__version__} build_fmu.py --native (CasADi {ca.__version__})")
+    cosim = root.find("CoSimulation")
+    for key in list(cosim.attrib):
+        del cosim.attrib[key]
+    cosim.attrib.update({"modelIdentifier": identifier, "needsExecutionTool": "false",
+                         "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
+                         "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
+                         "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false",
+                         "providesDirectionalDerivative": "false"})
+    files = ET.SubElement(cosim, "SourceFiles")
+    for name in sources:
+        if name.endswith(".c"):
+            ET.SubElement(files, "File", name=name)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _fmi3_description(root2: ET.Element, identifier: str, token: str) -> bytes:
+    """The FMI 2.0 description's content in FMI 3.0's schema."""
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0", "modelName": root2.get("modelName"), "instantiationToken": token,
+        "description": root2.get("description", ""), "author": root2.get("author", ""),
+        "version": root2.get("version", ""), "copyright": root2.get("copyright", ""),
+        "license": root2.get("license", ""),
+        "generationTool": f"pupu3 {pupu3_model.__version__} build_fmu.py --native --fmi-version 3"
+                          f" (CasADi {ca.__version__})",
+        "generationDateAndTime": root2.get("generationDateAndTime"), "variableNamingConvention": "structured"})
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": identifier, "needsExecutionTool": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canGetAndSetFMUState": "false", "canSerializeFMUState": "false", "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false", "canHandleVariableCommunicationStepSize": "true",
+        "providesIntermediateUpdate": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
+        "hasEventMode": "false"})
+    units = ET.SubElement(root, "UnitDefinitions")
+    for unit in root2.find("UnitDefinitions"):
+        units.append(unit)
+    categories = ET.SubElement(root, "LogCategories")
+    for category in root2.find("LogCategories"):
+        categories.append(category)
+    experiment = root2.find("DefaultExperiment")
+    ET.SubElement(root, "DefaultExperiment", dict(experiment.attrib))
+    variables = ET.SubElement(root, "ModelVariables")
+    variables2 = list(root2.find("ModelVariables"))
+    for v in variables2:
+        real = v.find("Real")
+        attributes = {"name": v.get("name"), "valueReference": v.get("valueReference"),
+                      "description": v.get("description", ""), "causality": v.get("causality"),
+                      "variability": v.get("variability")}
+        if v.get("initial"):
+            attributes["initial"] = v.get("initial")
+        if real.get("start") is not None:
+            attributes["start"] = real.get("start")
+        attributes["unit"] = real.get("unit")
+        ET.SubElement(variables, "Float64", attributes)
+    time_reference = str(max(int(v.get("valueReference")) for v in variables2) + 1)  # as the C tables have it
+    ET.SubElement(variables, "Float64", {"name": "time", "valueReference": time_reference, "causality": "independent",
+                                         "variability": "continuous", "description": "simulation time", "unit": "s"})
+    if not any(unit.get("name") == "s" for unit in units):
+        ET.SubElement(ET.SubElement(units, "Unit", name="s"), "BaseUnit", s="1")
+    structure = ET.SubElement(root, "ModelStructure")
+    references = [v.get("valueReference") for v in variables2]  # FMI 3.0 names variables by reference
+    for kind, tag in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
+        for unknown in root2.find("ModelStructure").find(kind):
+            attributes = {"valueReference": references[int(unknown.get("index")) - 1]}
+            dependencies = unknown.get("dependencies", "").split()
+            attributes["dependencies"] = " ".join(references[int(d) - 1] for d in dependencies)
+            if dependencies:
+                attributes["dependenciesKind"] = " ".join(["dependent"] * len(dependencies))
+            ET.SubElement(structure, tag, attributes)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _build_description(identifier: str, sources: list[str]) -> bytes:
+    """FMI 3.0's sources/buildDescription.xml."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    configuration = ET.SubElement(root, "BuildConfiguration", modelIdentifier=identifier)
+    files = ET.SubElement(configuration, "SourceFileSet", language="C99")
+    for name in sources:
+        if name.endswith(".c") and name != GLUE_SOURCE[2]:
+            ET.SubElement(files, "SourceFile", name=name)
+    ET.SubElement(configuration, "Library", name="m")  # libm on Linux; a Windows tool links it anyway
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _documentation(source: builder.FmuSource, root: ET.Element, fmi_version: int, platforms: list[str]) -> str:
+    rows = "\n".join(
+        f"<tr><td><code>{html.escape(v.get('name'))}</code></td><td>{v.get('causality')}</td>"
+        f"<td>{html.escape(v.find('Real').get('unit') or '')}</td>"
+        f"<td>{html.escape(v.get('description', ''))}</td></tr>"
+        for v in root.find("ModelVariables"))
+    behaviour = re.sub(r"\(bundled in the FMU's resources\)", "(generated as C from it)",
+                       builder.ast.get_docstring(builder.ast.parse(source.script.read_text())) or "")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{source.model_name} (native)</title></head>
+<body>
+<h1>{source.model_name}, native build</h1>
+<p>{html.escape(source.summary)} Built by pupu3 {pupu3_model.__version__}: FMI {fmi_version}.0
+co-simulation, C generated with CasADi {ca.__version__} from pupu3's Python model.</p>
+<h2>What the importing machine needs</h2>
+<p>Nothing: the binaries ({", ".join(platforms)}) are self-contained C (the C library and libm
+only); no Python. The sources are included for other platforms.</p>
+<h2>Behaviour</h2>
+<pre>{html.escape(behaviour)}</pre>
+<h2>Variables</h2>
+<table border="1" cellpadding="3">
+<tr><th>name</th><th>causality</th><th>unit</th><th>description</th></tr>
+{rows}
+</table>
+</body></html>
+"""
+
+
+def build_native_fmu(source: builder.FmuSource, out_dir: Path, fmi_version: int = 2,
+                     platforms: tuple[str, ...] = ("linux64", "win64")) -> Path:
+    """Build the native ``source`` FMU into ``out_dir`` (replacing an older one atomically)."""
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    identifier = source.model_name
+    if identifier not in TRACERS:
+        raise NativeBuildError(f"{identifier} has no native build yet (native: {', '.join(TRACERS)})")
+    for platform in platforms:  # before any work: say at once which compiler is missing
+        _require_compiler(platform)
+    traced = TRACERS[identifier]()
+    root2 = _python_description(source)
+    token = "{" + str(uuid.uuid4()) + "}"
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="pupu3_native_") as scratch:
+        scratch = Path(scratch)
+        sources = generate_sources(identifier, traced, _variables(root2), token, scratch / "sources")
+        names = [s.name for s in sources]
+        final = out_dir / f"{identifier}.fmu"
+        partial = out_dir / f".{identifier}.fmu.part"
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+            for platform in platforms:
+                binary = scratch / PLATFORMS[fmi_version][platform] / f"{identifier}{SUFFIX[platform]}"
+                compile_binary(platform, scratch / "sources", fmi_version, binary)
+                fmu.write(binary, f"binaries/{PLATFORMS[fmi_version][platform]}/{binary.name}")
+            for path in sources:
+                if path.name in GLUE_SOURCE.values() and path.name != GLUE_SOURCE[fmi_version]:
+                    continue  # the other FMI version's glue
+                fmu.write(path, f"sources/{path.name}")
+            if fmi_version == 2:
+                description = _fmi2_description(root2, identifier, token, names)
+            else:
+                description = _fmi3_description(root2, identifier, token)
+                fmu.writestr("sources/buildDescription.xml", _build_description(identifier, names))
+            fmu.writestr("modelDescription.xml", description)
+            fmu.writestr("documentation/index.html", _documentation(source, root2, fmi_version, list(platforms)))
+        partial.replace(final)
+    return final
+
+
+def build_native_all(out_dir: str | Path, fmi_version: int = 2,
+                     platforms: tuple[str, ...] = ("linux64", "win64")) -> list[Path]:
+    """Build every FMU that has a native build; returns their paths."""
+    return [build_native_fmu(source, Path(out_dir), fmi_version, platforms)
+            for source in builder.FMUS if source.model_name in TRACERS]

@@ -1,0 +1,313 @@
+/*
+ * pupu3's native FMUs: what FMI 2.0 and FMI 3.0 share, independent of the FMI version.
+ *
+ * The model itself is C that CasADi generated from pupu3's Python at build time
+ * (<modelIdentifier>_model.c); pupu3_native_model.h, written by the same build, gives its
+ * variables, start values and checks. This file keeps one instance: the values by value
+ * reference, the evaluation and its refusals, and the log. pupu3_native_fmi2.c and
+ * pupu3_native_fmi3.c map the FMI functions of each version onto it.
+ *
+ * Behaviour, the same as the project's Python FMUs (docs/fmus.md):
+ *  - outputs follow the inputs directly: they are evaluated when read after an input changed;
+ *  - a parameter may change only before initialization is over, and only to a finite value;
+ *  - the parameters are checked as a set when the model is first needed (at the latest in
+ *    ExitInitializationMode): every problem is logged, the call returns Error;
+ *  - inputs the model cannot evaluate make the call that needs them return Discard, with the
+ *    reason logged; the outputs keep their last valid values (never NaN or infinite);
+ *  - messages of status Warning or worse always reach the host's logger, whatever its
+ *    logging settings; messages of status OK only when logging is on.
+ */
+#ifndef PUPU3_NATIVE_CORE_H
+#define PUPU3_NATIVE_CORE_H
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pupu3_native_model.h"
+
+enum { P3_OK = 0, P3_WARNING = 1, P3_DISCARD = 2, P3_ERROR = 3, P3_FATAL = 4 }; /* as fmi2Status, fmi3Status */
+enum { P3_PARAMETER = 0, P3_INPUT = 1, P3_OUTPUT = 2, P3_NONE = 3, P3_TIME = 4 }; /* what a value reference names */
+
+/* the instance's phase, as a bit so that a function can list the phases it is allowed in */
+enum {
+    P3_INSTANTIATED = 1 << 0,
+    P3_INITIALIZATION = 1 << 1,
+    P3_STEPPING = 1 << 2,
+    P3_TERMINATED = 1 << 3,
+};
+#define P3_ANY (P3_INSTANTIATED | P3_INITIALIZATION | P3_STEPPING | P3_TERMINATED)
+
+typedef void (*p3_emit)(void *owner, int status, const char *category, const char *text);
+
+typedef struct {
+    double p[N_PARAMETERS];
+    double u[N_INPUTS];
+    double y[N_OUTPUTS]; /* the last valid outputs */
+    double time;
+    int phase;
+    int stale;           /* an input or parameter changed since the last evaluation */
+    int failure;         /* the status of the last evaluation (P3_OK: y holds its outputs) */
+    int parameters_known; /* the parameter check ran on the current values */
+    int parameters_ok;
+    char reason[2048];   /* why the last evaluation or parameter check failed */
+    int logging_on;
+    p3_emit emit;
+    void *owner;
+    /* CasADi's work arrays, per instance so that instances may run in threads of their own */
+    const double *arg[MODEL_SZ_ARG > 1 ? MODEL_SZ_ARG : 1];
+    double *res[MODEL_SZ_RES > 1 ? MODEL_SZ_RES : 1];
+    long long iw[MODEL_SZ_IW > 0 ? MODEL_SZ_IW : 1];
+    double w[MODEL_SZ_W > 0 ? MODEL_SZ_W : 1];
+    double y_new[N_OUTPUTS];
+    double ok[N_CHECKS + N_PARAMETER_CHECKS + 1];
+    double values[4 * (N_CHECKS + N_PARAMETER_CHECKS) + 1];
+} P3Core;
+
+static void p3_log(P3Core *c, int status, const char *format, ...)
+{
+    char text[2560];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(text, sizeof(text), format, args);
+    va_end(args);
+    if (status == P3_OK && !c->logging_on)
+        return;
+    c->emit(c->owner, status, status >= P3_FATAL ? "logStatusFatal" : status >= P3_ERROR ? "logStatusError"
+            : status == P3_DISCARD ? "logStatusDiscard" : status == P3_WARNING ? "logStatusWarning" : "logAll", text);
+}
+
+static void p3_reset(P3Core *c)
+{
+    memcpy(c->p, PARAMETER_START, sizeof(c->p));
+    memcpy(c->u, INPUT_START, sizeof(c->u));
+    memset(c->y, 0, sizeof(c->y));
+    c->time = 0.0;
+    c->phase = P3_INSTANTIATED;
+    c->stale = 1;
+    c->failure = P3_OK;
+    c->parameters_known = 0;
+    c->reason[0] = '\0';
+}
+
+static int p3_kind(unsigned long vr, int *index)
+{
+    if (vr >= N_VR)
+        return P3_NONE;
+    *index = VR_INDEX[vr];
+    return VR_KIND[vr];
+}
+
+/* Append the message of check i (its printf format and four values) to c->reason. */
+static void p3_explain(P3Core *c, const char *format, const double *v)
+{
+    size_t used = strlen(c->reason);
+    if (used > 0 && used + 2 < sizeof(c->reason)) {
+        strcpy(c->reason + used, "; ");
+        used += 2;
+    }
+    if (used < sizeof(c->reason))
+        snprintf(c->reason + used, sizeof(c->reason) - used, format, v[0], v[1], v[2], v[3]);
+}
+
+/* The parameter set's checks, run once per set: P3_OK, or P3_ERROR with every problem in reason. */
+static int p3_check_parameters(P3Core *c)
+{
+    if (c->parameters_known)
+        return c->parameters_ok ? P3_OK : P3_ERROR;
+    c->arg[0] = c->p;
+    c->res[0] = c->ok;
+    c->res[1] = c->values;
+    c->reason[0] = '\0';
+    c->parameters_ok = 1;
+    if (MODEL_VALIDATE(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        c->parameters_ok = 0;
+        strcpy(c->reason, "invalid parameters: the parameter check could not be evaluated");
+    } else {
+        for (int i = 0; i < N_PARAMETER_CHECKS; i++) {
+            if (!(c->ok[i] == 1.0)) {
+                c->parameters_ok = 0;
+                p3_explain(c, PARAMETER_CHECK_MESSAGE[i], c->values + 4 * i);
+            }
+        }
+    }
+    c->parameters_known = 1;
+    return c->parameters_ok ? P3_OK : P3_ERROR;
+}
+
+/* Evaluate the outputs for the current inputs when they changed: P3_OK, or the status of the
+ * first failed check (its reason in c->reason; c->y keeps the last valid outputs). */
+static int p3_evaluate(P3Core *c)
+{
+    if (!c->stale)
+        return c->failure;
+    c->stale = 0;
+    c->failure = p3_check_parameters(c);
+    if (c->failure != P3_OK)
+        return c->failure;
+    c->arg[0] = c->p;
+    c->arg[1] = c->u;
+    c->res[0] = c->y_new;
+    c->res[1] = c->ok;
+    c->res[2] = c->values;
+    c->reason[0] = '\0';
+    if (MODEL_EVALUATE(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        strcpy(c->reason, "the model could not be evaluated");
+        return c->failure = P3_DISCARD;
+    }
+    for (int i = 0; i < N_CHECKS; i++) {
+        if (!(c->ok[i] == 1.0)) {
+            p3_explain(c, CHECK_MESSAGE[i], c->values + 4 * i);
+            return c->failure = CHECK_STATUS[i];
+        }
+    }
+    for (int i = 0; i < N_OUTPUTS; i++) {
+        if (!isfinite(c->y_new[i])) {
+            snprintf(c->reason, sizeof(c->reason), "output %s would not be finite (%g)", OUTPUT_NAME[i], c->y_new[i]);
+            return c->failure = P3_DISCARD;
+        }
+    }
+    memcpy(c->y, c->y_new, sizeof(c->y));
+    return c->failure = P3_OK;
+}
+
+/* Log the reason of a failed evaluation, with the instance's time. */
+static int p3_refuse_evaluation(P3Core *c, const char *function, int status)
+{
+    p3_log(c, status, "%s: %s (at t = %.6g s)", function, c->reason, c->time);
+    return status;
+}
+
+static int p3_set(P3Core *c, const char *function, unsigned long vr, double value)
+{
+    int index = 0;
+    switch (p3_kind(vr, &index)) {
+    case P3_PARAMETER:
+        if (c->phase & (P3_STEPPING | P3_TERMINATED)) {
+            p3_log(c, P3_ERROR, "%s: parameter %s is fixed once initialization is over: reset the instance to change"
+                   " it (at t = %.6g s)", function, PARAMETER_NAME[index], c->time);
+            return P3_ERROR;
+        }
+        if (!isfinite(value)) {
+            p3_log(c, P3_ERROR, "%s: parameter %s must be finite, got %g", function, PARAMETER_NAME[index], value);
+            return P3_ERROR;
+        }
+        if (c->p[index] != value) {
+            c->p[index] = value;
+            c->parameters_known = 0;
+            c->stale = 1;
+        }
+        return P3_OK;
+    case P3_INPUT:
+        if (c->u[index] != value || value != value) {
+            c->u[index] = value;
+            c->stale = 1;
+        }
+        return P3_OK;
+    case P3_OUTPUT:
+        p3_log(c, P3_ERROR, "%s: value reference %lu (%s) is an output: it cannot be set", function, vr,
+               OUTPUT_NAME[index]);
+        return P3_ERROR;
+    case P3_TIME:
+        p3_log(c, P3_ERROR, "%s: value reference %lu is the time: it cannot be set", function, vr);
+        return P3_ERROR;
+    default:
+        p3_log(c, P3_ERROR, "%s: value reference %lu is not a variable of this FMU", function, vr);
+        return P3_ERROR;
+    }
+}
+
+/* Set many values; on a refusal the values before it stay set, the refused one keeps its old value. */
+static int p3_set_many(P3Core *c, const char *function, const unsigned int *vr, size_t n, const double *value)
+{
+    int worst = P3_OK;
+    for (size_t i = 0; i < n; i++) {
+        int status = p3_set(c, function, vr[i], value[i]);
+        if (status > worst)
+            worst = status;
+    }
+    return worst;
+}
+
+static int p3_get_many(P3Core *c, const char *function, const unsigned int *vr, size_t n, double *value)
+{
+    int status = P3_OK, evaluated = 0;
+    for (size_t i = 0; i < n; i++) {
+        int index = 0;
+        switch (p3_kind(vr[i], &index)) {
+        case P3_PARAMETER: value[i] = c->p[index]; break;
+        case P3_INPUT: value[i] = c->u[index]; break;
+        case P3_TIME: value[i] = c->time; break;
+        case P3_OUTPUT:
+            if (!evaluated) {
+                evaluated = 1;
+                int outcome = p3_evaluate(c);
+                if (outcome != P3_OK)
+                    status = p3_refuse_evaluation(c, function, outcome);
+            }
+            value[i] = c->y[index];
+            break;
+        default:
+            p3_log(c, P3_ERROR, "%s: value reference %u is not a variable of this FMU", function, vr[i]);
+            return P3_ERROR;
+        }
+    }
+    return status;
+}
+
+/* ExitInitializationMode: the parameters and the initial inputs must be usable. */
+static int p3_exit_initialization(P3Core *c, const char *function)
+{
+    int outcome = p3_evaluate(c);
+    if (outcome != P3_OK) {
+        p3_refuse_evaluation(c, function, P3_ERROR);
+        return P3_ERROR; /* the instance stays in initialization mode: correct the values and call again */
+    }
+    c->phase = P3_STEPPING;
+    return P3_OK;
+}
+
+/* DoStep: outputs follow the inputs, so a step only checks that they can be evaluated and
+ * advances the time; a step whose inputs cannot be evaluated is discarded at the same time. */
+static int p3_do_step(P3Core *c, const char *function, double point, double step)
+{
+    if (!isfinite(step) || !(step > 0.0)) {
+        p3_log(c, P3_ERROR, "%s: the communication step size must be a positive number, got %g", function, step);
+        return P3_ERROR;
+    }
+    double slack = 1e-3 * step + 1e-12 * fabs(c->time);
+    if (!isfinite(point) || fabs(point - c->time) > slack) {
+        p3_log(c, P3_ERROR, "%s: the communication point %.17g s is not the instance's time %.17g s", function,
+               point, c->time);
+        return P3_ERROR;
+    }
+    c->time = point;
+    int outcome = p3_evaluate(c);
+    if (outcome != P3_OK)
+        return p3_refuse_evaluation(c, function, outcome);
+    c->time = point + step;
+    return P3_OK;
+}
+
+static const char *p3_phase_name(int phase)
+{
+    switch (phase) {
+    case P3_INSTANTIATED: return "instantiated";
+    case P3_INITIALIZATION: return "initialization mode";
+    case P3_STEPPING: return "step mode";
+    case P3_TERMINATED: return "terminated";
+    default: return "unknown";
+    }
+}
+
+static int p3_allowed(P3Core *c, const char *function, int phases)
+{
+    if (c->phase & phases)
+        return 1;
+    p3_log(c, P3_ERROR, "%s: illegal call sequence: the instance is in %s", function, p3_phase_name(c->phase));
+    return 0;
+}
+
+#endif

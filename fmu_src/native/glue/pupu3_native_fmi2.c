@@ -1,0 +1,260 @@
+/*
+ * pupu3's native FMUs, FMI 2.0 co-simulation: the FMI 2.0 functions over pupu3_native_core.h.
+ *
+ * Beyond the core's behaviour: calls out of sequence and NULL arrays are refused with fmi2Error;
+ * a discarded step leaves the instance in step mode at its last successful time, with
+ * fmi2GetBooleanStatus(fmi2Terminated) false, so that the master may set other inputs and step
+ * again; fmi2Reset and fmi2FreeInstance are always allowed. Model Exchange is not offered.
+ */
+#include "fmi2Functions.h"
+#include "pupu3_native_core.h"
+
+typedef struct {
+    P3Core core;
+    fmi2CallbackFunctions host;
+    char name[256];
+} Instance;
+
+/* The host's logger takes a format string: the text goes through "%s". */
+static void emit(void *owner, int status, const char *category, const char *text)
+{
+    Instance *s = (Instance *)owner;
+    if (s->host.logger != NULL)
+        s->host.logger(s->host.componentEnvironment, s->name, (fmi2Status)status, category, "%s", text);
+}
+
+#define ENTER(function, phases)                                                                          \
+    Instance *s = (Instance *)c;                                                                         \
+    if (s == NULL)                                                                                       \
+        return fmi2Error;                                                                                \
+    if (!p3_allowed(&s->core, function, phases))                                                         \
+        return fmi2Error;
+
+#define ARRAYS(function, a, b, n)                                                                        \
+    if ((n) > 0 && ((a) == NULL || (b) == NULL)) {                                                       \
+        p3_log(&s->core, P3_ERROR, "%s: NULL array for %lu values", function, (unsigned long)(n));        \
+        return fmi2Error;                                                                                \
+    }
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (functions == NULL || functions->logger == NULL)
+        return NULL; /* nobody to tell why */
+    Instance probe;
+    memset(&probe, 0, sizeof(probe));
+    probe.host = *functions;
+    snprintf(probe.name, sizeof(probe.name), "%s", instanceName ? instanceName : "");
+    probe.core.emit = emit;
+    probe.core.owner = &probe;
+    if (fmuType != fmi2CoSimulation) {
+        p3_log(&probe.core, P3_ERROR, "fmi2Instantiate: %s offers co-simulation only", MODEL_IDENTIFIER_STRING);
+        return NULL;
+    }
+    if (fmuGUID == NULL || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
+        p3_log(&probe.core, P3_ERROR, "fmi2Instantiate: GUID %s is not this FMU's (%s)", fmuGUID ? fmuGUID : "(null)",
+               INSTANTIATION_TOKEN);
+        return NULL;
+    }
+    Instance *s = (Instance *)calloc(1, sizeof(Instance));
+    if (s == NULL) {
+        p3_log(&probe.core, P3_FATAL, "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    *s = probe;
+    s->core.owner = s;
+    s->core.logging_on = loggingOn ? 1 : 0;
+    p3_reset(&s->core);
+    return s;
+}
+
+void fmi2FreeInstance(fmi2Component c) { free(c); }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    ENTER("fmi2SetDebugLogging", P3_ANY)
+    (void)nCategories;
+    (void)categories;
+    s->core.logging_on = loggingOn ? 1 : 0; /* Warning and worse are logged anyway */
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    ENTER("fmi2SetupExperiment", P3_INSTANTIATED)
+    (void)toleranceDefined;
+    (void)tolerance;
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
+        p3_log(&s->core, P3_ERROR, "fmi2SetupExperiment: the start time %g s must be finite and not after the stop"
+               " time %g s", startTime, stopTimeDefined ? stopTime : INFINITY);
+        return fmi2Error;
+    }
+    s->core.time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    ENTER("fmi2EnterInitializationMode", P3_INSTANTIATED)
+    s->core.phase = P3_INITIALIZATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    ENTER("fmi2ExitInitializationMode", P3_INITIALIZATION)
+    return (fmi2Status)p3_exit_initialization(&s->core, "fmi2ExitInitializationMode");
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    ENTER("fmi2Terminate", P3_STEPPING)
+    s->core.phase = P3_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    ENTER("fmi2Reset", P3_ANY)
+    p3_reset(&s->core);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    ENTER("fmi2GetReal", P3_INITIALIZATION | P3_STEPPING | P3_TERMINATED)
+    ARRAYS("fmi2GetReal", vr, value, nvr)
+    return (fmi2Status)p3_get_many(&s->core, "fmi2GetReal", vr, nvr, value);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    ENTER("fmi2SetReal", P3_INSTANTIATED | P3_INITIALIZATION | P3_STEPPING)
+    ARRAYS("fmi2SetReal", vr, value, nvr)
+    return (fmi2Status)p3_set_many(&s->core, "fmi2SetReal", vr, nvr, value);
+}
+
+/* This FMU has Reals only. */
+#define NO_VARIABLES(Type, ctype, qualifier)                                                             \
+    fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, ctype value[]) \
+    {                                                                                                    \
+        ENTER("fmi2Get" #Type, P3_INITIALIZATION | P3_STEPPING | P3_TERMINATED)                          \
+        (void)value;                                                                                     \
+        if (nvr == 0)                                                                                    \
+            return fmi2OK;                                                                               \
+        p3_log(&s->core, P3_ERROR, "fmi2Get" #Type ": value reference %u is not a " #Type " variable"     \
+               " (this FMU has Reals only)", vr ? vr[0] : 0u);                                           \
+        return fmi2Error;                                                                                \
+    }                                                                                                    \
+    fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,                 \
+                             qualifier ctype value[])                                                    \
+    {                                                                                                    \
+        ENTER("fmi2Set" #Type, P3_INSTANTIATED | P3_INITIALIZATION | P3_STEPPING)                        \
+        (void)value;                                                                                     \
+        if (nvr == 0)                                                                                    \
+            return fmi2OK;                                                                               \
+        p3_log(&s->core, P3_ERROR, "fmi2Set" #Type ": value reference %u is not a " #Type " variable"     \
+               " (this FMU has Reals only)", vr ? vr[0] : 0u);                                           \
+        return fmi2Error;                                                                                \
+    }
+NO_VARIABLES(Integer, fmi2Integer, const)
+NO_VARIABLES(Boolean, fmi2Boolean, const)
+NO_VARIABLES(String, fmi2String, const)
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    ENTER("fmi2DoStep", P3_STEPPING)
+    (void)noSetFMUStatePriorToCurrentPoint;
+    return (fmi2Status)p3_do_step(&s->core, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    ENTER("fmi2CancelStep", P3_STEPPING)
+    p3_log(&s->core, P3_ERROR, "fmi2CancelStep: steps are never asynchronous here");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value)
+{
+    ENTER("fmi2GetStatus", P3_STEPPING | P3_TERMINATED)
+    (void)kind;
+    (void)value;
+    p3_log(&s->core, P3_DISCARD, "fmi2GetStatus: steps are never asynchronous here");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value)
+{
+    ENTER("fmi2GetRealStatus", P3_STEPPING | P3_TERMINATED)
+    if (kind != fmi2LastSuccessfulTime || value == NULL) {
+        p3_log(&s->core, P3_DISCARD, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is a real status");
+        return fmi2Discard;
+    }
+    *value = s->core.time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value)
+{
+    ENTER("fmi2GetIntegerStatus", P3_STEPPING | P3_TERMINATED)
+    (void)kind;
+    (void)value;
+    p3_log(&s->core, P3_DISCARD, "fmi2GetIntegerStatus: there is no integer status");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value)
+{
+    ENTER("fmi2GetBooleanStatus", P3_STEPPING | P3_TERMINATED)
+    if (kind != fmi2Terminated || value == NULL) {
+        p3_log(&s->core, P3_DISCARD, "fmi2GetBooleanStatus: only fmi2Terminated is a boolean status");
+        return fmi2Discard;
+    }
+    *value = fmi2False; /* a discarded step leaves the instance ready for other inputs */
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value)
+{
+    ENTER("fmi2GetStringStatus", P3_STEPPING | P3_TERMINATED)
+    (void)kind;
+    (void)value;
+    p3_log(&s->core, P3_DISCARD, "fmi2GetStringStatus: there is no string status");
+    return fmi2Discard;
+}
+
+#define UNSUPPORTED(signature, name)                                                                     \
+    fmi2Status signature                                                                                 \
+    {                                                                                                    \
+        ENTER(name, P3_ANY)                                                                              \
+        p3_log(&s->core, P3_ERROR, "%s: not supported by this FMU (see its modelDescription.xml)", name); \
+        return fmi2Error;                                                                                \
+    }
+UNSUPPORTED(fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state), "fmi2GetFMUstate")
+UNSUPPORTED(fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state), "fmi2SetFMUstate")
+UNSUPPORTED(fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state), "fmi2FreeFMUstate")
+UNSUPPORTED(fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *n), "fmi2SerializedFMUstateSize")
+UNSUPPORTED(fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte b[], size_t n),
+            "fmi2SerializeFMUstate")
+UNSUPPORTED(fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *state),
+            "fmi2DeSerializeFMUstate")
+UNSUPPORTED(fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                         const fmi2ValueReference z[], size_t nz, const fmi2Real du[],
+                                         fmi2Real dz[]),
+            "fmi2GetDirectionalDerivative")
+UNSUPPORTED(fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], const fmi2Real value[]),
+            "fmi2SetRealInputDerivatives")
+UNSUPPORTED(fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                         const fmi2Integer order[], fmi2Real value[]),
+            "fmi2GetRealOutputDerivatives")
