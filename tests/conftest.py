@@ -77,6 +77,17 @@ def fmu_dir(tmp_path_factory):
     return folder
 
 
+@pytest.fixture(scope="session")
+def native_fmu_dir(tmp_path_factory):
+    """The native FMUs, built once for the session: ``fmi2/`` and ``fmi3/``, linux64 and win64."""
+    from fmu_src.native.build import build_native_all
+
+    folder = tmp_path_factory.mktemp("native")
+    for version in (2, 3):
+        build_native_all(folder / f"fmi{version}", version)
+    return folder
+
+
 @pytest.fixture
 def paper() -> RobotParameters:
     return RobotParameters()

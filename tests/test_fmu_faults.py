@@ -28,9 +28,12 @@ def run(fmu: Path, sequence: str, *extra: str) -> dict:
     return json.loads(done.stdout.splitlines()[-1])
 
 
-@pytest.fixture(scope="module")
-def inverse(fmu_dir):
-    return fmu_dir / "PUPU3InverseDynamics.fmu"
+@pytest.fixture(scope="module", params=["python", "native"])
+def inverse(request, fmu_dir, native_fmu_dir):
+    """The inverse-dynamics FMU as pythonfmu builds it and as the native build does (FMI 2.0):
+    the same refusals."""
+    folder = fmu_dir if request.param == "python" else native_fmu_dir / "fmi2"
+    return folder / "PUPU3InverseDynamics.fmu"
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +86,7 @@ def test_step_sizes_and_communication_points_are_checked(inverse):
     assert "communication point 5 s is not the instance's time 0 s" in out["log"][4]
 
 
-def test_calls_out_of_sequence_are_refused_without_reaching_python(inverse):
+def test_calls_out_of_sequence_are_refused_before_the_model(inverse):
     out = run(inverse, "inverse_call_sequence")
     for key in ("step_first", "get_first", "exit_first", "unknown_category", "unknown_vr", "set_unknown_vr",
                 "set_fixed_parameter", "enter_again", "step_after_terminate"):

@@ -195,7 +195,7 @@ def _fmi2_description(root: ET.Element, identifier: str, token: str, sources: li
                          "providesDirectionalDerivative": "false"})
     files = ET.SubElement(cosim, "SourceFiles")
     for name in sources:
-        if name.endswith(".c"):
+        if name.endswith(".c") and name != GLUE_SOURCE[3]:
             ET.SubElement(files, "File", name=name)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)

@@ -14,6 +14,10 @@
  *    ExitInitializationMode): every problem is logged, the call returns Error;
  *  - inputs the model cannot evaluate make the call that needs them return Discard, with the
  *    reason logged; the outputs keep their last valid values (never NaN or infinite);
+ *  - after a discarded step, and until a value is set, the getters give the outputs of the
+ *    last successful time with OK, and the FMI 2.0 status fmi2Terminated reads true (so that
+ *    a standard master ends the run rather than retry the step forever; the instance itself
+ *    can go on, and the flag is false again after the next successful step);
  *  - messages of status Warning or worse always reach the host's logger, whatever its
  *    logging settings; messages of status OK only when logging is on.
  */
@@ -53,6 +57,7 @@ typedef struct {
     int parameters_known; /* the parameter check ran on the current values */
     int parameters_ok;
     char reason[2048];   /* why the last evaluation or parameter check failed */
+    int discarded;       /* the last step was discarded, and no value was set since */
     int logging_on;
     p3_emit emit;
     void *owner;
@@ -89,6 +94,7 @@ static void p3_reset(P3Core *c)
     c->stale = 1;
     c->failure = P3_OK;
     c->parameters_known = 0;
+    c->discarded = 0;
     c->reason[0] = '\0';
 }
 
@@ -183,6 +189,7 @@ static int p3_refuse_evaluation(P3Core *c, const char *function, int status)
 static int p3_set(P3Core *c, const char *function, unsigned long vr, double value)
 {
     int index = 0;
+    c->discarded = 0;
     switch (p3_kind(vr, &index)) {
     case P3_PARAMETER:
         if (c->phase & (P3_STEPPING | P3_TERMINATED)) {
@@ -241,7 +248,7 @@ static int p3_get_many(P3Core *c, const char *function, const unsigned int *vr, 
         case P3_INPUT: value[i] = c->u[index]; break;
         case P3_TIME: value[i] = c->time; break;
         case P3_OUTPUT:
-            if (!evaluated) {
+            if (!evaluated && !c->discarded) {
                 evaluated = 1;
                 int outcome = p3_evaluate(c);
                 if (outcome != P3_OK)
@@ -285,8 +292,11 @@ static int p3_do_step(P3Core *c, const char *function, double point, double step
     }
     c->time = point;
     int outcome = p3_evaluate(c);
-    if (outcome != P3_OK)
+    if (outcome != P3_OK) {
+        c->discarded = 1;
         return p3_refuse_evaluation(c, function, outcome);
+    }
+    c->discarded = 0;
     c->time = point + step;
     return P3_OK;
 }
@@ -306,8 +316,33 @@ static int p3_allowed(P3Core *c, const char *function, int phases)
 {
     if (c->phase & phases)
         return 1;
-    p3_log(c, P3_ERROR, "%s: illegal call sequence: the instance is in %s", function, p3_phase_name(c->phase));
+    p3_log(c, P3_ERROR, "%s: illegal call sequence: the instance is in state '%s'", function,
+           p3_phase_name(c->phase));
     return 0;
+}
+
+static const char *const P3_CATEGORIES[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
+                                             "logStatusFatal", "logAll"};
+
+/* SetDebugLogging: the categories must be the model description's (Warning and worse are logged anyway). */
+static int p3_debug_logging(P3Core *c, const char *function, int on, size_t n, const char *const categories[])
+{
+    if (n > 0 && categories == NULL) {
+        p3_log(c, P3_ERROR, "%s: NULL array for %lu categories", function, (unsigned long)n);
+        return P3_ERROR;
+    }
+    for (size_t i = 0; i < n; i++) {
+        int known = 0;
+        for (size_t k = 0; k < sizeof(P3_CATEGORIES) / sizeof(P3_CATEGORIES[0]); k++)
+            known |= categories[i] != NULL && strcmp(categories[i], P3_CATEGORIES[k]) == 0;
+        if (!known) {
+            p3_log(c, P3_ERROR, "%s: unknown log category '%s' (this FMU has logStatusWarning, logStatusDiscard,"
+                   " logStatusError, logStatusFatal, logAll)", function, categories[i] ? categories[i] : "(null)");
+            return P3_ERROR;
+        }
+    }
+    c->logging_on = on ? 1 : 0;
+    return P3_OK;
 }
 
 #endif

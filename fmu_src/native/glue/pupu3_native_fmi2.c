@@ -15,12 +15,22 @@ typedef struct {
     char name[256];
 } Instance;
 
-/* The host's logger takes a format string: the text goes through "%s". */
+/* The host's logger takes a format string: the text goes as the message with its '%' doubled
+ * (a host whose logger does not format, such as a ctypes callback, then reads it nearly as is). */
 static void emit(void *owner, int status, const char *category, const char *text)
 {
     Instance *s = (Instance *)owner;
-    if (s->host.logger != NULL)
-        s->host.logger(s->host.componentEnvironment, s->name, (fmi2Status)status, category, "%s", text);
+    char escaped[2 * 2560 + 1];
+    size_t n = 0;
+    if (s->host.logger == NULL)
+        return;
+    for (const char *t = text; *t != '\0' && n + 2 < sizeof(escaped); t++) {
+        escaped[n++] = *t;
+        if (*t == '%')
+            escaped[n++] = '%';
+    }
+    escaped[n] = '\0';
+    s->host.logger(s->host.componentEnvironment, s->name, (fmi2Status)status, category, escaped);
 }
 
 #define ENTER(function, phases)                                                                          \
@@ -80,10 +90,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
                                const fmi2String categories[])
 {
     ENTER("fmi2SetDebugLogging", P3_ANY)
-    (void)nCategories;
-    (void)categories;
-    s->core.logging_on = loggingOn ? 1 : 0; /* Warning and worse are logged anyway */
-    return fmi2OK;
+    return (fmi2Status)p3_debug_logging(&s->core, "fmi2SetDebugLogging", loggingOn, nCategories, categories);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
@@ -220,7 +227,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2
         p3_log(&s->core, P3_DISCARD, "fmi2GetBooleanStatus: only fmi2Terminated is a boolean status");
         return fmi2Discard;
     }
-    *value = fmi2False; /* a discarded step leaves the instance ready for other inputs */
+    *value = s->core.discarded ? fmi2True : fmi2False; /* the core's header says why */
     return fmi2OK;
 }
 

@@ -120,10 +120,7 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
                                const fmi3String categories[])
 {
     ENTER("fmi3SetDebugLogging", P3_ANY)
-    (void)nCategories;
-    (void)categories;
-    s->core.logging_on = loggingOn ? 1 : 0; /* Warning and worse are logged anyway */
-    return fmi3OK;
+    return (fmi3Status)p3_debug_logging(&s->core, "fmi3SetDebugLogging", loggingOn, nCategories, categories);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,

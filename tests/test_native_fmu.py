@@ -1,0 +1,291 @@
+"""The native FMUs (issue #12): C generated from the Python model, FMI 2.0 and 3.0.
+
+They must be conformant (fmpy's validation and the FMI schemas), describe exactly the
+variables of the Python FMUs, and give the Python model's numbers to 1e-12 on random robots and
+motions through fmpy, libcosim and a C host the tests compile, in a process with no Python;
+the win64 DLL runs the same host under wine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_fmu import _LIBCOSIM_SCRIPT
+
+from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, InverseDynamicsModel, Pupu3Error, RobotParameters, example
+
+HERE = Path(__file__).resolve().parent
+MODEL = "PUPU3InverseDynamics"
+HEADERS = Path(__import__("fmpy").__file__).resolve().parent / "c-code"
+
+
+def _native(native_fmu_dir, version: int = 2) -> Path:
+    return native_fmu_dir / f"fmi{version}" / f"{MODEL}.fmu"
+
+
+def random_scalar_robot(rng: np.random.Generator) -> RobotParameters:
+    """The paper's robot with each scalar parameter within +-15 % (the FMUs' parameters: their
+    inertias are the documented defaults)."""
+    base = RobotParameters()
+    while True:
+        changes = {name: getattr(base, name) * rng.uniform(0.85, 1.15)
+                   for name in ("r", "l0", "l2", "h", "theta", "nu", "g", "m1", "m2", "m3", "m4", "mp")}
+        try:
+            return base.replace(**changes)
+        except Pupu3Error:
+            continue
+
+
+def random_motion(rng: np.random.Generator, params: RobotParameters, count: int) -> np.ndarray:
+    """Platform positions around the central pose (some out of reach), random velocities and
+    accelerations: rows of the nine motion inputs."""
+    position = np.array([0.0, 0.0, params.h]) + rng.uniform([-0.08, -0.08, -0.25], [0.08, 0.08, 0.1], (count, 3))
+    return np.hstack([position, rng.normal(0.0, 0.3, (count, 3)), rng.normal(0.0, 5.0, (count, 3))])
+
+
+def python_outputs(params: RobotParameters, rows: np.ndarray) -> list[np.ndarray | None]:
+    """The Python model's outputs per row, None where it refuses the row."""
+    model = InverseDynamicsModel(params)
+    out = []
+    for row in rows:
+        try:
+            out.append(np.array(model.evaluate_tuple(row[0:3], row[3:6], row[6:9])))
+        except Pupu3Error:
+            out.append(None)
+    return out
+
+
+def assert_equal_outputs(got, expected) -> None:
+    for k, (a, b) in enumerate(zip(got, expected, strict=True)):
+        assert (a is None) == (b is None), f"row {k}: FMU {'refused' if a is None else 'accepted'}, Python not"
+        if b is not None:
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12, err_msg=f"row {k}")
+
+
+def _description(path: Path) -> ET.Element:
+    with zipfile.ZipFile(path) as archive:
+        return ET.fromstring(archive.read("modelDescription.xml"))
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_validates_the_native_fmus_and_their_schema(native_fmu_dir, version):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    path = _native(native_fmu_dir, version)
+    assert validate_fmu(str(path)) == []
+    read_model_description(str(path), validate=True)  # the FMI XML schema fmpy ships; raises on an error
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+    binaries = {2: ("linux64", "win64"), 3: ("x86_64-linux", "x86_64-windows")}[version]
+    assert {f"binaries/{binaries[0]}/{MODEL}.so", f"binaries/{binaries[1]}/{MODEL}.dll"} <= names
+    assert f"sources/{MODEL}_model.c" in names and "documentation/index.html" in names
+    assert not any(n.startswith("resources/") for n in names)  # nothing of Python inside
+    if version == 3:
+        assert "sources/buildDescription.xml" in names
+
+
+def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_dir):
+    native, python = _description(_native(native_fmu_dir)), _description(fmu_dir / f"{MODEL}.fmu")
+
+    def variables(root):
+        return [(v.get("name"), v.get("valueReference"), v.get("causality"), v.get("variability"), v.get("initial"),
+                 v.get("description"), dict(v.find("Real").attrib)) for v in root.find("ModelVariables")]
+
+    def structure(root):
+        return [(kind.tag, [dict(u.attrib) for u in kind]) for kind in root.find("ModelStructure")]
+
+    assert variables(native) == variables(python)
+    assert structure(native) == structure(python)
+    assert ET.tostring(native.find("UnitDefinitions")) == ET.tostring(python.find("UnitDefinitions"))
+    cosim = native.find("CoSimulation")
+    assert cosim.get("needsExecutionTool") == "false" and cosim.get("modelIdentifier") == MODEL
+    assert {f.get("name") for f in cosim.find("SourceFiles")} == {"pupu3_native_fmi2.c", f"{MODEL}_model.c"}
+    fmi3 = _description(_native(native_fmu_dir, 3))
+    names3 = {v.get("name"): v for v in fmi3.find("ModelVariables")}
+    for name, vr, causality, variability, _, _, real in variables(python):
+        v = names3[name]
+        assert (v.tag, v.get("valueReference"), v.get("causality"), v.get("variability")) == (
+            "Float64", vr, causality, variability)
+        assert v.get("start") == real.get("start") and v.get("unit") == real.get("unit")
+    assert names3["time"].get("causality") == "independent"
+
+
+def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarray):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(path))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    cls = FMU2Slave if version == 2 else FMU3Slave
+    fmu = cls(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=MODEL, instanceName="native")
+    fmu.instantiate()
+    set_values, get_values = (fmu.setReal, fmu.getReal) if version == 2 else (fmu.setFloat64, fmu.getFloat64)
+    if version == 2:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    else:
+        fmu.enterInitializationMode(startTime=0.0)
+    scalars = params.scalars()
+    set_values([refs[n] for n in scalars], list(scalars.values()))
+    fmu.exitInitializationMode()
+    ins, outs = [refs[n] for n in MOTION_INPUTS], [refs[n] for n in OUTPUT_COLUMNS]
+    got = []
+    for row in rows:
+        set_values(ins, list(row))
+        try:
+            got.append(np.array(get_values(outs)))
+        except Exception as error:  # fmpy raises on a non-OK status
+            assert "discard" in str(error)
+            got.append(None)
+    fmu.terminate()
+    fmu.freeInstance()
+    return got
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_native_outputs_equal_the_python_model_on_random_robots(native_fmu_dir, version):
+    rng = np.random.default_rng(12 + version)
+    refused = accepted = 0
+    for _ in range(4):
+        params = random_scalar_robot(rng)
+        rows = random_motion(rng, params, 150)
+        expected = python_outputs(params, rows)
+        assert_equal_outputs(_run_fmpy(_native(native_fmu_dir, version), version, params, rows), expected)
+        refused += sum(e is None for e in expected)
+        accepted += sum(e is not None for e in expected)
+    assert refused > 10 and accepted > 300  # both kinds of rows were exercised
+
+
+def test_native_fmu_runs_in_libcosim(native_fmu_dir, tmp_path, paper):
+    params = paper.replace(mp=5.0)
+    motion = example("horizontal", params, dt=0.1)
+    script = tmp_path / "osp_run.py"
+    script.write_text(_LIBCOSIM_SCRIPT)
+    done = subprocess.run([sys.executable, str(script), str(_native(native_fmu_dir)),
+                           json.dumps(motion.samples().tolist()), "5.0"], capture_output=True, text=True, check=True,
+                          cwd=tmp_path)
+    rows = json.loads(done.stdout.strip().splitlines()[-1])
+    expected = python_outputs(params, motion.samples())
+    assert_equal_outputs([np.array([r[c] for c in OUTPUT_COLUMNS]) for r in rows], expected)
+
+
+def _host_script(path: Path, params: RobotParameters, rows: np.ndarray, step: float = 1e-3) -> str:
+    from fmpy import read_model_description
+
+    refs = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
+    scalars = params.scalars()
+    parts = [str(len(scalars)), *(f"{refs[n]} {v!r}" for n, v in scalars.items()),
+             str(len(MOTION_INPUTS)), *(str(refs[n]) for n in MOTION_INPUTS),
+             str(len(OUTPUT_COLUMNS)), *(str(refs[n]) for n in OUTPUT_COLUMNS), str(len(rows))]
+    parts += [" ".join(map(repr, [k * step, step, *map(float, row)])) for k, row in enumerate(rows)]
+    return "\n".join(parts) + "\n"
+
+
+def _check_host_output(text: str, params: RobotParameters, rows: np.ndarray) -> list[str]:
+    lines = text.splitlines()
+    outs = [line.split() for line in lines if line.startswith("OUT ")]
+    assert [int(o[1]) for o in outs] == [0] * len(rows)
+    assert_equal_outputs([np.array([float(v) for v in o[2:]]) for o in outs], python_outputs(params, rows))
+    assert [line for line in lines if line.startswith(("PARAMS", "INIT"))] == ["PARAMS 0", "INIT 0"] * 2
+    # a NaN input: GetReal and DoStep discard, fmi2Terminated reads true, the outputs stay finite
+    assert "BAD 2 2 1 1" in lines
+    assert any(line.startswith("LOG 2 logStatusDiscard") and "input x" in line for line in lines)  # logging off
+    assert "RESET 0 3" in lines  # after fmi2Reset the instance is instantiated again: no GetReal yet
+    again = next(line.split() for line in lines if line.startswith("AGAIN "))
+    assert again[1:] == outs[0][1:]  # the same numbers as the first run
+    return lines
+
+
+def _compile_host(cc: str, out: Path) -> Path:
+    flags = ["-std=c99", "-O1", "-Wall", f"-I{HEADERS}", "-o", str(out), str(HERE / "native_host" / "fmi2_host.c")]
+    done = subprocess.run([cc, *flags, *([] if out.suffix == ".exe" else ["-ldl", "-lm"])], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def _extract_binary(path: Path, platform: str, suffix: str, folder: Path) -> Path:
+    with zipfile.ZipFile(path) as archive:
+        target = folder / f"{MODEL}{suffix}"
+        target.write_bytes(archive.read(f"binaries/{platform}/{MODEL}{suffix}"))
+    return target
+
+
+def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_dir, tmp_path):
+    from fmpy import read_model_description
+
+    path = _native(native_fmu_dir)
+    host = _compile_host("gcc", tmp_path / "fmi2_host")
+    params = random_scalar_robot(np.random.default_rng(5))
+    rows = example("horizontal", params, dt=0.05).samples()
+    (tmp_path / "script.txt").write_text(_host_script(path, params, rows))
+    binary = _extract_binary(path, "linux64", ".so", tmp_path)
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
+    guid = read_model_description(str(path)).guid
+    done = subprocess.run([str(host), str(binary), guid, str(tmp_path / "script.txt")], capture_output=True, text=True,
+                          timeout=60, check=False, env=env)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    lines = _check_host_output(done.stdout, params, rows)
+    assert "PYTHON 0" in lines  # no Python library mapped into the host process
+    headers = subprocess.run(["objdump", "-p", str(binary)], capture_output=True, text=True, check=True).stdout
+    needed = [line.split()[-1] for line in headers.splitlines() if line.strip().startswith("NEEDED")]
+    assert needed and not any("python" in library for library in needed), needed  # libm, libc only
+
+
+def _wine() -> str | None:
+    """Debian's wine64 (bookworm installs it as /usr/lib/wine/wine64, without a wrapper on PATH)."""
+    found = shutil.which("wine64") or shutil.which("wine")
+    return found or next((str(p) for p in (Path("/usr/lib/wine/wine64"),) if p.is_file()), None)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(_wine() is None or shutil.which("x86_64-w64-mingw32-gcc") is None,
+                    reason="needs Debian's wine64 and mingw-w64 (apt-get install wine64 gcc-mingw-w64-x86-64)")
+def test_the_win64_dll_runs_the_same_host_under_wine(native_fmu_dir, tmp_path):
+    from fmpy import read_model_description
+
+    path = _native(native_fmu_dir)
+    host = _compile_host("x86_64-w64-mingw32-gcc", tmp_path / "fmi2_host.exe")
+    params = random_scalar_robot(np.random.default_rng(6))
+    rows = example("vertical", params, dt=0.1).samples()
+    (tmp_path / "script.txt").write_text(_host_script(path, params, rows))
+    binary = _extract_binary(path, "win64", ".dll", tmp_path)
+    wine = _wine()
+    env = dict(os.environ, WINEPREFIX=str(tmp_path / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
+    done = subprocess.run([wine, str(host), binary.name, read_model_description(str(path)).guid, "script.txt"],
+                          capture_output=True, text=True, timeout=600, check=False, env=env, cwd=tmp_path)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    _check_host_output(done.stdout.replace("\r\n", "\n"), params, rows)
+
+
+def test_build_fmu_native_writes_both_versions(tmp_path):
+    from pupu3.cli import main
+
+    assert main(["build-fmu", "--native", "--platforms", "linux64", "--out", str(tmp_path / "two")]) == 0
+    assert main(["build-fmu", "--native", "--fmi-version", "3", "--platforms", "linux64",
+                 "--out", str(tmp_path / "three")]) == 0
+    assert _description(tmp_path / "two" / f"{MODEL}.fmu").get("fmiVersion") == "2.0"
+    assert _description(tmp_path / "three" / f"{MODEL}.fmu").get("fmiVersion") == "3.0"
+    assert not list(tmp_path.glob("*/.*part"))
+
+
+def test_a_missing_compiler_is_named_in_one_line(tmp_path):
+    bare = tmp_path / "bin"
+    bare.mkdir()
+    env = dict(os.environ, PATH=str(bare))
+    done = subprocess.run([sys.executable, "-m", "pupu3", "build-fmu", "--native", "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, env=env, check=False, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "no C compiler for linux64" in done.stderr and "gcc" in done.stderr
+    assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
