@@ -25,12 +25,10 @@ from pupu3_slave import Pupu3Slave
 from pythonfmu.enums import Fmi2Status
 
 from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, ParameterError, Pupu3Error, RobotParameters
-from pupu3_model.mechanics import NUT_INPUTS, ActuatorSpaceModel
+from pupu3_model.mechanics import BIAS_OUTPUTS, MASS_OUTPUTS, MECHANICS_OUTPUTS, NUT_INPUTS, ActuatorSpaceModel
 
 FORCES = tuple(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS)
-MASSES = tuple(f"mass_{row}{col}" for row in LEGS for col in LEGS)
-BIASES = tuple(f"bias_{leg}" for leg in LEGS)
-OUTPUTS = (*MOTION_INPUTS, *FORCES, *MASSES, *BIASES)
+MASSES, BIASES, OUTPUTS = MASS_OUTPUTS, BIAS_OUTPUTS, MECHANICS_OUTPUTS
 
 
 def _dependencies(output: str) -> tuple[str, ...]:

@@ -30,15 +30,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import KINEMATIC_FAMILIES, InverseDynamicsModel, inverse_dynamics
+from .dynamics import FORCE_FAMILIES, KINEMATIC_FAMILIES, InverseDynamicsModel, inverse_dynamics
 from .errors import SingularityError, WorkspaceError
-from .kinematics import DEFAULT_MAX_CONDITION
-from .parameters import LEGS, RobotParameters
-from .trajectories import Trajectory
+from .kinematics import DEFAULT_MAX_CONDITION, leg_constants
+from .parameters import FLOAT_OPS, LEGS, RobotParameters
+from .trajectories import MOTION_INPUTS, Trajectory
 
 NUT_INPUTS: tuple[str, ...] = tuple(f"{family}_{leg}" for family in KINEMATIC_FAMILIES for leg in LEGS)
 """The nut motions that set the robot's state in actuator space: lambda, lambda_dot and
 lambda_ddot of legs A, B, C (the mechanics FMU's inputs, in this order)."""
+MASS_OUTPUTS: tuple[str, ...] = tuple(f"mass_{row}{col}" for row in LEGS for col in LEGS)
+"""The actuator-space mass matrix M by entry, row-major (row: the leg whose force, column: the
+leg whose acceleration)."""
+BIAS_OUTPUTS: tuple[str, ...] = tuple(f"bias_{leg}" for leg in LEGS)
+MECHANICS_OUTPUTS: tuple[str, ...] = (*MOTION_INPUTS, *(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS),
+                                      *MASS_OUTPUTS, *BIAS_OUTPUTS)
+"""The mechanics FMU's outputs, in order: the platform's motion, the forces of that actual motion,
+M and h."""
 _NEWTON_TOLERANCE = 1e-13  # m: the pose's Newton step at convergence
 _NEWTON_ITERATIONS = 50
 
@@ -64,17 +72,73 @@ def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.linalg.solve(a, b[..., None])[..., 0]
 
 
-def _cramer(rows, rhs):
-    """x with rows . x = rhs for a 3 x 3 system in plain floats (None when singular)."""
+def cramer_terms(rows, rhs):
+    """(x, det) with rows . x = rhs for a 3 x 3 system, by Cramer's rule; x is not finite when
+    det is 0. Plain arithmetic: floats, or CasADi's symbols in the native FMUs' build."""
     (a, b, c), (d, e, f), (g, h, i) = rows
     co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
     det = a * co0 + b * co1 + c * co2
-    if det == 0.0 or det != det:
-        return None
     r0, r1, r2 = rhs
-    return ((r0 * co0 + r1 * (c * h - b * i) + r2 * (b * f - c * e)) / det,
-            (r0 * co1 + r1 * (a * i - c * g) + r2 * (c * d - a * f)) / det,
-            (r0 * co2 + r1 * (b * g - a * h) + r2 * (a * e - b * d)) / det)
+    inv = 1.0 / det if det.__class__ is not float or det != 0.0 else float("inf")
+    return ((r0 * co0 + r1 * (c * h - b * i) + r2 * (b * f - c * e)) * inv,
+            (r0 * co1 + r1 * (a * i - c * g) + r2 * (c * d - a * f)) * inv,
+            (r0 * co2 + r1 * (b * g - a * h) + r2 * (a * e - b * d)) * inv), det
+
+
+def _cramer(rows, rhs):
+    """x with rows . x = rhs for a 3 x 3 system in plain floats (None when singular)."""
+    x, det = cramer_terms(rows, rhs)
+    return None if det == 0.0 or det != det else x
+
+
+def closure_legs(values, ops=FLOAT_OPS) -> tuple:
+    """Per leg, (b_i, z1_i) in the base frame with d_i = G + b_i - lambda_i z1_i = A5_i - A1_i:
+    b_i = G->A5_i - A0_i + l1 z1_i. From the scalar parameters ``values`` (by name), through
+    :func:`pupu3_model.kinematics.leg_constants` (each leg's constants turned by alpha_i)."""
+    legs, l1, _ = leg_constants(values, ops)
+    out = []
+    for c in legs:
+        vx, vy, vz = c.rpx - c.l0 + l1 * c.z1x, c.rpy, l1 * c.z1z  # in the leg's frame
+        out.append(((c.cos_a * vx - c.sin_a * vy, c.sin_a * vx + c.cos_a * vy, vz),
+                    (c.cos_a * c.z1x, c.sin_a * c.z1x, c.z1z)))
+    return tuple(out)
+
+
+def leg_closures(legs, lam, position) -> list:
+    """Per leg, (d_i, d_i . z1_i): d_i = A5_i - A1_i at the nut positions ``lam`` [m] and the
+    platform ``position`` [m]; ``legs`` from :func:`closure_legs`. Plain arithmetic."""
+    x, y, z = position
+    out = []
+    for ((bx, by, bz), (ux, uy, uz)), s in zip(legs, lam, strict=True):
+        d = (x + bx - s * ux, y + by - s * uy, z + bz - s * uz)
+        out.append((d, d[0] * ux + d[1] * uy + d[2] * uz))
+    return out
+
+
+def newton_step(legs, l2_sq, lam, position):
+    """(step, det): Newton's step on the closure equations |d_i|^2 = l2^2 at ``position``
+    (subtract it), and the determinant of their Jacobian 2 d_i^T."""
+    closure = leg_closures(legs, lam, position)
+    rows = [(2.0 * d[0], 2.0 * d[1], 2.0 * d[2]) for d, _ in closure]
+    return cramer_terms(rows, [d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - l2_sq for d, _ in closure])
+
+
+def platform_rates(legs, lam, lam_dot, nut_accelerations, position, solve=_cramer):
+    """(v, [a...], rows): v = J^-1 lambda_dot and a = J^-1 (lambda_ddot - q) for each of
+    ``nut_accelerations``, with J's rows d_i / (d_i . z1_i) and q_i = |v - lambda_dot_i z1_i|^2 /
+    (d_i . z1_i) (the module docstring). ``solve(rows, rhs)`` solves with J: :func:`_cramer`
+    (None when J is singular), or the native build's symbolic solve. v is None when J is singular."""
+    closure = leg_closures(legs, lam, position)
+    rows = [(d[0] / along, d[1] / along, d[2] / along) for d, along in closure]
+    velocity = solve(rows, lam_dot)
+    if velocity is None:
+        return None, [], rows
+    q = []
+    for ((_, along), (_, (ux, uy, uz)), s) in zip(closure, legs, lam_dot, strict=True):
+        sx, sy, sz = velocity[0] - s * ux, velocity[1] - s * uy, velocity[2] - s * uz
+        q.append((sx * sx + sy * sy + sz * sz) / along)
+    accelerations = [solve(rows, [a - b for a, b in zip(acc, q, strict=True)]) for acc in nut_accelerations]
+    return velocity, accelerations, rows
 
 
 class ActuatorSpaceModel:
@@ -91,24 +155,11 @@ class ActuatorSpaceModel:
     def __init__(self, params: RobotParameters, max_condition: float = DEFAULT_MAX_CONDITION):
         self.params = params
         self.inverse = InverseDynamicsModel(params, max_condition)
-        geometry = params.geometry
-        self._l1 = geometry.l1
         self._l2_sq = params.l2**2
-        # per leg: the rail start less l1 along the rail plus G's offset, so that d_i = G + base_i - lambda_i z1_i
-        self._legs = tuple((tuple((leg.platform_offset - leg.rail_start + geometry.l1 * leg.z1).tolist()),
-                            tuple(leg.z1.tolist())) for leg in geometry.legs)
+        self._legs = closure_legs(params.__dict__)
         self._central = (0.0, 0.0, params.h)
 
     # ------------------------------------------------------------------ kinematics
-    def _closure(self, lam, position):
-        """d_i = A5_i - A1_i per leg, and d_i . z1_i."""
-        x, y, z = position
-        out = []
-        for ((bx, by, bz), (ux, uy, uz)), s in zip(self._legs, lam, strict=True):
-            d = (x + bx - s * ux, y + by - s * uy, z + bz - s * uz)
-            out.append((d, d[0] * ux + d[1] * uy + d[2] * uz))
-        return out
-
     def forward_kinematics(self, lam, guess=None, time: float | None = None, check: bool = True):
         """Platform position G [m] with the nuts at ``lam`` [m] (legs A, B, C).
 
@@ -121,11 +172,10 @@ class ActuatorSpaceModel:
         lam = tuple(float(v) for v in lam)
         x, y, z = self._central if guess is None else (float(guess[0]), float(guess[1]), float(guess[2]))
         l2_sq = self._l2_sq
+        legs = self._legs
         for _ in range(_NEWTON_ITERATIONS):
-            closure = self._closure(lam, (x, y, z))
-            rows = [(2.0 * d[0], 2.0 * d[1], 2.0 * d[2]) for d, _ in closure]
-            step = _cramer(rows, [d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - l2_sq for d, _ in closure])
-            if step is None:
+            step, det = newton_step(legs, l2_sq, lam, (x, y, z))
+            if det == 0.0 or det != det:
                 break
             x, y, z = x - step[0], y - step[1], z - step[2]
             if not (abs(step[0]) < _NEWTON_TOLERANCE and abs(step[1]) < _NEWTON_TOLERANCE
@@ -134,7 +184,7 @@ class ActuatorSpaceModel:
                     break
                 continue
             # the working branch of the inverse geometry has d_i . z1_i = -sqrt(discriminant) < 0 on every leg
-            if not all(along < 0.0 for _, along in self._closure(lam, (x, y, z))):
+            if not all(along < 0.0 for _, along in leg_closures(legs, lam, (x, y, z))):
                 break
             if not check:
                 return (x, y, z)
@@ -154,20 +204,14 @@ class ActuatorSpaceModel:
         return position, velocity, acceleration[0]
 
     def _rates(self, lam, lam_dot, nut_accelerations, position, time):
-        """v = J^-1 lambda_dot and a = J^-1 (lambda_ddot - q) for each of ``nut_accelerations``."""
-        closure = self._closure(lam, position)
-        rows = [(d[0] / along, d[1] / along, d[2] / along) for d, along in closure]
-        velocity = _cramer(rows, [float(v) for v in lam_dot])
+        """:func:`platform_rates`, refusing a singular Jacobian."""
+        velocity, accelerations, rows = platform_rates(self._legs, lam, [float(v) for v in lam_dot],
+                                                       [[float(a) for a in acc] for acc in nut_accelerations],
+                                                       position)
         if velocity is None:
             where = f"t = {time:.6g} s" if time is not None else "this sample"
             raise SingularityError(f"singular robot Jacobian at {where}: the platform's velocity is not defined by"
                                    " the nuts'", time=time)
-        q = []
-        for ((_, along), (_, (ux, uy, uz)), s) in zip(closure, self._legs, lam_dot, strict=True):
-            sx, sy, sz = velocity[0] - s * ux, velocity[1] - s * uy, velocity[2] - s * uz
-            q.append((sx * sx + sy * sy + sz * sz) / along)
-        accelerations = [_cramer(rows, [float(a) - b for a, b in zip(acc, q, strict=True)])
-                         for acc in nut_accelerations]
         return velocity, accelerations, rows
 
     # ------------------------------------------------------------------ dynamics
@@ -262,4 +306,5 @@ def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
                          time=float(time[k]))
 
 
-__all__ = ["NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel", "ActuatorState", "actuator_dynamics"]
+__all__ = ["BIAS_OUTPUTS", "MASS_OUTPUTS", "MECHANICS_OUTPUTS", "NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel",
+           "ActuatorState", "actuator_dynamics"]

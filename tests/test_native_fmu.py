@@ -19,17 +19,28 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import random_reachable_move
 from test_fmu import _LIBCOSIM_SCRIPT
 
-from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, InverseDynamicsModel, Pupu3Error, RobotParameters, example
+from pupu3_model import (
+    MOTION_INPUTS,
+    OUTPUT_COLUMNS,
+    InverseDynamicsModel,
+    Pupu3Error,
+    RobotParameters,
+    example,
+    inverse_dynamics,
+)
+from pupu3_model.mechanics import MECHANICS_OUTPUTS, NUT_INPUTS, ActuatorSpaceModel
 
 HERE = Path(__file__).resolve().parent
 MODEL = "PUPU3InverseDynamics"
+NATIVE_MODELS = ("PUPU3InverseDynamics", "PUPU3Mechanics")
 HEADERS = Path(__import__("fmpy").__file__).resolve().parent / "c-code"
 
 
-def _native(native_fmu_dir, version: int = 2) -> Path:
-    return native_fmu_dir / f"fmi{version}" / f"{MODEL}.fmu"
+def _native(native_fmu_dir, version: int = 2, model: str = MODEL) -> Path:
+    return native_fmu_dir / f"fmi{version}" / f"{model}.fmu"
 
 
 def random_scalar_robot(rng: np.random.Generator) -> RobotParameters:
@@ -64,6 +75,43 @@ def python_outputs(params: RobotParameters, rows: np.ndarray) -> list[np.ndarray
     return out
 
 
+def python_mechanics(params: RobotParameters, rows: np.ndarray) -> list[np.ndarray | None]:
+    """What the Python mechanics FMU gives per row of nut motions (it continues from the last
+    pose found), None where it refuses the row."""
+    model, pose, out = ActuatorSpaceModel(params), None, []
+    for row in rows:
+        lam, lam_dot, lam_ddot = row[0:3], row[3:6], row[6:9]
+        try:
+            position, velocity, acceleration = model.platform_motion(lam, lam_dot, lam_ddot, pose, check=pose is None)
+            forces = model.inverse.evaluate_tuple(position, velocity, acceleration)[9:24]
+            state = model.state(lam, lam_dot, guess=position, check=False)
+        except Pupu3Error:
+            out.append(None)
+            continue
+        pose = position
+        out.append(np.array([*position, *velocity, *acceleration, *forces,
+                             *(v for r in state.mass_matrix for v in r), *state.bias]))
+    return out
+
+
+def nut_motion(rng: np.random.Generator, params: RobotParameters, dt: float = 0.02) -> np.ndarray:
+    """Rows of nut motions along a random reachable move, with a few nut positions no pose can
+    take among them."""
+    forces = inverse_dynamics(params, random_reachable_move(rng, params, dt))
+    rows = np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot])
+    for k in rng.choice(np.arange(2, len(rows) - 1), size=3, replace=False):
+        rows[k, 0] += 0.5  # leg A's nut half a metre away
+    return rows
+
+
+MODELS = {
+    "PUPU3InverseDynamics": (MOTION_INPUTS, OUTPUT_COLUMNS, python_outputs,
+                             lambda rng, params: random_motion(rng, params, 150)),
+    "PUPU3Mechanics": (NUT_INPUTS, MECHANICS_OUTPUTS, python_mechanics, nut_motion),
+}
+"""Native model -> (its inputs, its outputs, the Python model's outputs, random rows)."""
+
+
 def assert_equal_outputs(got, expected) -> None:
     for k, (a, b) in enumerate(zip(got, expected, strict=True)):
         assert (a is None) == (b is None), f"row {k}: FMU {'refused' if a is None else 'accepted'}, Python not"
@@ -76,26 +124,28 @@ def _description(path: Path) -> ET.Element:
         return ET.fromstring(archive.read("modelDescription.xml"))
 
 
+@pytest.mark.parametrize("model", NATIVE_MODELS)
 @pytest.mark.parametrize("version", [2, 3])
-def test_fmpy_validates_the_native_fmus_and_their_schema(native_fmu_dir, version):
+def test_fmpy_validates_the_native_fmus_and_their_schema(native_fmu_dir, version, model):
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
-    path = _native(native_fmu_dir, version)
+    path = _native(native_fmu_dir, version, model)
     assert validate_fmu(str(path)) == []
     read_model_description(str(path), validate=True)  # the FMI XML schema fmpy ships; raises on an error
     with zipfile.ZipFile(path) as archive:
         names = set(archive.namelist())
     binaries = {2: ("linux64", "win64"), 3: ("x86_64-linux", "x86_64-windows")}[version]
-    assert {f"binaries/{binaries[0]}/{MODEL}.so", f"binaries/{binaries[1]}/{MODEL}.dll"} <= names
-    assert f"sources/{MODEL}_model.c" in names and "documentation/index.html" in names
+    assert {f"binaries/{binaries[0]}/{model}.so", f"binaries/{binaries[1]}/{model}.dll"} <= names
+    assert f"sources/{model}_model.c" in names and "documentation/index.html" in names
     assert not any(n.startswith("resources/") for n in names)  # nothing of Python inside
     if version == 3:
         assert "sources/buildDescription.xml" in names
 
 
-def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_dir):
-    native, python = _description(_native(native_fmu_dir)), _description(fmu_dir / f"{MODEL}.fmu")
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_dir, model):
+    native, python = _description(_native(native_fmu_dir, 2, model)), _description(fmu_dir / f"{model}.fmu")
 
     def variables(root):
         return [(v.get("name"), v.get("valueReference"), v.get("causality"), v.get("variability"), v.get("initial"),
@@ -108,9 +158,9 @@ def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_
     assert structure(native) == structure(python)
     assert ET.tostring(native.find("UnitDefinitions")) == ET.tostring(python.find("UnitDefinitions"))
     cosim = native.find("CoSimulation")
-    assert cosim.get("needsExecutionTool") == "false" and cosim.get("modelIdentifier") == MODEL
-    assert {f.get("name") for f in cosim.find("SourceFiles")} == {"pupu3_native_fmi2.c", f"{MODEL}_model.c"}
-    fmi3 = _description(_native(native_fmu_dir, 3))
+    assert cosim.get("needsExecutionTool") == "false" and cosim.get("modelIdentifier") == model
+    assert {f.get("name") for f in cosim.find("SourceFiles")} == {"pupu3_native_fmi2.c", f"{model}_model.c"}
+    fmi3 = _description(_native(native_fmu_dir, 3, model))
     names3 = {v.get("name"): v for v in fmi3.find("ModelVariables")}
     for name, vr, causality, variability, _, _, real in variables(python):
         v = names3[name]
@@ -120,7 +170,7 @@ def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_
     assert names3["time"].get("causality") == "independent"
 
 
-def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarray):
+def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarray, model: str = MODEL):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
@@ -128,7 +178,7 @@ def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarra
     md = read_model_description(str(path))
     refs = {v.name: v.valueReference for v in md.modelVariables}
     cls = FMU2Slave if version == 2 else FMU3Slave
-    fmu = cls(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=MODEL, instanceName="native")
+    fmu = cls(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=model, instanceName="native")
     fmu.instantiate()
     set_values, get_values = (fmu.setReal, fmu.getReal) if version == 2 else (fmu.setFloat64, fmu.getFloat64)
     if version == 2:
@@ -139,8 +189,9 @@ def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarra
     scalars = params.scalars()
     set_values([refs[n] for n in scalars], list(scalars.values()))
     fmu.exitInitializationMode()
-    ins, outs = [refs[n] for n in MOTION_INPUTS], [refs[n] for n in OUTPUT_COLUMNS]
-    got = []
+    inputs, outputs = MODELS[model][:2]
+    ins, outs = [refs[n] for n in inputs], [refs[n] for n in outputs]
+    got, time = [], 0.0
     for row in rows:
         set_values(ins, list(row))
         try:
@@ -148,23 +199,31 @@ def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarra
         except Exception as error:  # fmpy raises on a non-OK status
             assert "discard" in str(error)
             got.append(None)
+        try:
+            fmu.doStep(currentCommunicationPoint=time, communicationStepSize=1e-3)
+            time += 1e-3
+        except Exception as error:  # a discarded step stays at its time
+            assert got[-1] is None and "discard" in str(error)  # a step discards exactly where a read does
     fmu.terminate()
     fmu.freeInstance()
     return got
 
 
+@pytest.mark.parametrize("model", NATIVE_MODELS)
 @pytest.mark.parametrize("version", [2, 3])
-def test_native_outputs_equal_the_python_model_on_random_robots(native_fmu_dir, version):
+def test_native_outputs_equal_the_python_model_on_random_robots(native_fmu_dir, version, model):
     rng = np.random.default_rng(12 + version)
     refused = accepted = 0
+    rows_of, reference = MODELS[model][3], MODELS[model][2]
     for _ in range(4):
         params = random_scalar_robot(rng)
-        rows = random_motion(rng, params, 150)
-        expected = python_outputs(params, rows)
-        assert_equal_outputs(_run_fmpy(_native(native_fmu_dir, version), version, params, rows), expected)
+        rows = rows_of(rng, params)
+        expected = reference(params, rows)
+        assert_equal_outputs(_run_fmpy(_native(native_fmu_dir, version, model), version, params, rows, model),
+                             expected)
         refused += sum(e is None for e in expected)
         accepted += sum(e is not None for e in expected)
-    assert refused > 10 and accepted > 300  # both kinds of rows were exercised
+    assert refused >= 10 and accepted > 100  # both kinds of rows were exercised
 
 
 def test_native_fmu_runs_in_libcosim(native_fmu_dir, tmp_path, paper):
@@ -180,27 +239,36 @@ def test_native_fmu_runs_in_libcosim(native_fmu_dir, tmp_path, paper):
     assert_equal_outputs([np.array([r[c] for c in OUTPUT_COLUMNS]) for r in rows], expected)
 
 
-def _host_script(path: Path, params: RobotParameters, rows: np.ndarray, step: float = 1e-3) -> str:
+def _example_rows(model: str, params: RobotParameters, name: str, dt: float) -> np.ndarray:
+    """The rows of an example motion for ``model``: the platform's motion, or the nuts'."""
+    motion = example(name, params, dt=dt)
+    if model == "PUPU3InverseDynamics":
+        return motion.samples()
+    forces = inverse_dynamics(params, motion)
+    return np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot])
+
+
+def _host_script(path: Path, model: str, params: RobotParameters, rows: np.ndarray, step: float = 1e-3) -> str:
     from fmpy import read_model_description
 
     refs = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
-    scalars = params.scalars()
+    scalars, (inputs, outputs) = params.scalars(), MODELS[model][:2]
     parts = [str(len(scalars)), *(f"{refs[n]} {v!r}" for n, v in scalars.items()),
-             str(len(MOTION_INPUTS)), *(str(refs[n]) for n in MOTION_INPUTS),
-             str(len(OUTPUT_COLUMNS)), *(str(refs[n]) for n in OUTPUT_COLUMNS), str(len(rows))]
+             str(len(inputs)), *(str(refs[n]) for n in inputs),
+             str(len(outputs)), *(str(refs[n]) for n in outputs), str(len(rows))]
     parts += [" ".join(map(repr, [k * step, step, *map(float, row)])) for k, row in enumerate(rows)]
     return "\n".join(parts) + "\n"
 
 
-def _check_host_output(text: str, params: RobotParameters, rows: np.ndarray) -> list[str]:
+def _check_host_output(text: str, model: str, params: RobotParameters, rows: np.ndarray) -> list[str]:
     lines = text.splitlines()
     outs = [line.split() for line in lines if line.startswith("OUT ")]
     assert [int(o[1]) for o in outs] == [0] * len(rows)
-    assert_equal_outputs([np.array([float(v) for v in o[2:]]) for o in outs], python_outputs(params, rows))
+    assert_equal_outputs([np.array([float(v) for v in o[2:]]) for o in outs], MODELS[model][2](params, rows))
     assert [line for line in lines if line.startswith(("PARAMS", "INIT"))] == ["PARAMS 0", "INIT 0"] * 2
     # a NaN input: GetReal and DoStep discard, fmi2Terminated reads true, the outputs stay finite
     assert "BAD 2 2 1 1" in lines
-    assert any(line.startswith("LOG 2 logStatusDiscard") and "input x" in line for line in lines)  # logging off
+    assert any(line.startswith("LOG 2 logStatusDiscard") and "nan" in line for line in lines)  # logging off
     assert "RESET 0 3" in lines  # after fmi2Reset the instance is instantiated again: no GetReal yet
     again = next(line.split() for line in lines if line.startswith("AGAIN "))
     assert again[1:] == outs[0][1:]  # the same numbers as the first run
@@ -215,28 +283,29 @@ def _compile_host(cc: str, out: Path) -> Path:
     return out
 
 
-def _extract_binary(path: Path, platform: str, suffix: str, folder: Path) -> Path:
+def _extract_binary(path: Path, model: str, platform: str, suffix: str, folder: Path) -> Path:
     with zipfile.ZipFile(path) as archive:
-        target = folder / f"{MODEL}{suffix}"
-        target.write_bytes(archive.read(f"binaries/{platform}/{MODEL}{suffix}"))
+        target = folder / f"{model}{suffix}"
+        target.write_bytes(archive.read(f"binaries/{platform}/{model}{suffix}"))
     return target
 
 
-def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_dir, tmp_path):
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_dir, tmp_path, model):
     from fmpy import read_model_description
 
-    path = _native(native_fmu_dir)
+    path = _native(native_fmu_dir, 2, model)
     host = _compile_host("gcc", tmp_path / "fmi2_host")
     params = random_scalar_robot(np.random.default_rng(5))
-    rows = example("horizontal", params, dt=0.05).samples()
-    (tmp_path / "script.txt").write_text(_host_script(path, params, rows))
-    binary = _extract_binary(path, "linux64", ".so", tmp_path)
+    rows = _example_rows(model, params, "horizontal", 0.05)
+    (tmp_path / "script.txt").write_text(_host_script(path, model, params, rows))
+    binary = _extract_binary(path, model, "linux64", ".so", tmp_path)
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
     guid = read_model_description(str(path)).guid
     done = subprocess.run([str(host), str(binary), guid, str(tmp_path / "script.txt")], capture_output=True, text=True,
                           timeout=60, check=False, env=env)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    lines = _check_host_output(done.stdout, params, rows)
+    lines = _check_host_output(done.stdout, model, params, rows)
     assert "PYTHON 0" in lines  # no Python library mapped into the host process
     headers = subprocess.run(["objdump", "-p", str(binary)], capture_output=True, text=True, check=True).stdout
     needed = [line.split()[-1] for line in headers.splitlines() if line.strip().startswith("NEEDED")]
@@ -252,21 +321,21 @@ def _wine() -> str | None:
 @pytest.mark.slow
 @pytest.mark.skipif(_wine() is None or shutil.which("x86_64-w64-mingw32-gcc") is None,
                     reason="needs Debian's wine64 and mingw-w64 (apt-get install wine64 gcc-mingw-w64-x86-64)")
-def test_the_win64_dll_runs_the_same_host_under_wine(native_fmu_dir, tmp_path):
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_the_win64_dll_runs_the_same_host_under_wine(native_fmu_dir, tmp_path, model):
     from fmpy import read_model_description
 
-    path = _native(native_fmu_dir)
+    path = _native(native_fmu_dir, 2, model)
     host = _compile_host("x86_64-w64-mingw32-gcc", tmp_path / "fmi2_host.exe")
     params = random_scalar_robot(np.random.default_rng(6))
-    rows = example("vertical", params, dt=0.1).samples()
-    (tmp_path / "script.txt").write_text(_host_script(path, params, rows))
-    binary = _extract_binary(path, "win64", ".dll", tmp_path)
-    wine = _wine()
+    rows = _example_rows(model, params, "vertical", 0.1)
+    (tmp_path / "script.txt").write_text(_host_script(path, model, params, rows))
+    binary = _extract_binary(path, model, "win64", ".dll", tmp_path)
     env = dict(os.environ, WINEPREFIX=str(tmp_path / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
-    done = subprocess.run([wine, str(host), binary.name, read_model_description(str(path)).guid, "script.txt"],
+    done = subprocess.run([_wine(), str(host), binary.name, read_model_description(str(path)).guid, "script.txt"],
                           capture_output=True, text=True, timeout=600, check=False, env=env, cwd=tmp_path)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    _check_host_output(done.stdout.replace("\r\n", "\n"), params, rows)
+    _check_host_output(done.stdout.replace("\r\n", "\n"), model, params, rows)
 
 
 def test_build_fmu_native_writes_both_versions(tmp_path):

@@ -86,9 +86,10 @@ def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple
     folder.mkdir(parents=True, exist_ok=True)
     evaluate = _renamed(traced.evaluate, f"{identifier}_evaluate")
     validate = _renamed(traced.validate, f"{identifier}_validate")
+    start = _renamed(traced.start, f"{identifier}_start")
     generator = ca.CodeGenerator(f"{identifier}_model.c", {"with_header": True, "casadi_int": "long long int"})
-    generator.add(evaluate)
-    generator.add(validate)
+    for function in (evaluate, validate, start):
+        generator.add(function)
     generator.generate(str(folder) + "/")
 
     kinds = {"parameter": (0, traced.parameters), "input": (1, traced.inputs), "output": (2, traced.outputs)}
@@ -106,7 +107,7 @@ def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple
             kind[vr], index[vr] = code, i
 
     def sizes(attribute):
-        return max(getattr(evaluate, attribute)(), getattr(validate, attribute)())
+        return max(getattr(f, attribute)() for f in (evaluate, validate, start))
 
     def strings(values):
         return "{" + ", ".join(_c_string(v) for v in values) + "}" if values else "{\"\"}"
@@ -121,11 +122,13 @@ def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple
 #define N_PARAMETERS {len(traced.parameters)}
 #define N_INPUTS {len(traced.inputs)}
 #define N_OUTPUTS {len(traced.outputs)}
+#define N_STATES {traced.states}
 #define N_CHECKS {len(traced.checks)}
 #define N_PARAMETER_CHECKS {len(traced.parameter_checks)}
 #define N_VR {count}
 #define MODEL_EVALUATE {identifier}_evaluate
 #define MODEL_VALIDATE {identifier}_validate
+#define MODEL_START {identifier}_start
 #define MODEL_SZ_ARG {sizes("sz_arg")}
 #define MODEL_SZ_RES {sizes("sz_res")}
 #define MODEL_SZ_IW {sizes("sz_iw")}

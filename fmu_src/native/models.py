@@ -13,6 +13,7 @@ documented default inertias (a slender-rod leg, point-mass crosses), as the Pyth
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import reduce
 from types import SimpleNamespace
@@ -48,14 +49,18 @@ class Check:
 
 @dataclass(frozen=True)
 class TracedModel:
-    """A direct-feedthrough model: ``outputs = f(parameters, inputs)``, accepted when every
-    check of ``parameter_checks`` (on the parameters alone) and of ``checks`` holds."""
+    """A direct-feedthrough model: ``outputs, new_state = f(parameters, inputs, state)``, accepted
+    when every check of ``parameter_checks`` (on the parameters alone) and of ``checks`` holds;
+    the state (``states`` numbers, from ``start`` after a reset) moves on with each accepted
+    evaluation."""
 
     parameters: tuple[str, ...]
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
-    evaluate: ca.Function  # (p, u) -> (y, ok, values)
+    states: int
+    evaluate: ca.Function  # (p, u, x) -> (y, x_new, ok, values)
     validate: ca.Function  # (p) -> (ok, values)
+    start: ca.Function  # (p) -> x
     checks: tuple[Check, ...]
     parameter_checks: tuple[Check, ...]
 
@@ -101,29 +106,30 @@ def _motion_checks(names: tuple[str, ...], values: list) -> list[Check]:
     return checks
 
 
-def inverse_dynamics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
-    """``PUPU3InverseDynamics``: ``InverseDynamicsModel.evaluate_tuple`` traced, with its
-    refusals as checks in the order it makes them."""
-    names = tuple(RobotParameters().scalars())
-    p = ca.SX.sym("p", len(names))
-    u = ca.SX.sym("u", len(MOTION_INPUTS))
-    values = dict(zip(names, ca.vertsplit(p), strict=True))
+def _robot(values: dict) -> tuple:
+    """(legs, l1, w_central, masses) of the FMUs' robot from its symbolic scalar parameters."""
     legs, l1, w_central = leg_constants(values, SYMBOLIC_OPS)
     l2 = values["l2"]
     masses = Masses(values["m1"], values["m2"], values["m3"], values["m4"], values["mp"], values["g"], l2,
                     None, None, None, values["m3"] * l2**2 / 12.0)  # the FMUs' default inertias (kinematics.setup)
-    x = ca.vertsplit(u)
-    pos, vel, acc = tuple(x[0:3]), tuple(x[3:6]), tuple(x[6:9])
+    return legs, l1, w_central, masses
+
+
+def _inverse_terms(values: dict, robot: tuple, pos, vel, acc, max_condition: float) -> tuple[list, list[Check]]:
+    """``InverseDynamicsModel.evaluate_tuple`` on symbols: its 24 outputs, and its refusals as
+    checks in the order it makes them."""
+    legs, l1, w_central, masses = robot
+    l2 = values["l2"]
     motions = [leg_motion(leg, pos, vel, acc, ca.sqrt) for leg in legs]
     f10, f21, f32, f43, f54, cond_sq = platform_forces(
         *(leg_forces(leg, masses, motion, acc[2]) for leg, motion in zip(legs, motions, strict=True)), masses, acc)
     # LegMotion fields 0 .. 4: disc, cond, s = lambda - l1, lam_dot, lam_ddot
     outputs = ([l1 + m[2] for m in motions] + [m[3] for m in motions] + [m[4] for m in motions]
                + [*f10, *f21, *f32, *f43, *f54])
-    checks = _motion_checks(MOTION_INPUTS, x)
+    checks = _motion_checks(MOTION_INPUTS, [*pos, *vel, *acc])
     for leg, m in zip(LEGS, motions, strict=True):
         checks.append(Check(m[0] >= 0.0, f"WorkspaceError: pose outside the workspace: leg {leg} cannot reach the"
-                            " platform at G = (%.6g, %.6g, %.6g) m", pos))
+                            " platform at G = (%.6g, %.6g, %.6g) m", tuple(pos)))
         checks.append(Check(m[1] <= max_condition, f"SingularityError: near-singular pose: leg {leg}'s connectivity"
                             f" matrix Q_{leg} (eq. 6) has condition number %.3g > {max_condition:.3g}", (m[1],)))
     for leg, m in zip(LEGS, motions, strict=True):
@@ -139,15 +145,97 @@ def inverse_dynamics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedMode
     checks.append(Check(cond_sq <= max_condition**2, "SingularityError: near-singular pose: the robot Jacobian"
                         f" (actuators lose control) has condition number %.3g > {max_condition:.3g}",
                         (ca.sqrt(cond_sq),)))
-    parameter_checks = robot_parameter_checks(values)
-    checks = tuple(checks)
+    return outputs, checks
+
+
+def _model(parameters, inputs, outputs, p, u, x, y, x_new, x_start, checks, parameter_checks) -> TracedModel:
+    checks, parameter_checks = tuple(checks), tuple(parameter_checks)
+    y, x_new = ca.vertcat(*y), ca.vertcat(*x_new) if x_new else ca.SX(0, 1)
     return TracedModel(
-        parameters=names, inputs=MOTION_INPUTS, outputs=OUTPUT_COLUMNS,
-        evaluate=_check_function("evaluate", [p, u], checks, [ca.vertcat(*outputs)]),
+        parameters=parameters, inputs=inputs, outputs=outputs, states=x.numel(),
+        evaluate=_check_function("evaluate", [p, u, x], checks, [y, x_new]),
         validate=_check_function("validate", [p], parameter_checks, []),
+        start=ca.Function("start", [p], [ca.vertcat(*x_start) if x_start else ca.SX(0, 1)]),
         checks=checks, parameter_checks=parameter_checks)
 
 
-TRACERS = {"PUPU3InverseDynamics": inverse_dynamics}
+def inverse_dynamics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
+    """``PUPU3InverseDynamics``: ``InverseDynamicsModel.evaluate_tuple`` traced; no state."""
+    names = tuple(RobotParameters().scalars())
+    p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(MOTION_INPUTS)), ca.SX.sym("x", 0)
+    values = dict(zip(names, ca.vertsplit(p), strict=True))
+    m = ca.vertsplit(u)
+    outputs, checks = _inverse_terms(values, _robot(values), tuple(m[0:3]), tuple(m[3:6]), tuple(m[6:9]),
+                                     max_condition)
+    return _model(names, MOTION_INPUTS, OUTPUT_COLUMNS, p, u, x, outputs, [], [], checks,
+                  robot_parameter_checks(values))
+
+
+NEWTON_ITERATIONS = 12
+"""Newton's iterations of the native forward kinematics, unrolled (the Python model stops at
+convergence; from the last pose, a millisecond away, it converges in two or three)."""
+
+
+def mechanics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
+    """``PUPU3Mechanics``: the Python slave's forward kinematics, rates, forces and M, h, traced.
+
+    The state is the last pose found, where the next forward kinematics starts (the central
+    configuration at first). Every evaluation is checked against the inverse geometry, which
+    the Python FMU does at its first.
+    """
+    from pupu3_model.mechanics import (
+        MECHANICS_OUTPUTS,
+        NUT_INPUTS,
+        closure_legs,
+        cramer_terms,
+        leg_closures,
+        newton_step,
+        platform_rates,
+    )
+
+    names = tuple(RobotParameters().scalars())
+    p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(NUT_INPUTS)), ca.SX.sym("x", 3)
+    values = dict(zip(names, ca.vertsplit(p), strict=True))
+    robot = _robot(values)
+    nuts = ca.vertsplit(u)
+    lam, lam_dot, lam_ddot = nuts[0:3], nuts[3:6], nuts[6:9]
+    legs, l2_sq = closure_legs(values, SYMBOLIC_OPS), values["l2"] ** 2
+    position = tuple(ca.vertsplit(x))
+    step = (0.0, 0.0, 0.0)
+    for _ in range(NEWTON_ITERATIONS):
+        step, _ = newton_step(legs, l2_sq, lam, position)
+        position = tuple(a - b for a, b in zip(position, step, strict=True))
+    nowhere = ("WorkspaceError: nut positions outside the workspace: no platform pose has lambda = (%.6g, %.6g,"
+               " %.6g) m", tuple(lam))
+    converged = SYMBOLIC_OPS.all_of(*(ca.fabs(v) < 1e-9 for v in step))
+    working = SYMBOLIC_OPS.all_of(*(along < 0.0 for _, along in leg_closures(legs, lam, position)))
+    back, _ = _inverse_terms(values, robot, position, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), max_condition)
+    same = SYMBOLIC_OPS.all_of(*(ca.fabs(b - v) < 1e-9 for b, v in zip(back[:3], lam, strict=True)))
+    checks = [Check(converged, *nowhere), Check(working, *nowhere), Check(same, *nowhere)]
+    determinants = []
+
+    def solve(rows, rhs):
+        solution, det = cramer_terms(rows, rhs)
+        determinants.append(det)
+        return solution
+
+    units = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    velocity, accelerations, _ = platform_rates(legs, lam, lam_dot, (*units, lam_ddot), position, solve)
+    det = determinants[0]
+    checks.append(Check(ca.logic_and(det != 0.0, ca.fabs(det) < math.inf), "SingularityError: singular robot"
+                        " Jacobian: the platform's velocity is not defined by the nuts' (determinant %.3g)", (det,)))
+    forces, motion_checks = _inverse_terms(values, robot, position, velocity, accelerations[4], max_condition)
+    checks += motion_checks
+    f10 = [_inverse_terms(values, robot, position, velocity, a, max_condition)[0][9:12] for a in accelerations[:4]]
+    bias = f10[0]
+    mass = [f10[k + 1][i] - bias[i] for i in range(3) for k in range(3)]  # row i (leg), column k
+    outputs = [*position, *velocity, *accelerations[4], *forces[9:24], *mass, *bias]
+    assert len(outputs) == len(MECHANICS_OUTPUTS)
+    outputs = ca.vertsplit(ca.cse(ca.vertcat(*outputs)))
+    return _model(names, NUT_INPUTS, MECHANICS_OUTPUTS, p, u, x, outputs, position, [0.0, 0.0, values["h"]],
+                  checks, robot_parameter_checks(values))
+
+
+TRACERS = {"PUPU3InverseDynamics": inverse_dynamics, "PUPU3Mechanics": mechanics}
 """Model identifier -> the tracer of its native model (the FMUs that have a native build)."""
 

@@ -50,6 +50,8 @@ typedef struct {
     double p[N_PARAMETERS];
     double u[N_INPUTS];
     double y[N_OUTPUTS]; /* the last valid outputs */
+    double x[N_STATES + 1]; /* the model's state after the last valid evaluation */
+    int state_known;     /* x holds a state of the current parameters (else: the start state) */
     double time;
     int phase;
     int stale;           /* an input or parameter changed since the last evaluation */
@@ -67,6 +69,7 @@ typedef struct {
     long long iw[MODEL_SZ_IW > 0 ? MODEL_SZ_IW : 1];
     double w[MODEL_SZ_W > 0 ? MODEL_SZ_W : 1];
     double y_new[N_OUTPUTS];
+    double x_new[N_STATES + 1];
     double ok[N_CHECKS + N_PARAMETER_CHECKS + 1];
     double values[4 * (N_CHECKS + N_PARAMETER_CHECKS) + 1];
 } P3Core;
@@ -94,6 +97,7 @@ static void p3_reset(P3Core *c)
     c->stale = 1;
     c->failure = P3_OK;
     c->parameters_known = 0;
+    c->state_known = 0;
     c->discarded = 0;
     c->reason[0] = '\0';
 }
@@ -153,11 +157,22 @@ static int p3_evaluate(P3Core *c)
     c->failure = p3_check_parameters(c);
     if (c->failure != P3_OK)
         return c->failure;
+    if (!c->state_known) {
+        c->arg[0] = c->p;
+        c->res[0] = c->x;
+        if (MODEL_START(c->arg, c->res, c->iw, c->w, 0) != 0) {
+            strcpy(c->reason, "the model's start state could not be evaluated");
+            return c->failure = P3_ERROR;
+        }
+        c->state_known = 1;
+    }
     c->arg[0] = c->p;
     c->arg[1] = c->u;
+    c->arg[2] = c->x;
     c->res[0] = c->y_new;
-    c->res[1] = c->ok;
-    c->res[2] = c->values;
+    c->res[1] = c->x_new;
+    c->res[2] = c->ok;
+    c->res[3] = c->values;
     c->reason[0] = '\0';
     if (MODEL_EVALUATE(c->arg, c->res, c->iw, c->w, 0) != 0) {
         strcpy(c->reason, "the model could not be evaluated");
@@ -176,6 +191,7 @@ static int p3_evaluate(P3Core *c)
         }
     }
     memcpy(c->y, c->y_new, sizeof(c->y));
+    memcpy(c->x, c->x_new, sizeof(c->x));
     return c->failure = P3_OK;
 }
 
@@ -203,7 +219,7 @@ static int p3_set(P3Core *c, const char *function, unsigned long vr, double valu
         }
         if (c->p[index] != value) {
             c->p[index] = value;
-            c->parameters_known = 0;
+            c->parameters_known = c->state_known = 0;
             c->stale = 1;
         }
         return P3_OK;
