@@ -41,6 +41,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from pupu3_model.errors import DriveError
+from pupu3_model.scalar_ops import FLOAT_OPS
 
 from .linear2 import expm2, step_affine, step_integrals
 from .motor import REFERENCE_TEMPERATURE, DCMotor
@@ -65,7 +66,7 @@ MAX_LOAD_MASS = 1e6
 _SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
 
 
-def power_flow_weight(f_load, speed):
+def power_flow_weight(f_load, speed, ops=None):
     """Share of the forward efficiency in the screw's load torque, float or array alike.
 
     1 where the motor drives the load (``f_load`` [N] and motor ``speed`` [rad/s] of one sign),
@@ -78,6 +79,9 @@ def power_flow_weight(f_load, speed):
         if speed == 0.0:
             return 1.0
         return 0.5 * (1.0 + math.tanh((speed if f_load > 0.0 else -speed) / POWER_FLOW_SPEED))
+    if ops is not None:  # the native build's symbols (pupu3_model.scalar_ops): the float path's lines
+        return ops.where(speed == 0.0, 1.0, 0.5 * (1.0 + ops.tanh(ops.where(f_load > 0.0, speed, -speed)
+                                                                   / POWER_FLOW_SPEED)))
     blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
     return np.where(np.equal(speed, 0.0), 1.0, blend)
 
@@ -121,7 +125,13 @@ class Drive:
     ----------
     motor, screw, gear : the components.
     lambda0 : initial nut position [m] (the nut starts at rest there).
+
+    The step's methods branch only through ``_ops`` (:data:`pupu3_model.scalar_ops.FLOAT_OPS`),
+    so that the native FMUs' build runs these very lines on CasADi's symbols
+    (fmu_src/native/models.py) and generates the drive's C from them.
     """
+
+    _ops = FLOAT_OPS
 
     def __init__(self, motor: DCMotor, screw: LeadScrew, gear: Gear | None = None, lambda0: float = 0.0):
         self.motor = motor
@@ -178,16 +188,19 @@ class Drive:
         self-locking screw holds any load without current; a ball screw is back-driven as soon
         as the motor gives less than f_load c eta_back).
         """
-        if speed != 0.0:
-            return f_load * self._load_factor(f_load, speed)
-        forward, backward = f_load * self._forward, f_load * self._backward
-        low, high = (backward, forward) if f_load >= 0.0 else (forward, backward)
-        return min(max(torque, low), high)
+        ops = self._ops
+
+        def held():
+            forward, backward = f_load * self._forward, f_load * self._backward
+            low, high = ops.where(f_load >= 0.0, backward, forward), ops.where(f_load >= 0.0, forward, backward)
+            return ops.fmin(ops.fmax(torque, low), high)
+
+        return ops.branch(speed != 0.0, lambda: f_load * self._load_factor(f_load, speed), held)
 
     def _load_factor(self, f_load: float, speed: float) -> float:
         """Load torque per newton of ``f_load`` at motor ``speed`` (floats or arrays): forward or
         back-driving, blended by :func:`power_flow_weight`."""
-        weight = power_flow_weight(f_load, speed)
+        weight = power_flow_weight(f_load, speed, self._ops if self._ops.symbolic else None)
         return weight * self._forward + (1.0 - weight) * self._backward
 
     def torque_demand(self, f_load, lambda_dot, lambda_ddot):
@@ -305,29 +318,49 @@ class Drive:
         coupled co-simulation gives each drive its diagonal entry of the robot's actuator-space
         mass matrix here, and the rest of the robot's force as ``f_load``.
         """
-        motor = self.motor
-        travel = self.travel_per_radian
-        current, speed = self.current, self.speed
-        resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
-                                         * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
-        # The speed-dependent torques (the screw's power-flow blend, Coulomb friction) change within
-        # a fraction of a millisecond near zero speed: held over the step they make the speed
-        # chatter. Linearized about the step's start speed, their slopes (never negative: both
-        # resist faster motion) join the viscous damping inside the exact step, stable at any step.
-        # A step that does not stay clear of the band where they change (long against its time
-        # constant) runs as sub-steps of at most _SUBSTEP, each linearized at its own start.
-        flow = f_load + load_mass * self.nut_acceleration
-        (i1, w1), totals = self._linearized(u, f_load, flow, load_mass, resistance, (current, speed), h)
-        far = speed * w1 > 0.0 and min(abs(speed), abs(w1)) > 5.0 * POWER_FLOW_SPEED
-        if not (far or h <= _SUBSTEP or speed == w1 == 0.0):
-            pieces = min(math.ceil(h / _SUBSTEP), _MAX_SUBSTEPS)
-            state, totals = (current, speed), (0.0,) * 6
+        resistance, flow, state, totals, pieces = self._step_start(u, f_load, h, load_mass)
+        if pieces:
+            state, totals = (self.current, self.speed), (0.0,) * 6
             for _ in range(pieces):
                 state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, h / pieces)
                 totals = tuple(x + y for x, y in zip(totals, part, strict=True))
-            i1, w1 = state
-        int_i, int_w, int_ii, friction, screw_loss, mechanical = totals
+        self._step_end(u, f_load, h, load_mass, resistance, state, totals)
 
+    def _step_start(self, u, f_load, h, load_mass):
+        """The step as one piece, and into how many sub-steps it must be cut (0: none).
+
+        The speed-dependent torques (the screw's power-flow blend, Coulomb friction) change within
+        a fraction of a millisecond near zero speed: held over the step they make the speed
+        chatter. Linearized about the step's start speed, their slopes (never negative: both
+        resist faster motion) join the viscous damping inside the exact step, stable at any step.
+        A step that does not stay clear of the band where they change (long against its time
+        constant) runs as sub-steps of at most _SUBSTEP, each linearized at its own start.
+        Returns (the winding's resistance [Ohm], the nut force the power flow follows [N], the
+        end (current, speed), the piece's integrals, the number of sub-steps).
+        """
+        ops, speed = self._ops, self.speed
+        resistance, flow = self._step_terms(f_load, load_mass)
+        state, totals = self._linearized(u, f_load, flow, load_mass, resistance, (self.current, speed), h)
+        w1 = state[1]
+        far = ops.all_of(speed * w1 > 0.0, ops.fmin(ops.fabs(speed), ops.fabs(w1)) > 5.0 * POWER_FLOW_SPEED)
+        whole = ops.any_of(far, h <= _SUBSTEP, ops.all_of(speed == 0.0, w1 == 0.0))
+        pieces = ops.where(whole, 0, ops.fmin(ops.ceil(h / _SUBSTEP), _MAX_SUBSTEPS))
+        return resistance, flow, state, totals, pieces
+
+    def _step_terms(self, f_load, load_mass):
+        """What every piece of a step holds: the winding's resistance [Ohm] at its temperature, and
+        the nut force [N] whose sign with the speed sets the power flow (the last step's
+        acceleration of the carried mass included)."""
+        motor = self.motor
+        resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
+                                         * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
+        return resistance, f_load + load_mass * self.nut_acceleration
+
+    def _step_end(self, u, f_load, h, load_mass, resistance, state, totals) -> None:
+        """Take the step's end (current, speed) and its integrals: the angle, the energies, the
+        nut's mean acceleration and force, and the winding's temperature."""
+        i1, w1 = state
+        int_i, int_w, int_ii, friction, screw_loss, mechanical = totals
         e = self.energy
         copper = resistance * int_ii
         e.electrical += u * int_i
@@ -336,7 +369,7 @@ class Drive:
         e.mechanical += mechanical
         e.screw += screw_loss
 
-        self.nut_acceleration = travel * (w1 - speed) / h
+        self.nut_acceleration = self.travel_per_radian * (w1 - self.speed) / h
         self.current, self.speed = i1, w1
         self.angle += int_w
         self.voltage = u
@@ -348,28 +381,31 @@ class Drive:
         """One exact step of the linear part with the speed-dependent torques linearized at the
         start speed; returns the end (current, speed) and the step's integrals and energies:
         int i, int w, int i^2, friction, screw loss, mechanical work."""
-        motor = self.motor
+        ops, motor = self._ops, self.motor
         k, travel = motor.torque_constant, self.travel_per_radian
         current, speed = state
-        if speed != 0.0:  # _load_factor written out: this is the per-step path
-            weight = power_flow_weight(flow, speed)
+
+        def moving():  # _load_factor written out: this is the per-step path
+            weight = power_flow_weight(flow, speed, ops if ops.symbolic else None)
             factor = weight * self._forward + (1.0 - weight) * self._backward
-            sigma = 1.0 if flow > 0.0 else -1.0
-            load_slope = max(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
+            sigma = ops.where(flow > 0.0, 1.0, -1.0)
+            slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
                              * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
-            t_load = f_load * factor
-        else:
-            t_load = self.load_torque(f_load, 0.0, k * current)
-            factor = t_load / f_load if f_load != 0.0 else self._forward
-            load_slope = 0.0
-        spread = math.tanh(speed / COULOMB_SPEED)
+            return f_load * factor, factor, slope
+
+        def at_rest():
+            held = self.load_torque(f_load, 0.0, k * current)
+            return held, ops.branch(f_load != 0.0, lambda: held / f_load, lambda: self._forward), 0.0
+
+        t_load, factor, load_slope = ops.branch(speed != 0.0, moving, at_rest)
+        spread = ops.tanh(speed / COULOMB_SPEED)
         coulomb_slope = motor.coulomb_friction / COULOMB_SPEED * (1.0 - spread * spread)  # sech^2 without overflow
         t_coulomb = motor.coulomb_friction * spread
         inductance, viscous = motor.inductance, motor.viscous_friction
         inertia = self.inertia + factor * load_mass * travel  # J + the carried mass reflected through the screw
         slope = coulomb_slope + load_slope
         a, b, c, d = -resistance / inductance, -k / inductance, k / inertia, -(viscous + slope) / inertia
-        phi = expm2(a, b, c, d, h)
+        phi = expm2(a, b, c, d, h, ops)
         drive = (u / inductance, -(t_load + t_coulomb - slope * speed) / inertia)
         (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed), drive)
         (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, h, equilibrium, y0, y1)
@@ -382,9 +418,9 @@ class Drive:
         return (i1, w1), (int_i, int_w, int_ii, friction, screw_loss, mechanical)
 
     def _thermal_step(self, power: float, h: float) -> None:
-        if self._thermal_h != h:
+        if self._ops.symbolic or self._thermal_h != h:  # floats: exp(A h) once per step size
             a, b, c, d, _ = self._thermal
-            self._thermal_phi, self._thermal_h = expm2(a, b, c, d, h), h
+            self._thermal_phi, self._thermal_h = expm2(a, b, c, d, h, self._ops), h
         a, b, c, d, c_w = self._thermal
         (self.winding_rise, self.housing_rise), *_ = step_affine(
             a, b, c, d, self._thermal_phi, (self.winding_rise, self.housing_rise), (power / c_w, 0.0))
@@ -434,6 +470,7 @@ class DriveColumns:
     of the nut's force and motion: one formula for one drive and for a whole catalog.
     """
 
+    _ops = FLOAT_OPS
     torque_demand = Drive.torque_demand
     torque_of = Drive.torque_of
     torque_terms = Drive.torque_terms

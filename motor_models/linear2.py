@@ -8,32 +8,39 @@ is closed-form for 2 x 2, in floats, which keeps one drive step at a few microse
 
 from __future__ import annotations
 
-import math
+from pupu3_model.scalar_ops import FLOAT_OPS
 
 Matrix2 = tuple[float, float, float, float]  # row-major (a, b, c, d) = [[a, b], [c, d]]
 
 
-def expm2(a: float, b: float, c: float, d: float, h: float) -> Matrix2:
-    """``exp([[a, b], [c, d]] h)``, by the eigenvalues, stable for stiff decaying systems."""
+def expm2(a: float, b: float, c: float, d: float, h: float, ops=FLOAT_OPS) -> Matrix2:
+    """``exp([[a, b], [c, d]] h)``, by the eigenvalues, stable for stiff decaying systems
+    (Sylvester's formula exp(A h) = k0 I + k1 A for 2 x 2). ``ops``: floats, or the native
+    build's symbols (pupu3_model.scalar_ops)."""
     p = 0.5 * (a + d)
     half = 0.5 * (a - d)
     disc = half * half + b * c
-    scale = abs(a) + abs(b) + abs(c) + abs(d)
-    if disc > 1e-12 * scale * scale:  # two real eigenvalues l1 > l2
-        q = math.sqrt(disc)
+    scale = ops.fabs(a) + ops.fabs(b) + ops.fabs(c) + ops.fabs(d)
+
+    def real():  # two real eigenvalues l1 > l2
+        q = ops.sqrt(disc)
         l1, l2 = p + q, p - q
-        e1, e2 = math.exp(l1 * h), math.exp(l2 * h)
-        k1 = (e1 - e2) / (l1 - l2)  # coefficient of A
-        k0 = (l1 * e2 - l2 * e1) / (l1 - l2)  # coefficient of I
-    elif disc < -1e-12 * scale * scale:  # complex pair p +- i w
-        w = math.sqrt(-disc)
-        ep = math.exp(p * h)
-        k1 = ep * math.sin(w * h) / w
-        k0 = ep * math.cos(w * h) - p * k1
-    else:  # a double eigenvalue p: exp = e^{ph} (I + h (A - p I))
-        ep = math.exp(p * h)
+        e1, e2 = ops.exp(l1 * h), ops.exp(l2 * h)
+        return (l1 * e2 - l2 * e1) / (l1 - l2), (e1 - e2) / (l1 - l2)  # coefficients of I and of A
+
+    def complex_pair():  # p +- i w
+        w = ops.sqrt(-disc)
+        ep = ops.exp(p * h)
+        k1 = ep * ops.sin(w * h) / w
+        return ep * ops.cos(w * h) - p * k1, k1
+
+    def double():  # a double eigenvalue p: exp = e^{ph} (I + h (A - p I))
+        ep = ops.exp(p * h)
         k1 = ep * h
-        k0 = ep - p * k1
+        return ep - p * k1, k1
+
+    k0, k1 = ops.branch(disc > 1e-12 * scale * scale, real,
+                        lambda: ops.branch(disc < -1e-12 * scale * scale, complex_pair, double))
     return (k0 + k1 * a, k1 * b, k1 * c, k0 + k1 * d)
 
 

@@ -7,9 +7,31 @@ import math
 from dataclasses import dataclass, field
 
 from pupu3_model.errors import ParameterError
+from pupu3_model.scalar_ops import FLOAT_OPS
 
 REFERENCE_TEMPERATURE = 25.0
 """[degC] the temperature at which data sheets give the terminal resistance."""
+
+
+MOTOR_POSITIVE = ("resistance", "inductance", "torque_constant", "rotor_inertia", "supply_voltage",
+                  "nominal_current", "nominal_torque")
+MOTOR_NONNEGATIVE = ("no_load_current", "viscous_friction", "copper_temperature_coefficient")
+MOTOR_OPTIONAL = ("coulomb_friction", "max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding",
+                  "tau_housing", "max_winding_temperature")
+THERMAL_FIGURES = ("r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing")
+"""The motor's figures by the check they get (positive, >= 0, >= 0 or unknown), and the thermal
+model's four, given all or none."""
+
+
+def motor_rules(values, ops=FLOAT_OPS) -> list[tuple]:
+    """The ranges of a motor's figures ``values`` (by name; an optional one may be None,
+    unknown), as ``(ok, message, value)``: ``message % value`` says what is wrong when ``ok``
+    is false. Floats, or the native build's symbols (which print the same messages)."""
+    rules = [(values[n] > 0.0, f"{n} must be a positive number, got %.15g", values[n]) for n in MOTOR_POSITIVE]
+    rules += [(values[n] >= 0.0, f"{n} must be >= 0, got %.15g", values[n]) for n in MOTOR_NONNEGATIVE]
+    rules += [(values[n] >= 0.0, f"{n} must be >= 0 or unknown, got %.15g", values[n]) for n in MOTOR_OPTIONAL
+              if values[n] is not None]
+    return rules
 
 
 @dataclass(frozen=True)
@@ -62,21 +84,15 @@ class DCMotor:
 
     def __post_init__(self) -> None:
         problems = []
-        for name in ("resistance", "inductance", "torque_constant", "rotor_inertia", "supply_voltage",
-                     "nominal_current", "nominal_torque"):
+        for name in (*MOTOR_POSITIVE, *MOTOR_NONNEGATIVE, *MOTOR_OPTIONAL, "ambient_temperature"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                problems.append(f"motor {self.name}: {name} must be a positive number, got {value!r}")
-        for name in ("no_load_current", "viscous_friction", "copper_temperature_coefficient"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                problems.append(f"motor {self.name}: {name} must be >= 0, got {value!r}")
-        for name in ("coulomb_friction", "max_speed", "r_th_winding_housing", "r_th_housing_ambient",
-                     "tau_winding", "tau_housing", "max_winding_temperature"):
-            value = getattr(self, name)
-            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                problems.append(f"motor {self.name}: {name} must be >= 0 or unknown, got {value!r}")
-        thermal = (self.r_th_winding_housing, self.r_th_housing_ambient, self.tau_winding, self.tau_housing)
+            if not (value is None and name in MOTOR_OPTIONAL) and not (
+                    isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)):
+                problems.append(f"motor {self.name}: {name} must be a finite number, got {value!r}")
+        if not problems:
+            problems += [f"motor {self.name}: " + message % value
+                         for ok, message, value in motor_rules(self.__dict__) if not ok]
+        thermal = tuple(getattr(self, name) for name in THERMAL_FIGURES)
         if any(v is None for v in thermal) and not all(v is None for v in thermal):
             problems.append(f"motor {self.name}: give all four thermal figures or none")
         if problems:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pupu3_model.errors import ParameterError
+from pupu3_model.scalar_ops import FLOAT_OPS
 
 from .sampled import per_column, trapezoid
 
@@ -23,6 +24,21 @@ END_FIXITY = {
 CRITICAL_SPEED_USE = 0.8  # use at most 0.8 of the critical speed
 BUCKLING_USE = 0.5  # and at most half of the buckling load
 DN_LIMIT = 70000.0  # rolled screws: d [mm] * n [rpm] <= 70000
+
+
+def screw_rules(values, ops=FLOAT_OPS) -> list[tuple]:
+    """The ranges of a screw's figures ``values`` (by name; ``inertia`` may be None, derived), as
+    ``(ok, message, value)``, ``message % value`` saying what is wrong: floats, or the native
+    build's symbols."""
+    rules = [(values[n] > 0.0, f"{n} must be a positive length [m], got %.15g", values[n])
+             for n in ("lead", "diameter", "core_diameter", "length")]
+    efficiency, back = values["efficiency"], values["back_efficiency"]
+    rules.append((ops.all_of(efficiency > 0.0, efficiency <= 1.0), "efficiency must lie in (0, 1], got %.15g",
+                  efficiency))
+    rules.append((ops.all_of(back >= 0.0, back <= 1.0), "back_efficiency must lie in [0, 1], got %.15g", back))
+    if values["inertia"] is not None:
+        rules.append((values["inertia"] >= 0.0, "inertia must be >= 0, got %.15g", values["inertia"]))
+    return rules
 
 
 @dataclass(frozen=True)
@@ -68,19 +84,16 @@ class LeadScrew:
 
     def __post_init__(self) -> None:
         problems = []
-        for name in ("lead", "diameter", "core_diameter", "length"):
+        for name in ("lead", "diameter", "core_diameter", "length", "efficiency", "back_efficiency"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                problems.append(f"screw {self.name}: {name} must be a positive length [m], got {value!r}")
-        if not 0.0 < self.efficiency <= 1.0:
-            problems.append(f"screw {self.name}: efficiency must lie in (0, 1], got {self.efficiency!r}")
-        if not 0.0 <= self.back_efficiency <= 1.0:
-            problems.append(f"screw {self.name}: back_efficiency must lie in [0, 1], got {self.back_efficiency!r}")
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)):
+                problems.append(f"screw {self.name}: {name} must be a finite number, got {value!r}")
+        if not problems:
+            problems += [f"screw {self.name}: " + message % value
+                         for ok, message, value in screw_rules(self.__dict__) if not ok]
         if self.end_fixity not in END_FIXITY:
             problems.append(f"screw {self.name}: end_fixity must be one of {', '.join(END_FIXITY)},"
                             f" got {self.end_fixity!r}")
-        if self.inertia is not None and not self.inertia >= 0:
-            problems.append(f"screw {self.name}: inertia must be >= 0, got {self.inertia!r}")
         for name in ("thread_depth", "nut_length", "max_nut_pressure", "max_pv", "max_sliding_speed"):
             value = getattr(self, name)
             if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
@@ -121,12 +134,7 @@ class LeadScrew:
         forward efficiency ``tan(lambda) / tan(lambda + rho')``, single-start thread with pitch
         diameter d - lead / 2): the motor must then drive the nut with ``F (d2/2) tan(rho' -
         lambda)`` to lower it."""
-        if not self.self_locking:
-            return self.back_efficiency
-        tan_lead = self.lead / (math.pi * (self.diameter - 0.5 * self.lead))
-        lead_angle = math.atan(tan_lead)
-        friction_angle = math.atan(tan_lead / self.efficiency) - lead_angle
-        return math.tan(lead_angle - friction_angle) / tan_lead
+        return lowering_efficiency(self.lead, self.diameter, self.efficiency, self.back_efficiency)
 
     @property
     def critical_speed(self) -> float:
@@ -160,8 +168,34 @@ class LeadScrew:
         return dataclasses.replace(self, **changes)
 
 
+def lowering_efficiency(lead, diameter, efficiency, back_efficiency, ops=FLOAT_OPS):
+    """:attr:`LeadScrew.lowering_efficiency` from the screw's figures (floats, or the native
+    build's symbols): ``back_efficiency``, or when it is 0 (self-locking) the negative
+    ``tan(lambda - rho') / tan(lambda)`` with tan(lambda) = lead / (pi (d - lead / 2)) and
+    rho' from the forward efficiency tan(lambda) / tan(lambda + rho')."""
+
+    def locked():
+        tan_lead = lead / (math.pi * (diameter - 0.5 * lead))
+        lead_angle = ops.atan(tan_lead)
+        friction_angle = ops.atan(tan_lead / efficiency) - lead_angle
+        return ops.tan(lead_angle - friction_angle) / tan_lead
+
+    return ops.branch(back_efficiency == 0.0, locked, lambda: back_efficiency)
+
+
 MAX_GEAR_RATIO = 1000.0
 """The largest gear ratio (motor turns per screw turn) pupu3 takes: beyond, a typo."""
+
+
+def gear_rules(values, ops=FLOAT_OPS) -> list[tuple]:
+    """The ranges of a gear's ``ratio``, ``efficiency`` and ``inertia`` (by name in ``values``), as
+    ``(ok, message, value)``: floats, or the native build's symbols."""
+    ratio, efficiency, inertia = values["ratio"], values["efficiency"], values["inertia"]
+    return [(ops.all_of(ratio > 0.0, ratio <= MAX_GEAR_RATIO), f"gear ratio must lie in (0, {MAX_GEAR_RATIO:g}],"
+             " got %.15g", ratio),
+            (ops.all_of(efficiency > 0.0, efficiency <= 1.0), "gear efficiency must lie in (0, 1], got %.15g",
+             efficiency),
+            (inertia >= 0.0, "gear inertia must be >= 0, got %.15g", inertia)]
 
 
 @dataclass(frozen=True)
@@ -174,13 +208,7 @@ class Gear:
     inertia: float = 0.0
 
     def __post_init__(self) -> None:
-        problems = []
-        if not 0.0 < self.ratio <= MAX_GEAR_RATIO:
-            problems.append(f"gear ratio must lie in (0, {MAX_GEAR_RATIO:g}], got {self.ratio!r}")
-        if not 0.0 < self.efficiency <= 1.0:
-            problems.append(f"gear efficiency must lie in (0, 1], got {self.efficiency!r}")
-        if not self.inertia >= 0:
-            problems.append(f"gear inertia must be >= 0, got {self.inertia!r}")
+        problems = [message % value for ok, message, value in gear_rules(self.__dict__) if not ok]
         if problems:
             raise ParameterError(problems)
 

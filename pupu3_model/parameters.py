@@ -18,13 +18,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from .errors import ParameterError
 from .quantities import LEGS
+from .scalar_ops import FLOAT_OPS
 
 LEG_ANGLES: tuple[float, float, float] = (0.0, 2.0 * math.pi / 3.0, -2.0 * math.pi / 3.0)
 """alpha_i [rad]: rotation of leg i about z0 with respect to leg A."""
@@ -44,9 +44,6 @@ may have: a value beyond is a typo (``1e308``), not a robot, and would overflow 
 
 Tensor = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
-FLOAT_OPS = SimpleNamespace(sqrt=math.sqrt, sin=math.sin, cos=math.cos, all_of=lambda *conditions: all(conditions))
-"""The operations the scalar formulas below take, for plain floats. The native FMUs' build
-passes CasADi's symbolic ones instead (fmu_src/native), so that one formula serves both."""
 
 
 def central_discriminant(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> Any:

@@ -36,9 +36,10 @@ def inverse(request, fmu_dir, native_fmu_dir):
     return folder / "PUPU3InverseDynamics.fmu"
 
 
-@pytest.fixture(scope="module")
-def drive(fmu_dir):
-    return fmu_dir / "LeadScrewDrive.fmu"
+@pytest.fixture(scope="module", params=["python", "native"])
+def drive(request, fmu_dir, native_fmu_dir):
+    """The drive FMU of both builds (FMI 2.0): the same refusals."""
+    return (fmu_dir if request.param == "python" else native_fmu_dir / "fmi2") / "LeadScrewDrive.fmu"
 
 
 def test_an_absurd_parameter_is_refused_at_initialization_and_can_be_corrected(inverse):
@@ -117,7 +118,7 @@ def test_the_drive_refuses_absurd_inputs_and_stays_finite(drive):
     status, (position, current, power, temperature) = out["valid_get"]
     assert status == OK and position > 0.0 and current > 0.0 and power == pytest.approx(10.0 * current)
     assert 25.0 < temperature < 26.0
-    assert "f_load = 100000000.0 N is beyond 12000 N (the static load rating" in out["log"][0]
+    assert "f_load = 100000000" in out["log"][0] and "N is beyond 12000 N (the static load rating" in out["log"][0]
     assert "u = 1e+300 V is beyond 480 V" in out["log"][3] and "u is not finite" in out["log"][4]
 
 

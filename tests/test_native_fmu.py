@@ -22,6 +22,10 @@ import pytest
 from conftest import random_reachable_move
 from test_fmu import _LIBCOSIM_SCRIPT
 
+from motor_models import OUTPUTS as DRIVE_OUTPUTS
+from motor_models import Drive, Gear, load_motor, load_screw
+from motor_models.catalog import motor_ids, screw_ids
+from motor_models.quantities import DRIVE_INPUTS, drive_parameters
 from pupu3_model import (
     MOTION_INPUTS,
     OUTPUT_COLUMNS,
@@ -35,7 +39,7 @@ from pupu3_model.mechanics import MECHANICS_OUTPUTS, NUT_INPUTS, ActuatorSpaceMo
 
 HERE = Path(__file__).resolve().parent
 MODEL = "PUPU3InverseDynamics"
-NATIVE_MODELS = ("PUPU3InverseDynamics", "PUPU3Mechanics")
+NATIVE_MODELS = ("PUPU3InverseDynamics", "PUPU3Mechanics", "LeadScrewDrive")
 HEADERS = Path(__import__("fmpy").__file__).resolve().parent / "c-code"
 
 
@@ -104,12 +108,54 @@ def nut_motion(rng: np.random.Generator, params: RobotParameters, dt: float = 0.
     return rows
 
 
+def random_drive(rng: np.random.Generator):
+    """A catalog motor and screw (ball or trapezoidal) with a random gear, some motors without
+    their thermal figures."""
+    motor = load_motor(str(rng.choice(motor_ids())))
+    if rng.uniform() < 0.25:
+        motor = motor.replace(r_th_winding_housing=None, r_th_housing_ambient=None, tau_winding=None, tau_housing=None)
+    gear = Gear(ratio=float(rng.choice([1.0, 3.5, 12.0])), efficiency=float(rng.uniform(0.7, 1.0)),
+                inertia=float(rng.uniform(0.0, 1e-6)))
+    return motor, load_screw(str(rng.choice(screw_ids()))), gear
+
+
+def drive_rows(rng: np.random.Generator, case, count: int = 400) -> np.ndarray:
+    """Inputs (u, f_load, load_mass) held over random stretches, and a step size per row from
+    0.1 to 10 ms: rows of four."""
+    motor, screw, _ = case
+    rating = min(screw.static_load or 1e4, 1e4)
+    rows = []
+    while len(rows) < count:
+        held = [float(rng.uniform(-1.0, 1.0) * motor.supply_voltage), float(rng.uniform(-0.05, 0.05) * rating),
+                float(rng.choice([0.0, rng.uniform(0.0, 5.0)]))]
+        for _ in range(int(rng.integers(1, 40))):
+            rows.append([*held, float(rng.choice([1e-4, 5e-4, 1e-3, 2e-3, 1e-2]))])
+    return np.array(rows[:count])
+
+
+def python_drive(case, rows: np.ndarray) -> list[np.ndarray | None]:
+    """``motor_models.Drive`` fed as the FMU is: the outputs before each step, then the step."""
+    drive, out = Drive(*case), []
+    for u, f_load, load_mass, h in rows:
+        out.append(np.array(drive.outputs(u, f_load + load_mass * drive.nut_acceleration)))
+        try:
+            drive.step(u, f_load, h, load_mass)
+        except Pupu3Error:
+            pass
+    return out
+
+
 MODELS = {
-    "PUPU3InverseDynamics": (MOTION_INPUTS, OUTPUT_COLUMNS, python_outputs,
-                             lambda rng, params: random_motion(rng, params, 150)),
-    "PUPU3Mechanics": (NUT_INPUTS, MECHANICS_OUTPUTS, python_mechanics, nut_motion),
+    "PUPU3InverseDynamics": (MOTION_INPUTS, OUTPUT_COLUMNS, random_scalar_robot, lambda case: case.scalars(),
+                             python_outputs, lambda rng, case: random_motion(rng, case, 150)),
+    "PUPU3Mechanics": (NUT_INPUTS, MECHANICS_OUTPUTS, random_scalar_robot, lambda case: case.scalars(),
+                       python_mechanics, nut_motion),
+    "LeadScrewDrive": (DRIVE_INPUTS, DRIVE_OUTPUTS, random_drive, lambda case: drive_parameters(*case, 0.0),
+                       python_drive, drive_rows),
 }
-"""Native model -> (its inputs, its outputs, the Python model's outputs, random rows)."""
+"""Native model -> (its inputs, its outputs, a random case, the case's FMU parameters, the Python
+model's outputs for rows of the case, random rows). A row is the inputs, and for the drive the
+step size after them."""
 
 
 def assert_equal_outputs(got, expected) -> None:
@@ -170,7 +216,9 @@ def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_
     assert names3["time"].get("causality") == "independent"
 
 
-def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarray, model: str = MODEL):
+def _run_fmpy(path: Path, version: int, parameters: dict[str, float], rows: np.ndarray, model: str = MODEL):
+    """Each row: set the inputs, read the outputs (None when refused), step (the row's step size
+    for the drive, else 1 ms; a discarded step stays at its time)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
@@ -186,24 +234,25 @@ def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarra
         fmu.enterInitializationMode()
     else:
         fmu.enterInitializationMode(startTime=0.0)
-    scalars = params.scalars()
-    set_values([refs[n] for n in scalars], list(scalars.values()))
+    set_values([refs[n] for n in parameters], list(parameters.values()))
     fmu.exitInitializationMode()
     inputs, outputs = MODELS[model][:2]
     ins, outs = [refs[n] for n in inputs], [refs[n] for n in outputs]
     got, time = [], 0.0
     for row in rows:
-        set_values(ins, list(row))
+        set_values(ins, list(row[:len(ins)]))
         try:
             got.append(np.array(get_values(outs)))
         except Exception as error:  # fmpy raises on a non-OK status
             assert "discard" in str(error)
             got.append(None)
+        h = float(row[len(ins)]) if len(row) > len(ins) else 1e-3
         try:
-            fmu.doStep(currentCommunicationPoint=time, communicationStepSize=1e-3)
-            time += 1e-3
+            fmu.doStep(currentCommunicationPoint=time, communicationStepSize=h)
+            time += h
         except Exception as error:  # a discarded step stays at its time
-            assert got[-1] is None and "discard" in str(error)  # a step discards exactly where a read does
+            assert "discard" in str(error)
+            assert got[-1] is None or model == "LeadScrewDrive"  # a feedthrough model discards where a read does
     fmu.terminate()
     fmu.freeInstance()
     return got
@@ -211,19 +260,21 @@ def _run_fmpy(path: Path, version: int, params: RobotParameters, rows: np.ndarra
 
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 @pytest.mark.parametrize("version", [2, 3])
-def test_native_outputs_equal_the_python_model_on_random_robots(native_fmu_dir, version, model):
+def test_native_outputs_equal_the_python_model_on_random_cases(native_fmu_dir, version, model):
+    """Random robots and motions (some out of reach), random drives under random held inputs
+    and step sizes from 0.1 to 10 ms: the Python model's numbers to 1e-12, refused alike."""
     rng = np.random.default_rng(12 + version)
     refused = accepted = 0
-    rows_of, reference = MODELS[model][3], MODELS[model][2]
+    _, _, random_case, parameters_of, reference, rows_of = MODELS[model]
     for _ in range(4):
-        params = random_scalar_robot(rng)
-        rows = rows_of(rng, params)
-        expected = reference(params, rows)
-        assert_equal_outputs(_run_fmpy(_native(native_fmu_dir, version, model), version, params, rows, model),
-                             expected)
+        case = random_case(rng)
+        rows = rows_of(rng, case)
+        expected = reference(case, rows)
+        assert_equal_outputs(_run_fmpy(_native(native_fmu_dir, version, model), version, parameters_of(case), rows,
+                                       model), expected)
         refused += sum(e is None for e in expected)
         accepted += sum(e is not None for e in expected)
-    assert refused >= 10 and accepted > 100  # both kinds of rows were exercised
+    assert accepted > 100 and (refused >= 10 or model == "LeadScrewDrive")  # both kinds of rows were exercised
 
 
 def test_native_fmu_runs_in_libcosim(native_fmu_dir, tmp_path, paper):
@@ -239,36 +290,55 @@ def test_native_fmu_runs_in_libcosim(native_fmu_dir, tmp_path, paper):
     assert_equal_outputs([np.array([r[c] for c in OUTPUT_COLUMNS]) for r in rows], expected)
 
 
-def _example_rows(model: str, params: RobotParameters, name: str, dt: float) -> np.ndarray:
-    """The rows of an example motion for ``model``: the platform's motion, or the nuts'."""
-    motion = example(name, params, dt=dt)
+def _example_case(model: str, seed: int):
+    return MODELS[model][2](np.random.default_rng(seed))
+
+
+def _example_rows(model: str, case, name: str, dt: float) -> np.ndarray:
+    """Rows of an example for ``model``: the platform's motion, the nuts', or for the drive a
+    voltage sweep against a load, 1 ms apart."""
+    if model == "LeadScrewDrive":
+        t = np.arange(0.0, 1.0, dt)
+        motor = case[0]
+        return np.column_stack([0.5 * motor.supply_voltage * np.sin(2 * np.pi * t), 20.0 * np.cos(np.pi * t),
+                                np.full_like(t, 1.5), np.full_like(t, 1e-3)])
+    motion = example(name, case, dt=dt)
     if model == "PUPU3InverseDynamics":
         return motion.samples()
-    forces = inverse_dynamics(params, motion)
+    forces = inverse_dynamics(case, motion)
     return np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot])
 
 
-def _host_script(path: Path, model: str, params: RobotParameters, rows: np.ndarray, step: float = 1e-3) -> str:
+def _host_script(path: Path, model: str, case, rows: np.ndarray) -> str:
     from fmpy import read_model_description
 
     refs = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
-    scalars, (inputs, outputs) = params.scalars(), MODELS[model][:2]
-    parts = [str(len(scalars)), *(f"{refs[n]} {v!r}" for n, v in scalars.items()),
+    inputs, outputs, _, parameters_of = MODELS[model][:4]
+    parameters = parameters_of(case)
+    parts = [str(len(parameters)), *(f"{refs[n]} {v!r}" for n, v in parameters.items()),
              str(len(inputs)), *(str(refs[n]) for n in inputs),
              str(len(outputs)), *(str(refs[n]) for n in outputs), str(len(rows))]
-    parts += [" ".join(map(repr, [k * step, step, *map(float, row)])) for k, row in enumerate(rows)]
+    time = 0.0
+    for row in rows:
+        h = float(row[len(inputs)]) if len(row) > len(inputs) else 1e-3
+        parts.append(" ".join(map(repr, [time, h, *map(float, row[:len(inputs)])])))
+        time += h
     return "\n".join(parts) + "\n"
 
 
-def _check_host_output(text: str, model: str, params: RobotParameters, rows: np.ndarray) -> list[str]:
+def _check_host_output(text: str, model: str, case, rows: np.ndarray) -> list[str]:
     lines = text.splitlines()
     outs = [line.split() for line in lines if line.startswith("OUT ")]
     assert [int(o[1]) for o in outs] == [0] * len(rows)
-    assert_equal_outputs([np.array([float(v) for v in o[2:]]) for o in outs], MODELS[model][2](params, rows))
+    assert_equal_outputs([np.array([float(v) for v in o[2:]]) for o in outs], MODELS[model][4](case, rows))
     assert [line for line in lines if line.startswith(("PARAMS", "INIT"))] == ["PARAMS 0", "INIT 0"] * 2
-    # a NaN input: GetReal and DoStep discard, fmi2Terminated reads true, the outputs stay finite
-    assert "BAD 2 2 1 1" in lines
-    assert any(line.startswith("LOG 2 logStatusDiscard") and "nan" in line for line in lines)  # logging off
+    assert all(line == "STEP 0" for line in lines if line.startswith("STEP"))
+    if model == "LeadScrewDrive":  # a NaN input is refused when set; the drive steps on with its old one
+        assert "BAD 3 0 0 0 1" in lines
+        assert any(line.startswith("LOG 3 logStatusError") and "not finite" in line for line in lines)
+    else:  # GetReal and DoStep discard, fmi2Terminated reads true, the outputs stay finite
+        assert "BAD 0 2 2 1 1" in lines
+        assert any(line.startswith("LOG 2 logStatusDiscard") and "nan" in line for line in lines)  # logging off
     assert "RESET 0 3" in lines  # after fmi2Reset the instance is instantiated again: no GetReal yet
     again = next(line.split() for line in lines if line.startswith("AGAIN "))
     assert again[1:] == outs[0][1:]  # the same numbers as the first run
@@ -296,16 +366,16 @@ def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_d
 
     path = _native(native_fmu_dir, 2, model)
     host = _compile_host("gcc", tmp_path / "fmi2_host")
-    params = random_scalar_robot(np.random.default_rng(5))
-    rows = _example_rows(model, params, "horizontal", 0.05)
-    (tmp_path / "script.txt").write_text(_host_script(path, model, params, rows))
+    case = _example_case(model, 5)
+    rows = _example_rows(model, case, "horizontal", 0.05)
+    (tmp_path / "script.txt").write_text(_host_script(path, model, case, rows))
     binary = _extract_binary(path, model, "linux64", ".so", tmp_path)
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
     guid = read_model_description(str(path)).guid
     done = subprocess.run([str(host), str(binary), guid, str(tmp_path / "script.txt")], capture_output=True, text=True,
                           timeout=60, check=False, env=env)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    lines = _check_host_output(done.stdout, model, params, rows)
+    lines = _check_host_output(done.stdout, model, case, rows)
     assert "PYTHON 0" in lines  # no Python library mapped into the host process
     headers = subprocess.run(["objdump", "-p", str(binary)], capture_output=True, text=True, check=True).stdout
     needed = [line.split()[-1] for line in headers.splitlines() if line.strip().startswith("NEEDED")]
@@ -327,15 +397,15 @@ def test_the_win64_dll_runs_the_same_host_under_wine(native_fmu_dir, tmp_path, m
 
     path = _native(native_fmu_dir, 2, model)
     host = _compile_host("x86_64-w64-mingw32-gcc", tmp_path / "fmi2_host.exe")
-    params = random_scalar_robot(np.random.default_rng(6))
-    rows = _example_rows(model, params, "vertical", 0.1)
-    (tmp_path / "script.txt").write_text(_host_script(path, model, params, rows))
+    case = _example_case(model, 6)
+    rows = _example_rows(model, case, "vertical", 0.1)
+    (tmp_path / "script.txt").write_text(_host_script(path, model, case, rows))
     binary = _extract_binary(path, model, "win64", ".dll", tmp_path)
     env = dict(os.environ, WINEPREFIX=str(tmp_path / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
     done = subprocess.run([_wine(), str(host), binary.name, read_model_description(str(path)).guid, "script.txt"],
                           capture_output=True, text=True, timeout=600, check=False, env=env, cwd=tmp_path)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    _check_host_output(done.stdout.replace("\r\n", "\n"), model, params, rows)
+    _check_host_output(done.stdout.replace("\r\n", "\n"), model, case, rows)
 
 
 def test_build_fmu_native_writes_both_versions(tmp_path):

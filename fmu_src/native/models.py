@@ -26,9 +26,23 @@ from pupu3_model.kinematics import DEFAULT_MAX_CONDITION, leg_constants
 from pupu3_model.parameters import LEGS, central_discriminant, scalar_rules
 from pupu3_model.trajectories import MOTION_BOUNDS
 
-SYMBOLIC_OPS = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos,
-                               all_of=lambda *conditions: reduce(ca.logic_and, conditions))
-"""The operations of ``pupu3_model.parameters.FLOAT_OPS``, on CasADi's symbols."""
+
+def _symbolic_branch(condition, if_true, if_false):
+    chosen, other = if_true(), if_false()
+    if isinstance(chosen, tuple):
+        return tuple(ca.if_else(condition, a, b) for a, b in zip(chosen, other, strict=True))
+    return ca.if_else(condition, chosen, other)
+
+
+SYMBOLIC_OPS = SimpleNamespace(
+    sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, tan=ca.tan, atan=ca.atan, tanh=ca.tanh, exp=ca.exp, ceil=ca.ceil,
+    fabs=ca.fabs, fmin=ca.fmin, fmax=ca.fmax,
+    all_of=lambda *conditions: reduce(ca.logic_and, conditions),
+    any_of=lambda *conditions: reduce(ca.logic_or, conditions), negate=ca.logic_not,
+    where=ca.if_else, branch=_symbolic_branch, symbolic=True)
+"""The operations of ``pupu3_model.scalar_ops.FLOAT_OPS``, on CasADi's symbols: ``branch``
+builds both sides and selects in the C (``if_else`` masks the side not taken, so a NaN or an
+overflow there does not reach the result)."""
 
 MAX_CHECK_VALUES = 4
 """The most numbers one check's message prints (the C glue passes that many to snprintf)."""
@@ -49,20 +63,42 @@ class Check:
 
 @dataclass(frozen=True)
 class TracedModel:
-    """A direct-feedthrough model: ``outputs, new_state = f(parameters, inputs, state)``, accepted
-    when every check of ``parameter_checks`` (on the parameters alone) and of ``checks`` holds;
-    the state (``states`` numbers, from ``start`` after a reset) moves on with each accepted
-    evaluation."""
+    """A model as CasADi functions of its parameters p, inputs u and state x, with its checks.
+
+    ``evaluate`` (p, u, x) -> (y, x_new, ok, values) gives the outputs; a direct-feedthrough
+    model (``stepped`` false) refuses inputs by its ``checks`` there, and its state moves on with
+    each accepted evaluation. A ``stepped`` model's outputs follow its state; ``inputs`` (p, u)
+    -> (ok, values) checks an input when it is set, and a step of h is ``step_start`` (p, u, x,
+    h) -> (s, T, n), then, when n > 0, n pieces ``piece`` (p, u, x, s, h / n) -> (s, T_piece)
+    from x's s with T summed, then ``step_end`` (p, u, x, s, T, h) -> (x_new, ok, values) with
+    ``step_checks``. ``validate`` (p) -> (ok, values) checks the parameters, ``start`` (p) -> x
+    the state after a reset.
+    """
 
     parameters: tuple[str, ...]
-    inputs: tuple[str, ...]
+    inputs_names: tuple[str, ...]
     outputs: tuple[str, ...]
     states: int
-    evaluate: ca.Function  # (p, u, x) -> (y, x_new, ok, values)
-    validate: ca.Function  # (p) -> (ok, values)
-    start: ca.Function  # (p) -> x
+    evaluate: ca.Function
+    validate: ca.Function
+    start: ca.Function
     checks: tuple[Check, ...]
     parameter_checks: tuple[Check, ...]
+    stepped: bool = False
+    input_checks: tuple[Check, ...] = ()
+    step_checks: tuple[Check, ...] = ()
+    inputs: ca.Function | None = None
+    step_start: ca.Function | None = None
+    piece: ca.Function | None = None
+    step_end: ca.Function | None = None
+    piece_size: int = 0  # the number of values in s, and in T
+
+    def functions(self) -> dict[str, ca.Function]:
+        """The functions to generate as C, by their role."""
+        roles = {"evaluate": self.evaluate, "validate": self.validate, "start": self.start}
+        if self.stepped:
+            roles.update(inputs=self.inputs, step_start=self.step_start, piece=self.piece, step_end=self.step_end)
+        return roles
 
 
 def _check_function(name: str, arguments: list, checks: tuple[Check, ...], outputs: list) -> ca.Function:
@@ -152,7 +188,7 @@ def _model(parameters, inputs, outputs, p, u, x, y, x_new, x_start, checks, para
     checks, parameter_checks = tuple(checks), tuple(parameter_checks)
     y, x_new = ca.vertcat(*y), ca.vertcat(*x_new) if x_new else ca.SX(0, 1)
     return TracedModel(
-        parameters=parameters, inputs=inputs, outputs=outputs, states=x.numel(),
+        parameters=parameters, inputs_names=inputs, outputs=outputs, states=x.numel(),
         evaluate=_check_function("evaluate", [p, u, x], checks, [y, x_new]),
         validate=_check_function("validate", [p], parameter_checks, []),
         start=ca.Function("start", [p], [ca.vertcat(*x_start) if x_start else ca.SX(0, 1)]),
@@ -236,6 +272,144 @@ def mechanics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
                   checks, robot_parameter_checks(values))
 
 
-TRACERS = {"PUPU3InverseDynamics": inverse_dynamics, "PUPU3Mechanics": mechanics}
+def _component_checks(values: dict) -> list[Check]:
+    """The drive FMU's motor, screw and gear figures: the rules of motor_models (``motor_rules``,
+    ``screw_rules``, ``gear_rules``), 0 standing for an unknown optional figure, as in the
+    Python FMU."""
+    from motor_models.motor import THERMAL_FIGURES, motor_rules
+    from motor_models.screw import gear_rules, screw_rules
+
+    checks = []
+    # the Python FMU names its parts "motor" and "screw"; the gear's messages name the gear
+    for prefix, owner, rules in (("motor", "motor motor: ", motor_rules), ("screw", "screw screw: ", screw_rules),
+                                 ("gear", "", gear_rules)):
+        part = {name.removeprefix(f"{prefix}."): v for name, v in values.items() if name.startswith(f"{prefix}.")}
+        for ok, message, value in rules(part, SYMBOLIC_OPS):
+            checks.append(Check(ok, f"invalid parameters: {owner}{message}", (value,), ERROR))
+    thermal = [values[f"motor.{name}"] for name in THERMAL_FIGURES]
+    none, every = (SYMBOLIC_OPS.all_of(*(v == 0.0 for v in thermal)),
+                   SYMBOLIC_OPS.all_of(*(v != 0.0 for v in thermal)))
+    checks.append(Check(ca.logic_or(none, every), "invalid parameters: motor motor: give all four thermal figures or"
+                        " none (0 for none), got %.6g, %.6g, %.6g, %.6g", tuple(thermal), ERROR))
+    return checks
+
+
+DRIVE_STATE = ("current", "speed", "angle", "winding_rise", "housing_rise", "voltage", "force", "nut_acceleration")
+"""The drive's state, as the attributes of ``motor_models.Drive`` that a step carries over."""
+
+
+def lead_screw_drive() -> TracedModel:
+    """``LeadScrewDrive``: ``motor_models.Drive``'s step and outputs traced, the symbolic figures in
+    place of the components' (the same methods: ``_step_start``, ``_linearized``,
+    ``_step_end``, ``outputs``, whose branches go through ``Drive._ops``)."""
+    from types import SimpleNamespace as Namespace
+
+    from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, OUTPUTS, Gear, load_motor, load_screw
+    from motor_models.drive import (
+        INPUT_VOLTAGE_FACTOR,
+        MAX_LOAD_MASS,
+        MAX_NUT_SPEED,
+        MAX_STEP,
+        UNRATED_FORCE_LIMIT,
+        Drive,
+        Energy,
+        _drive_constants,
+    )
+    from motor_models.quantities import DRIVE_INPUTS, GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS
+    from motor_models.quantities import drive_parameters as parameter_values
+    from motor_models.screw import lowering_efficiency
+    from motor_models.thermal import MAX_WINDING_TEMPERATURE, thermal_matrix
+
+    names = tuple(parameter_values(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0))
+    p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(DRIVE_INPUTS)), ca.SX.sym("x", len(DRIVE_STATE))
+    h, hp = ca.SX.sym("h"), ca.SX.sym("h_piece")
+    s_in, t_in = ca.SX.sym("s", 2), ca.SX.sym("T", 6)
+    values = dict(zip(names, ca.vertsplit(p), strict=True))
+    voltage, f_load, load_mass = ca.vertsplit(u)
+
+    def drive_at(state):
+        """A Drive whose figures and state are symbols."""
+        motor = Namespace(name="motor", **{n: values[f"motor.{n}"] for n in MOTOR_PARAMETERS})
+        screw = Namespace(name="screw", **{n: values[f"screw.{n}"] for n in SCREW_PARAMETERS})
+        screw.lowering_efficiency = lowering_efficiency(screw.lead, screw.diameter, screw.efficiency,
+                                                        screw.back_efficiency, SYMBOLIC_OPS)
+        gear = Namespace(**{n: values[f"gear.{n}"] for n in GEAR_PARAMETERS})
+        drive = Drive.__new__(Drive)
+        drive._ops = SYMBOLIC_OPS
+        drive.motor, drive.screw, drive.gear = motor, screw, gear
+        drive.travel_per_radian, drive.inertia, drive._forward, drive._backward = _drive_constants(motor, screw, gear)
+        drive._thermal, drive._thermal_h = thermal_matrix(motor), None
+        drive.lambda0, drive.energy = values["lambda0"], Energy()
+        for name, value in zip(DRIVE_STATE, ca.vertsplit(state), strict=True):
+            setattr(drive, name, value)
+        return drive
+
+    def state_of(drive):
+        return [getattr(drive, name) for name in DRIVE_STATE]
+
+    outputs = drive_at(x).outputs(voltage, f_load + load_mass * drive_at(x).nut_acceleration)
+    evaluate = _check_function("evaluate", [p, u, x], (), [ca.vertcat(*outputs), x])
+
+    supply = values["motor.supply_voltage"]
+    static_load = values["screw.static_load"]
+    input_checks = [Check(ca.fabs(v) < math.inf, f"input {n} is not finite (%g)", (v,), ERROR)
+                    for n, v in zip(DRIVE_INPUTS, (voltage, f_load, load_mass), strict=True)]
+    input_checks += [
+        Check(ca.fabs(voltage) <= INPUT_VOLTAGE_FACTOR * supply, f"u = %.15g V is beyond %g V"
+              f" ({INPUT_VOLTAGE_FACTOR:g} times the supply voltage of motor)",
+              (voltage, INPUT_VOLTAGE_FACTOR * supply), ERROR),
+        Check(ca.logic_or(static_load == 0.0, ca.fabs(f_load) <= static_load),
+              "f_load = %.15g N is beyond %g N (the static load rating of screw)", (f_load, static_load), ERROR),
+        Check(ca.logic_or(static_load != 0.0, ca.fabs(f_load) <= UNRATED_FORCE_LIMIT),
+              "f_load = %.15g N is beyond %g N (the limit for a screw without a static load rating)",
+              (f_load, UNRATED_FORCE_LIMIT), ERROR),
+        Check(ca.logic_and(load_mass >= 0.0, load_mass <= MAX_LOAD_MASS),
+              f"load_mass = %.15g kg is not in [0, {MAX_LOAD_MASS:g}] kg", (load_mass,), ERROR)]
+    inputs = _check_function("inputs", [p, u], tuple(input_checks), [])
+
+    start_drive = drive_at(x)
+    resistance, flow, state, totals, pieces = start_drive._step_start(voltage, f_load, h, load_mass)
+    step_start = ca.Function("step_start", [p, u, x, h], [ca.vertcat(*state), ca.vertcat(*totals), pieces])
+
+    piece_drive = drive_at(x)
+    resistance, flow = piece_drive._step_terms(f_load, load_mass)
+    state, part = piece_drive._linearized(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
+    piece = ca.Function("piece", [p, u, x, s_in, hp], [ca.vertcat(*state), ca.vertcat(*part)])
+
+    end_drive = drive_at(x)
+    resistance, _ = end_drive._step_terms(f_load, load_mass)
+    end_drive._step_end(voltage, f_load, h, load_mass, resistance, tuple(ca.vertsplit(s_in)),
+                        tuple(ca.vertsplit(t_in)))
+    known = values["motor.r_th_winding_housing"] != 0.0  # else the winding stays at ambient (no thermal model)
+    end_drive.winding_rise = ca.if_else(known, end_drive.winding_rise, 0.0)
+    end_drive.housing_rise = ca.if_else(known, end_drive.housing_rise, 0.0)
+    x_new = state_of(end_drive)
+    nut_speed = ca.fabs(end_drive.speed * end_drive.travel_per_radian)
+    after = (" after a step of %.6g s with u = %.6g V, f_load = %.6g N: the step is refused and the drive stays where"
+             " it was")
+    state_sum = sum(x_new[:5], ca.SX(0.0))
+    step_checks = (
+        Check(h <= MAX_STEP, f"the step size must lie in (0, {MAX_STEP:g}] s, got %.15g", (h,)),
+        Check(ca.fabs(state_sum) < math.inf, "DriveError: the drive's state would not be finite" + after,
+              (h, voltage, f_load)),
+        Check(nut_speed <= MAX_NUT_SPEED, f"DriveError: the nut would run at %.3g m/s (more than {MAX_NUT_SPEED:g}"
+              " m/s)" + after, (nut_speed, h, voltage, f_load)),
+        Check(end_drive.winding_rise <= MAX_WINDING_TEMPERATURE - values["motor.ambient_temperature"],
+              "DriveError: the winding would reach %.1f degC (more than"
+              f" {MAX_WINDING_TEMPERATURE:g} degC)" + after,
+              (values["motor.ambient_temperature"] + end_drive.winding_rise, h, voltage, f_load)))
+    step_end = _check_function("step_end", [p, u, x, s_in, t_in, h], step_checks, [ca.vertcat(*x_new)])
+
+    start = ca.Function("start", [p], [ca.SX.zeros(len(DRIVE_STATE))])  # Drive.reset: at rest, at ambient
+    parameter_checks = tuple(_component_checks(values))
+    return TracedModel(
+        parameters=names, inputs_names=DRIVE_INPUTS, outputs=OUTPUTS, states=len(DRIVE_STATE), evaluate=evaluate,
+        validate=_check_function("validate", [p], parameter_checks, []), start=start, checks=(),
+        parameter_checks=parameter_checks, stepped=True, input_checks=tuple(input_checks), step_checks=step_checks,
+        inputs=inputs, step_start=step_start, piece=piece, step_end=step_end, piece_size=2)
+
+
+TRACERS = {"PUPU3InverseDynamics": inverse_dynamics, "PUPU3Mechanics": mechanics,
+           "LeadScrewDrive": lead_screw_drive}
 """Model identifier -> the tracer of its native model (the FMUs that have a native build)."""
 

@@ -10,7 +10,7 @@
  *
  * It instantiates with logging off, sets the parameters, initializes, runs the steps printing
  * "OUT <status of GetReal> y..." and "STEP <status of DoStep>", then feeds a NaN input
- * ("BAD <status of GetReal> <status of DoStep> <terminated>"), resets ("RESET <status>
+ * ("BAD <status of SetReal> <of GetReal> <of DoStep> <terminated> <outputs finite>"), resets ("RESET <status>
  * <status of a GetReal right after>"), runs the first step again ("AGAIN <status> y..."), and
  * frees the instance. Every logged message is printed as "LOG <status> <category> <text>".
  * On Linux it prints "PYTHON <n>": how many mappings of the process are of a libpython (0: no
@@ -153,7 +153,7 @@ int main(int argc, char **argv)
             break;
         double *last = steps + (size_t)(ns - 1) * (ni + 2);
         double t = last[0] + last[1], bad = NAN;
-        fmi2SetReal(c, ivr, 1, &bad);
+        int set = fmi2SetReal(c, ivr, 1, &bad);
         int got = fmi2GetReal(c, ovr, no, y);
         int stepped = fmi2DoStep(c, t, last[1], fmi2True);
         fmi2Boolean terminated = fmi2True;
@@ -161,7 +161,7 @@ int main(int argc, char **argv)
         int finite = 1;
         for (int i = 0; i < no; i++)
             finite &= isfinite(y[i]) != 0;
-        printf("BAD %d %d %d %d\n", got, stepped, (int)terminated, finite);
+        printf("BAD %d %d %d %d %d\n", set, got, stepped, (int)terminated, finite);
         fmi2Terminate(c);
         int reset = fmi2Reset(c);
         printf("RESET %d %d\n", reset, (int)fmi2GetReal(c, ovr, no, y));

@@ -70,8 +70,12 @@ typedef struct {
     double w[MODEL_SZ_W > 0 ? MODEL_SZ_W : 1];
     double y_new[N_OUTPUTS];
     double x_new[N_STATES + 1];
-    double ok[N_CHECKS + N_PARAMETER_CHECKS + 1];
-    double values[4 * (N_CHECKS + N_PARAMETER_CHECKS) + 1];
+    double ok[N_ANY_CHECKS + 1];
+    double values[4 * N_ANY_CHECKS + 4];
+#if MODEL_STEPPED
+    double candidate[N_INPUTS];
+    double piece[PIECE_SIZE + 1], piece_new[PIECE_SIZE + 1], totals[N_TOTALS + 1], part[N_TOTALS + 1], pieces;
+#endif
 } P3Core;
 
 static void p3_log(P3Core *c, int status, const char *format, ...)
@@ -202,6 +206,39 @@ static int p3_refuse_evaluation(P3Core *c, const char *function, int status)
     return status;
 }
 
+#if MODEL_STEPPED
+/* A stepped model checks an input when it is set: P3_OK, or P3_ERROR with the reason logged and
+ * the old value kept. With invalid parameters only finiteness can be checked. */
+static int p3_check_input(P3Core *c, const char *function, int index, double value)
+{
+    memcpy(c->candidate, c->u, sizeof(c->candidate));
+    c->candidate[index] = value;
+    if (p3_check_parameters(c) != P3_OK) {
+        if (isfinite(value))
+            return P3_OK;
+        p3_log(c, P3_ERROR, "%s: input %s is not finite (%g)", function, INPUT_NAME[index], value);
+        return P3_ERROR;
+    }
+    c->arg[0] = c->p;
+    c->arg[1] = c->candidate;
+    c->res[0] = c->ok;
+    c->res[1] = c->values;
+    if (MODEL_INPUTS(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        p3_log(c, P3_ERROR, "%s: input %s could not be checked", function, INPUT_NAME[index]);
+        return P3_ERROR;
+    }
+    for (int i = 0; i < N_INPUT_CHECKS; i++) {
+        if (!(c->ok[i] == 1.0)) {
+            c->reason[0] = '\0';
+            p3_explain(c, INPUT_CHECK_MESSAGE[i], c->values + 4 * i);
+            p3_log(c, P3_ERROR, "%s: %s (at t = %.6g s)", function, c->reason, c->time);
+            return P3_ERROR;
+        }
+    }
+    return P3_OK;
+}
+#endif
+
 static int p3_set(P3Core *c, const char *function, unsigned long vr, double value)
 {
     int index = 0;
@@ -224,6 +261,10 @@ static int p3_set(P3Core *c, const char *function, unsigned long vr, double valu
         }
         return P3_OK;
     case P3_INPUT:
+#if MODEL_STEPPED
+        if (p3_check_input(c, function, index, value) != P3_OK)
+            return P3_ERROR;
+#endif
         if (c->u[index] != value || value != value) {
             c->u[index] = value;
             c->stale = 1;
@@ -283,6 +324,13 @@ static int p3_get_many(P3Core *c, const char *function, const unsigned int *vr, 
 /* ExitInitializationMode: the parameters and the initial inputs must be usable. */
 static int p3_exit_initialization(P3Core *c, const char *function)
 {
+#if MODEL_STEPPED
+    if (p3_check_parameters(c) == P3_OK) {
+        for (int i = 0; i < N_INPUTS; i++)
+            if (p3_check_input(c, function, i, c->u[i]) != P3_OK)
+                return P3_ERROR; /* the initial input is refused: logged; set another and call again */
+    }
+#endif
     int outcome = p3_evaluate(c);
     if (outcome != P3_OK) {
         p3_refuse_evaluation(c, function, P3_ERROR);
@@ -291,6 +339,83 @@ static int p3_exit_initialization(P3Core *c, const char *function)
     c->phase = P3_STEPPING;
     return P3_OK;
 }
+
+#if MODEL_STEPPED
+/* One step of h of a stepped model, from its state x: the step as one piece, or cut into the
+ * pieces step_start asks for (each from the last one's end), then step_end's new state and
+ * checks. P3_OK with x moved on, or the failed check's status with x as it was. */
+static int p3_step_model(P3Core *c, double h)
+{
+    if (p3_check_parameters(c) != P3_OK)
+        return P3_ERROR;
+    if (!c->state_known) {
+        c->arg[0] = c->p;
+        c->res[0] = c->x;
+        if (MODEL_START(c->arg, c->res, c->iw, c->w, 0) != 0) {
+            strcpy(c->reason, "the model's start state could not be evaluated");
+            return P3_ERROR;
+        }
+        c->state_known = 1;
+    }
+    double piece_h = 0.0;
+    c->arg[0] = c->p;
+    c->arg[1] = c->u;
+    c->arg[2] = c->x;
+    c->arg[3] = &h;
+    c->res[0] = c->piece;
+    c->res[1] = c->totals;
+    c->res[2] = &c->pieces;
+    if (MODEL_STEP_START(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        strcpy(c->reason, "the step could not be evaluated");
+        return P3_DISCARD;
+    }
+    if (c->pieces > 0.0) {
+        int n = (int)c->pieces; /* step_start bounds it */
+        memcpy(c->piece, c->x, sizeof(double) * PIECE_SIZE);
+        memset(c->totals, 0, sizeof(c->totals));
+        piece_h = h / n;
+        for (int k = 0; k < n; k++) {
+            c->arg[0] = c->p;
+            c->arg[1] = c->u;
+            c->arg[2] = c->x;
+            c->arg[3] = c->piece;
+            c->arg[4] = &piece_h;
+            c->res[0] = c->piece_new;
+            c->res[1] = c->part;
+            if (MODEL_PIECE(c->arg, c->res, c->iw, c->w, 0) != 0) {
+                strcpy(c->reason, "a sub-step could not be evaluated");
+                return P3_DISCARD;
+            }
+            memcpy(c->piece, c->piece_new, sizeof(double) * PIECE_SIZE);
+            for (int i = 0; i < N_TOTALS; i++)
+                c->totals[i] += c->part[i];
+        }
+    }
+    c->arg[0] = c->p;
+    c->arg[1] = c->u;
+    c->arg[2] = c->x;
+    c->arg[3] = c->piece;
+    c->arg[4] = c->totals;
+    c->arg[5] = &h;
+    c->res[0] = c->x_new;
+    c->res[1] = c->ok;
+    c->res[2] = c->values;
+    c->reason[0] = '\0';
+    if (MODEL_STEP_END(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        strcpy(c->reason, "the step could not be evaluated");
+        return P3_DISCARD;
+    }
+    for (int i = 0; i < N_STEP_CHECKS; i++) {
+        if (!(c->ok[i] == 1.0)) {
+            p3_explain(c, STEP_CHECK_MESSAGE[i], c->values + 4 * i);
+            return STEP_CHECK_STATUS[i];
+        }
+    }
+    memcpy(c->x, c->x_new, sizeof(double) * N_STATES);
+    c->stale = 1; /* the outputs follow the state */
+    return P3_OK;
+}
+#endif
 
 /* DoStep: outputs follow the inputs, so a step only checks that they can be evaluated and
  * advances the time; a step whose inputs cannot be evaluated is discarded at the same time. */
@@ -307,7 +432,11 @@ static int p3_do_step(P3Core *c, const char *function, double point, double step
         return P3_ERROR;
     }
     c->time = point;
+#if MODEL_STEPPED
+    int outcome = p3_step_model(c, step);
+#else
     int outcome = p3_evaluate(c);
+#endif
     if (outcome != P3_OK) {
         c->discarded = 1;
         return p3_refuse_evaluation(c, function, outcome);

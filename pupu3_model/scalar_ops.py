@@ -1,0 +1,31 @@
+"""The operations pupu3's single-sample formulas take, for plain floats.
+
+A formula written against ``ops`` (``ops.sqrt(x)``, ``ops.where(c, a, b)``, ...) runs on floats
+with :data:`FLOAT_OPS`, and on CasADi's symbolic scalars with the native FMUs' build's
+``SYMBOLIC_OPS`` (fmu_src/native/models.py), which generates C from it: one formula for the
+Python model and the native FMUs. ``where`` takes both values already computed; ``branch``
+takes two functions and, on floats, calls only the chosen one (the other may not be defined
+there: a square root of a negative number, a division by zero). On symbols both are built and
+the C selects one, masking the other.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+
+def _where(condition, if_true, if_false):
+    return if_true if condition else if_false
+
+
+def _branch(condition, if_true, if_false):
+    return if_true() if condition else if_false()
+
+
+FLOAT_OPS = SimpleNamespace(
+    sqrt=math.sqrt, sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, tanh=math.tanh, exp=math.exp,
+    ceil=math.ceil, fabs=abs, fmin=min, fmax=max,
+    all_of=lambda *conditions: all(conditions), any_of=lambda *conditions: any(conditions),
+    negate=lambda condition: not condition, where=_where, branch=_branch, symbolic=False)
+"""The operations on plain floats."""
