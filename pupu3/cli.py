@@ -172,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="communication step and controller period (default 0.001 s)")
     cosim.add_argument("--backend", choices=("fmu", "python"), default="fmu",
                        help="through the FMUs (default) or the same models stepped without FMI")
+    cosim.add_argument("--fmu", choices=("native", "python"), default=None,
+                       help="which FMUs: native C (default where this machine has a C compiler to build them)"
+                            " or pythonfmu")
     cosim.add_argument("--load", choices=("coupled", "reference"), default="coupled",
                        help="what the drives feel: the robot at its actual motion (default) or the reference's forces")
     cosim.add_argument("--voltages", type=Path, metavar="FILE.csv",
@@ -282,7 +285,9 @@ def run_cosim(args: argparse.Namespace) -> None:
                          screw=catalog.screw(args.screw or DEFAULT_SCREW),
                          gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
                          voltages=voltages)
-    result = run_cosimulation(params, trajectory, config, backend=args.backend)
+    if args.fmu is not None and args.backend != "fmu":
+        raise UserError("--fmu chooses the FMUs of --backend fmu; --backend python runs no FMU")
+    result = run_cosimulation(params, trajectory, config, backend=args.backend, fmu=args.fmu)
     plot_cosimulation(result, args.out)
     write_json(args.out / "summary.json", result.summary)
     write_csv(args.out / "timeseries.csv", result.columns)
@@ -361,7 +366,7 @@ def run_build_fmu(args: argparse.Namespace) -> None:
             print(f"built {path}")
         return
     from fmu_src.builder import FMUS
-    from fmu_src.native.build import PLATFORMS, NativeBuildError, build_native_fmu
+    from fmu_src.native.build import PLATFORMS, NativeBuildError, build_native_fmus
     from fmu_src.native.models import TRACERS
 
     platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
@@ -372,11 +377,11 @@ def run_build_fmu(args: argparse.Namespace) -> None:
     for source in FMUS:
         if source.model_name not in TRACERS:
             print(f"skipped {source.model_name}: no native build yet (its pythonfmu FMU: pupu3 build-fmu)")
-            continue
-        try:
-            path = build_native_fmu(source, out, args.fmi_version, platforms)
-        except NativeBuildError as error:
-            raise UserError(str(error).splitlines()[0]) from None
+    try:
+        paths = build_native_fmus([s for s in FMUS if s.model_name in TRACERS], out, args.fmi_version, platforms)
+    except NativeBuildError as error:
+        raise UserError(str(error).splitlines()[0]) from None
+    for path in paths:
         print(f"built {path} (native, FMI {args.fmi_version}.0, {', '.join(platforms)})")
 
 

@@ -40,12 +40,12 @@ def _status_name(status: int) -> str:
     return _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
 
 
-_PROCESS_BUILD: list[Path] = []  # the folder process_fmu_dir built, once
+_PROCESS_BUILD: list[tuple[str, Path]] = []  # (kind, folder) process_fmu_dir built, once each
 
 
 @atexit.register
 def _remove_extracted() -> None:
-    for folder in [*_EXTRACTED.values(), *_PROCESS_BUILD]:
+    for folder in [*_EXTRACTED.values(), *(folder for _, folder in _PROCESS_BUILD)]:
         shutil.rmtree(folder, ignore_errors=True)
 
 
@@ -289,20 +289,51 @@ def run_inverse_dynamics_fmu(path: str | Path, trajectory: Trajectory,
     return {name: out[:, j] for j, name in enumerate(OUTPUT_COLUMNS)}
 
 
-def process_fmu_dir() -> Path:
-    """A folder with the project's FMUs built once for this process (removed when it exits).
+FMU_KINDS = ("native", "python")
+"""The two builds of the project's FMUs: native C (fmu_src/native) and pythonfmu."""
+
+
+def fmu_kind(path: str | Path) -> str:
+    """Which build an FMU file is (:data:`FMU_KINDS`): native when it carries no Python."""
+    import zipfile
+
+    with zipfile.ZipFile(path) as archive:
+        return "python" if any(n.startswith("resources/") and n.endswith(".py") for n in archive.namelist()) \
+            else "native"
+
+
+def native_available() -> bool:
+    """Whether this machine can build the native FMUs for itself (a C compiler for its platform)."""
+    from fmu_src.native.build import compiler, host_platform
+
+    platform = host_platform()
+    return platform is not None and compiler(platform) is not None
+
+
+def process_fmu_dir(kind: str = "python") -> Path:
+    """A folder with the project's FMUs of ``kind`` (:data:`FMU_KINDS`) built once for this
+    process (removed when it exits); the native ones for this machine's platform only.
 
     Building again for every run would load another copy of each FMU's binary each time.
     """
-    if not _PROCESS_BUILD:
+    if kind not in FMU_KINDS:
+        raise ValueError(f"kind must be one of {FMU_KINDS}, got {kind!r}")
+    built = dict(_PROCESS_BUILD)
+    if kind not in built:
         import tempfile
 
-        from fmu_src.builder import build_all
+        folder = Path(tempfile.mkdtemp(prefix=f"pupu3_fmus_{kind}_"))  # removed with the extracted copies
+        if kind == "python":
+            from fmu_src.builder import build_all
 
-        folder = Path(tempfile.mkdtemp(prefix="pupu3_fmus_"))  # removed with the extracted copies
-        build_all(folder)
-        _PROCESS_BUILD.append(folder)
-    return _PROCESS_BUILD[0]
+            build_all(folder)
+        else:
+            from fmu_src.native.build import build_native_all, host_platform
+
+            build_native_all(folder, 2, (host_platform(),))
+        _PROCESS_BUILD.append((kind, folder))
+        built[kind] = folder
+    return built[kind]
 
 
 def built_fmu(name: str, folder: str | Path | None = None) -> Path:

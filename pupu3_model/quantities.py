@@ -141,6 +141,7 @@ _SECTIONS: dict[str, list[tuple]] = {
     ],
     "Co-simulation summary (DIR/summary.json of pupu3 cosim)": [
         ("trajectory", "", "name of the platform motion (an example's name or a CSV file's)"),
+        ("models", "", "what ran the models: native FMUs, pythonfmu FMUs, or Python without FMI"),
         ("dt", "s", "communication step of the co-simulation and period of the controllers"),
         ("settling_time", "s", "time after the start from which the settled tracking error is taken"),
         ("max_tracking_error", "m", "largest |lambda_ref - lambda| over the whole run"),

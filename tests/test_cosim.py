@@ -15,13 +15,15 @@ from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
 
 
 @pytest.fixture(scope="module")
-def runs(fmu_dir):
+def runs(fmu_dir, native_fmu_dir):
+    """Both examples through the pythonfmu FMUs ("fmu"), the native FMUs and pure Python."""
     params = RobotParameters()
     out = {}
     for name in ("vertical", "horizontal"):
         motion = example(name, params, dt=1e-3)
         out[name] = {backend: run_cosimulation(params, motion, backend=backend, fmu_dir=fmu_dir, progress=False)
                      for backend in ("fmu", "python")}
+        out[name]["native"] = run_cosimulation(params, motion, fmu_dir=native_fmu_dir / "fmi2", progress=False)
     return out
 
 
@@ -35,9 +37,12 @@ def test_default_pair_tracks_within_a_tenth_of_a_millimetre(runs, name):
         assert result.summary.legs[leg].saturated_fraction == 0.0
 
 
+@pytest.mark.parametrize("build", ["fmu", "native"])
 @pytest.mark.parametrize("name", ["vertical", "horizontal"])
-def test_fmus_equal_pure_python_stepping(runs, name):
-    through_fmus, direct = runs[name]["fmu"].columns, runs[name]["python"].columns
+def test_fmus_equal_pure_python_stepping(runs, name, build):
+    """Through the pythonfmu FMUs and through the native ones: pure Python's numbers to 1e-9."""
+    through_fmus, direct = runs[name][build].columns, runs[name]["python"].columns
+    assert runs[name][build].summary.models == {"fmu": "pythonfmu FMUs", "native": "native FMUs"}[build]
     assert list(through_fmus) == list(direct)
     for column, values in direct.items():
         scale = max(1.0, float(np.max(np.abs(values))))

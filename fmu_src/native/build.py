@@ -17,6 +17,7 @@ For each FMU of ``fmu_src.native.models.TRACERS`` the build
 from __future__ import annotations
 
 import html
+import os
 import re
 import shutil
 import subprocess
@@ -24,6 +25,7 @@ import tempfile
 import uuid
 import xml.etree.ElementTree as ET
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import casadi as ca
@@ -43,6 +45,16 @@ PLATFORMS = {2: {"linux64": "linux64", "win64": "win64"}, 3: {"linux64": "x86_64
 COMPILERS = {"linux64": ("gcc", "cc"), "win64": ("x86_64-w64-mingw32-gcc",)}
 SUFFIX = {"linux64": ".so", "win64": ".dll"}
 COMPILER_PACKAGES = {"linux64": "gcc libc6-dev", "win64": "gcc-mingw-w64-x86-64 binutils-mingw-w64-x86-64"}
+
+
+def host_platform() -> str | None:
+    """This machine's platform among :data:`PLATFORMS` (linux64, win64), or None."""
+    import platform
+    import sys
+
+    if platform.machine().lower() not in ("x86_64", "amd64"):
+        return None
+    return "linux64" if sys.platform.startswith("linux") else "win64" if sys.platform == "win32" else None
 
 
 class NativeBuildError(RuntimeError):
@@ -311,46 +323,71 @@ only); no Python. The sources are included for other platforms.</p>
 def build_native_fmu(source: builder.FmuSource, out_dir: Path, fmi_version: int = 2,
                      platforms: tuple[str, ...] = ("linux64", "win64")) -> Path:
     """Build the native ``source`` FMU into ``out_dir`` (replacing an older one atomically)."""
+    return build_native_fmus([source], out_dir, fmi_version, platforms)[0]
+
+
+def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi_version: int = 2,
+                      platforms: tuple[str, ...] = ("linux64", "win64")) -> list[Path]:
+    """Build the native ``sources`` FMUs into ``out_dir``, each replacing an older one atomically.
+
+    The models are traced and generated one after the other (CasADi in one thread), then every
+    binary is compiled at once, one compiler process per core: the compiler is most of the time.
+    """
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
-    identifier = source.model_name
-    if identifier not in TRACERS:
-        raise NativeBuildError(f"{identifier} has no native build yet (native: {', '.join(TRACERS)})")
+    for source in sources:
+        if source.model_name not in TRACERS:
+            raise NativeBuildError(f"{source.model_name} has no native build yet (native: {', '.join(TRACERS)})")
     for platform in platforms:  # before any work: say at once which compiler is missing
         _require_compiler(platform)
-    traced = TRACERS[identifier]()
-    root2 = _python_description(source)
-    token = "{" + str(uuid.uuid4()) + "}"
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="pupu3_native_") as scratch:
-        scratch = Path(scratch)
-        sources = generate_sources(identifier, traced, _variables(root2), token, scratch / "sources")
-        names = [s.name for s in sources]
-        final = out_dir / f"{identifier}.fmu"
-        partial = out_dir / f".{identifier}.fmu.part"
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-            for platform in platforms:
-                binary = scratch / PLATFORMS[fmi_version][platform] / f"{identifier}{SUFFIX[platform]}"
-                compile_binary(platform, scratch / "sources", fmi_version, binary)
-                fmu.write(binary, f"binaries/{PLATFORMS[fmi_version][platform]}/{binary.name}")
-            for path in sources:
-                if path.name in GLUE_SOURCE.values() and path.name != GLUE_SOURCE[fmi_version]:
-                    continue  # the other FMI version's glue
-                fmu.write(path, f"sources/{path.name}")
-            if fmi_version == 2:
-                description = _fmi2_description(root2, identifier, token, names)
-            else:
-                description = _fmi3_description(root2, identifier, token)
-                fmu.writestr("sources/buildDescription.xml", _build_description(identifier, names))
-            fmu.writestr("modelDescription.xml", description)
-            fmu.writestr("documentation/index.html", _documentation(source, root2, fmi_version, list(platforms)))
-        partial.replace(final)
+        jobs, prepared = [], []
+        for source in sources:
+            identifier = source.model_name
+            folder = Path(scratch) / identifier
+            root2 = _python_description(source)
+            token = "{" + str(uuid.uuid4()) + "}"
+            generated = generate_sources(identifier, TRACERS[identifier](), _variables(root2), token,
+                                         folder / "sources")
+            binaries = {platform: folder / PLATFORMS[fmi_version][platform] / f"{identifier}{SUFFIX[platform]}"
+                        for platform in platforms}
+            jobs += [(platform, folder / "sources", binary) for platform, binary in binaries.items()]
+            prepared.append((source, root2, token, generated, binaries))
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+            for done in [pool.submit(compile_binary, platform, folder, fmi_version, binary)
+                         for platform, folder, binary in jobs]:
+                done.result()
+        return [_package(*item, fmi_version, out_dir) for item in prepared]
+
+
+def _package(source: builder.FmuSource, root2: ET.Element, token: str, generated: list[Path],
+             binaries: dict[str, Path], fmi_version: int, out_dir: Path) -> Path:
+    identifier = source.model_name
+    names = [path.name for path in generated]
+    final = out_dir / f"{identifier}.fmu"
+    partial = out_dir / f".{identifier}.fmu.part"
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+        for platform, binary in binaries.items():
+            fmu.write(binary, f"binaries/{PLATFORMS[fmi_version][platform]}/{binary.name}")
+        for path in generated:
+            if path.name in GLUE_SOURCE.values() and path.name != GLUE_SOURCE[fmi_version]:
+                continue  # the other FMI version's glue
+            fmu.write(path, f"sources/{path.name}")
+        if fmi_version == 2:
+            description = _fmi2_description(root2, identifier, token, names)
+        else:
+            description = _fmi3_description(root2, identifier, token)
+            fmu.writestr("sources/buildDescription.xml", _build_description(identifier, names))
+        fmu.writestr("modelDescription.xml", description)
+        fmu.writestr("documentation/index.html", _documentation(source, root2, fmi_version, list(binaries)))
+    partial.replace(final)
     return final
 
 
 def build_native_all(out_dir: str | Path, fmi_version: int = 2,
                      platforms: tuple[str, ...] = ("linux64", "win64")) -> list[Path]:
     """Build every FMU that has a native build; returns their paths."""
-    return [build_native_fmu(source, Path(out_dir), fmi_version, platforms)
-            for source in builder.FMUS if source.model_name in TRACERS]
+    return build_native_fmus([source for source in builder.FMUS if source.model_name in TRACERS], out_dir,
+                             fmi_version, platforms)

@@ -256,12 +256,14 @@ def on_grid(trajectory: Trajectory, dt: float) -> Trajectory:
 
 def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: CosimConfig | None = None,
                      backend: str = "fmu", fmu_dir: str | Path | None = None,
-                     progress: bool | None = None) -> CosimResult:
+                     progress: bool | None = None, fmu: str | None = None) -> CosimResult:
     """Co-simulate the robot's three actuators along ``trajectory``.
 
     ``backend`` is ``"fmu"`` (the FMUs through fmpy; built once per process into a temporary
-    folder unless ``fmu_dir`` holds them) or ``"python"`` (the same models without FMI). ``progress`` shows a
-    progress bar (default: when stderr is a terminal).
+    folder unless ``fmu_dir`` holds them) or ``"python"`` (the same models without FMI). ``fmu``
+    chooses the FMUs' build, ``"native"`` or ``"python"`` (pythonfmu); by default native where
+    this machine can build them (a C compiler), else pythonfmu. ``progress`` shows a progress bar
+    (default: when stderr is a terminal).
     """
     config = config or CosimConfig()
     motion = on_grid(trajectory, config.dt)
@@ -270,6 +272,16 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     h = config.dt
     if backend not in ("fmu", "python"):
         raise ValueError(f"backend must be 'fmu' or 'python', got {backend!r}")
+    if fmu not in (None, "native", "python"):
+        raise ValueError(f"fmu must be 'native' or 'python', got {fmu!r}")
+    if backend == "fmu" and fmu is None:
+        from pupu3.fmi import built_fmu, fmu_kind, native_available
+
+        if fmu_dir is not None:  # the build the folder holds
+            fmu = fmu_kind(built_fmu("PUPU3InverseDynamics", fmu_dir))
+        else:
+            fmu = "native" if native_available() else "python"
+    models = {"native": "native FMUs", "python": "pythonfmu FMUs"}[fmu] if backend == "fmu" else "Python, without FMI"
 
     believed = config.controller_params or params
     coupled = config.load == "coupled"
@@ -301,7 +313,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         if backend == "fmu":
             from pupu3.fmi import built_fmu, process_fmu_dir
 
-            fmu_dir = process_fmu_dir() if fmu_dir is None else fmu_dir
+            fmu_dir = process_fmu_dir(fmu) if fmu_dir is None else fmu_dir
             if coupled:
                 plant = _FmuMechanics(built_fmu("PUPU3Mechanics", fmu_dir), params, lambda0, h)
                 components.append(plant)
@@ -328,8 +340,8 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         for j, leg in enumerate(LEGS):
             columns[f"{name}_{leg}"] = table[name][:, j]
     summary = CosimSummary(
-        trajectory=motion.name, motor=config.motor.name, screw=config.screw.name, gear=config.gear, dt=config.dt,
-        settling_time=SETTLING_TIME,
+        trajectory=motion.name, models=models, motor=config.motor.name, screw=config.screw.name, gear=config.gear,
+        dt=config.dt, settling_time=SETTLING_TIME,
         controller=None if config.voltages is not None else ControllerSummary.of(
             design, config.feedforward, config.current_limit, *pose_margins),
         legs=summarize(columns, config.motor.supply_voltage))

@@ -126,6 +126,7 @@ class CosimSummary:
     """What ``pupu3 cosim`` writes to ``summary.json``: the run's setting and each leg's figures."""
 
     trajectory: str
+    models: str
     motor: str
     screw: str
     gear: Gear
