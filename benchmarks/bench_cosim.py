@@ -1,12 +1,15 @@
-"""Speed of the co-simulation: through the FMUs, stepped in pure Python, and bare FMI overhead.
+"""Speed of the co-simulation: through the native and the pythonfmu FMUs, in pure Python, and
+bare FMI overhead.
 
     python benchmarks/bench_cosim.py
 
 The paper's 3 s vertical example at 1 ms steps with the default drive (RE30-48V on R12-05).
-Prints the wall time of the loop through the FMUs (fmpy, pythonfmu) and of the same system
-stepped without FMI, with the reference load and with the robot in the loop (coupled), and of
-trivial FMUs (same variables, no work) called in the same pattern. Targets: coupled through the
-FMUs at least 4x real time and at most 1.3x the reference load; FMUs within 2x of pure Python.
+Prints the wall time of ``run_cosimulation`` through the native FMUs (C, fmu_src/native), through
+the pythonfmu FMUs and of the same system stepped without FMI, with the reference load and with
+the robot in the loop (coupled), and of trivial pythonfmu FMUs (same variables, no work) called
+in the same pattern. Targets: coupled through the FMUs (the default, native) at least 4x real
+time and at most 1.3x the reference load of the same FMUs (issue #9); coupled through the native
+FMUs at least 30x real time (issue #12); pythonfmu FMUs within 2x of pure Python (issue #8).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from pathlib import Path
 from pythonfmu import FmuBuilder
 
 from fmu_src.builder import build_all
+from fmu_src.native.build import build_native_all, host_platform
 from motor_models import OUTPUTS
 from pupu3.cosim import CosimConfig, run_cosimulation
 from pupu3.fmi import Slave
@@ -64,18 +68,22 @@ def main() -> None:
     motion = example("vertical", params, dt=h)
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
-        build_all(scratch)
+        build_all(scratch / "python")
+        build_native_all(scratch / "native", 2, (host_platform(),))
         sys.path.insert(0, str(HERE))
         trivial_reference = FmuBuilder.build_FMU(HERE / "trivial_fmu.py", dest=scratch)
         trivial_drive = FmuBuilder.build_FMU(HERE / "trivial_drive_fmu.py", dest=scratch)
-        run_cosimulation(params, motion, backend="fmu", fmu_dir=scratch, progress=False)  # warm up
+        runs = {"native FMUs (fmpy)": dict(backend="fmu", fmu_dir=scratch / "native"),
+                "pythonfmu FMUs (fmpy)": dict(backend="fmu", fmu_dir=scratch / "python"),
+                "pure Python (no FMI)": dict(backend="python")}
+        for how in runs.values():
+            run_cosimulation(params, motion, progress=False, **how)  # warm up: loads each binary once
         walls = {}
         for load in ("reference", "coupled"):
             config = CosimConfig(load=load)
-            walls["through the FMUs (fmpy)", load] = best(lambda config=config: run_cosimulation(
-                params, motion, config, backend="fmu", fmu_dir=scratch, progress=False))
-            walls["pure Python (no FMI)", load] = best(lambda config=config: run_cosimulation(
-                params, motion, config, backend="python", progress=False))
+            for name, how in runs.items():
+                walls[name, load] = best(lambda config=config, how=how: run_cosimulation(
+                    params, motion, config, progress=False, **how))
         bare = best(lambda: bare_loop(trivial_reference, trivial_drive, len(motion), h))
     simulated = motion.duration
     print(f"3 s vertical example, {len(motion)} steps of {h * 1e3:g} ms, RE30-48V on R12-05, 3 drives")
@@ -83,11 +91,16 @@ def main() -> None:
     for (name, load), seconds in walls.items():
         print(f"{name:<34} {load:<10} {seconds:>9.3f} {simulated / seconds:>12.1f}")
     print(f"{'bare FMI overhead (trivial FMUs)':<34} {'':<10} {bare:>9.3f} {simulated / bare:>12.1f}")
-    fmu = "through the FMUs (fmpy)"
-    print(f"coupled / reference through the FMUs: {walls[fmu, 'coupled'] / walls[fmu, 'reference']:.2f}"
-          f" (target <= 1.3); coupled through the FMUs {simulated / walls[fmu, 'coupled']:.1f}x real time"
-          f" (target >= 4); FMUs / pure Python (reference load) "
-          f"{walls[fmu, 'reference'] / walls['pure Python (no FMI)', 'reference']:.2f} (target <= 2)")
+    native, python, plain = "native FMUs (fmpy)", "pythonfmu FMUs (fmpy)", "pure Python (no FMI)"
+
+    def ratio(name):
+        return walls[name, "coupled"] / walls[name, "reference"]
+
+    print(f"coupled through the native FMUs: {simulated / walls[native, 'coupled']:.1f}x real time (target >= 30;"
+          f" issue #9: >= 4), coupled / reference {ratio(native):.2f} (target <= 1.3)")
+    print(f"coupled through the pythonfmu FMUs: {simulated / walls[python, 'coupled']:.1f}x real time,"
+          f" coupled / reference {ratio(python):.2f}; pythonfmu FMUs / pure Python (reference load)"
+          f" {walls[python, 'reference'] / walls[plain, 'reference']:.2f} (target <= 2)")
 
 if __name__ == "__main__":
     main()
