@@ -344,7 +344,9 @@ class Drive:
         w1 = state[1]
         far = ops.all_of(speed * w1 > 0.0, ops.fmin(ops.fabs(speed), ops.fabs(w1)) > 5.0 * POWER_FLOW_SPEED)
         whole = ops.any_of(far, h <= _SUBSTEP, ops.all_of(speed == 0.0, w1 == 0.0))
-        pieces = ops.where(whole, 0, ops.fmin(ops.ceil(h / _SUBSTEP), _MAX_SUBSTEPS))
+        # h a rounding above a multiple of _SUBSTEP (a host stepping by differences of its time
+        # points) takes as many pieces as the multiple: the same numbers whoever computed h
+        pieces = ops.where(whole, 0, ops.fmin(ops.ceil(h / _SUBSTEP - 1e-9), _MAX_SUBSTEPS))
         return resistance, flow, state, totals, pieces
 
     def _step_terms(self, f_load, load_mass):

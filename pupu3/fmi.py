@@ -34,6 +34,7 @@ from pupu3_model import MOTION_INPUTS, OUTPUT_COLUMNS, Pupu3Error, Trajectory
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _EXTRACTED: dict[tuple, Path] = {}  # FMU file (path, mtime) -> its one extracted folder in this process
+_DESCRIPTIONS: dict[tuple, object] = {}  # FMU file (path, mtime) -> its model description, read once
 
 
 def _status_name(status: int) -> str:
@@ -90,10 +91,12 @@ class Slave:
         from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
         self.path = Path(path)
-        self.description = read_model_description(str(self.path))
+        key = (self.path.resolve(), self.path.stat().st_mtime_ns)
+        if key not in _DESCRIPTIONS:  # read once per file: a sweep opens the same FMUs for every case
+            _DESCRIPTIONS[key] = read_model_description(str(self.path))
+        self.description = _DESCRIPTIONS[key]
         self._shared_key = None
         if unzipped is None:
-            key = (self.path.resolve(), self.path.stat().st_mtime_ns)
             if key not in _EXTRACTED:
                 _EXTRACTED[key] = Path(extract(str(self.path)))
             self._shared_key, self.folder = key, _EXTRACTED[key]

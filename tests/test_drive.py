@@ -338,3 +338,18 @@ def test_lowering_on_a_self_locking_screw_costs_its_friction_torque():
     torque = motor.torque_constant * drive.current
     assert torque == pytest.approx(-(lowering + motor.coulomb_friction), rel=1e-3)
     assert lowering > 0.02  # a real cost: about 0.021 N m, where a back-driving model gave none
+
+
+def test_a_step_a_rounding_longer_gives_the_same_motion():
+    """Hosts step by differences of their time points, (k + 1) ms - k ms: 1 ms to rounding. Near
+    zero speed, where the drive cuts a step into sub-steps, such a step must take as many as 1 ms
+    does, or the motion would depend on how the host computes its step."""
+    motor, screw = load_motor("RE30-48V"), load_screw("Tr12x3")
+    exact, rounded = Drive(motor, screw), Drive(motor, screw)
+    longest = 0.0
+    for k in range(400):
+        u, f_load = 3.0 * math.sin(0.05 * k), 60.0  # the speed crosses zero again and again
+        exact.step(u, f_load, 1e-3)
+        rounded.step(u, f_load, (k + 1) * 1_000_000 / 1e9 - k * 1_000_000 / 1e9)
+        longest = max(longest, abs(exact.speed - rounded.speed))
+    assert longest < 1e-9 * max(1.0, abs(exact.speed))

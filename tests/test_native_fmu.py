@@ -13,6 +13,7 @@ import os
 import shutil
 import subprocess
 import sys
+import textwrap
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -20,7 +21,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import random_reachable_move
-from test_fmu import _LIBCOSIM_SCRIPT
 
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
 from motor_models import Drive, Gear, load_motor, load_screw
@@ -277,17 +277,59 @@ def test_native_outputs_equal_the_python_model_on_random_cases(native_fmu_dir, v
     assert accepted > 100 and (refused >= 10 or model == "LeadScrewDrive")  # both kinds of rows were exercised
 
 
-def test_native_fmu_runs_in_libcosim(native_fmu_dir, tmp_path, paper):
-    params = paper.replace(mp=5.0)
-    motion = example("horizontal", params, dt=0.1)
+_LIBCOSIM_RUN = textwrap.dedent("""
+    import json, sys
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    log_output_level(CosimLogLevel.ERROR)
+    path, parameters, names_in, names_out, inputs = sys.argv[1], *map(json.loads, sys.argv[2:6])
+    execution = CosimExecution.from_step_size(step_size=int(1e6))  # 1 ms
+    index = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=path, instance_name="osp"))
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    override = CosimManipulator.create_override()
+    execution.add_manipulator(manipulator=override)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer=observer)
+    for name, value in parameters.items():
+        execution.real_initial_value(index, refs[name], value)
+    rows = []
+    for row in inputs:
+        override.slave_real_values(index, [refs[n] for n in names_in], row)
+        execution.step()  # inputs are applied, the step taken, the outputs observed
+        rows.append(observer.last_real_values(index, [refs[n] for n in names_out]))
+    print(json.dumps(rows))
+""")
+
+
+def python_drive_after_each_step(case, rows: np.ndarray) -> list[np.ndarray]:
+    """``motor_models.Drive`` as libcosim observes the FMU: the outputs after each step."""
+    drive, out = Drive(*case), []
+    for u, f_load, load_mass, h in rows:
+        drive.step(u, f_load, h, load_mass)
+        out.append(np.array(drive.outputs(u, f_load + load_mass * drive.nut_acceleration)))
+    return out
+
+
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_native_fmus_run_in_libcosim(native_fmu_dir, tmp_path, model):
+    """A second importer on another FMI library (OSP's libcosim, FMI 2.0), a random case."""
+    inputs, outputs, random_case, parameters_of, reference, _ = MODELS[model]
+    case = random_case(np.random.default_rng(21))
+    rows = _example_rows(model, case, "horizontal", 0.05)
     script = tmp_path / "osp_run.py"
-    script.write_text(_LIBCOSIM_SCRIPT)
-    done = subprocess.run([sys.executable, str(script), str(_native(native_fmu_dir)),
-                           json.dumps(motion.samples().tolist()), "5.0"], capture_output=True, text=True, check=True,
-                          cwd=tmp_path)
-    rows = json.loads(done.stdout.strip().splitlines()[-1])
-    expected = python_outputs(params, motion.samples())
-    assert_equal_outputs([np.array([r[c] for c in OUTPUT_COLUMNS]) for r in rows], expected)
+    script.write_text(_LIBCOSIM_RUN)
+    done = subprocess.run([sys.executable, str(script), str(_native(native_fmu_dir, 2, model)),
+                           json.dumps(parameters_of(case)), json.dumps(list(inputs)), json.dumps(list(outputs)),
+                           json.dumps(rows[:, :len(inputs)].tolist())], capture_output=True, text=True, check=True,
+                          cwd=tmp_path, timeout=120)
+    got = [np.array(r) for r in json.loads(done.stdout.strip().splitlines()[-1])]
+    # libcosim steps by differences of its time points, (k + 1) ms - k ms, which is 1 ms only to
+    # rounding: the drive cuts such a step into as many sub-steps as 1 ms, so the numbers hold
+    expected = python_drive_after_each_step(case, rows) if model == "LeadScrewDrive" else reference(case, rows)
+    assert_equal_outputs(got, expected)
 
 
 def _example_case(model: str, seed: int):
