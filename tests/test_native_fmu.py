@@ -470,3 +470,13 @@ def test_a_missing_compiler_is_named_in_one_line(tmp_path):
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "no C compiler for linux64" in done.stderr and "gcc" in done.stderr
     assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
+
+
+def test_the_build_script_builds_native_fmus(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, str(root / "build_fmu.py"), "--native", "--platforms", "linux64",
+                           "--out", str(tmp_path / "fmus")], capture_output=True, text=True, cwd=tmp_path, check=False,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert {p.name for p in (tmp_path / "fmus").iterdir()} == {f"{m}.fmu" for m in NATIVE_MODELS}
+    assert all(_description(tmp_path / "fmus" / f"{m}.fmu").get("fmiVersion") == "2.0" for m in NATIVE_MODELS)

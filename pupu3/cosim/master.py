@@ -295,10 +295,14 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
               for k in poses]
     design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
                         load_mass=float(np.mean(masses[0])))
-    known = {float(np.mean(masses[0])): design.margins}
-    for mass in {m for pose in masses for m in pose} - set(known):  # python-control is slow: once per mass
+
+    def distinct(mass: float) -> float:  # legs equal by symmetry differ in the last digits: one loop for both
+        return float(f"{mass:.12g}")
+
+    known = {distinct(float(np.mean(masses[0]))): design.margins}
+    for mass in {distinct(m) for pose in masses for m in pose} - set(known):  # python-control is slow: once each
         known[mass] = loop_margins(design, design_drive, mass)
-    pose_margins = [min((known[m] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
+    pose_margins = [min((known[distinct(m)] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
     motor = config.motor
     controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                  motor.torque_constant) for _ in LEGS]
