@@ -93,31 +93,25 @@ def _forget_checkout_modules(before: set[str], script: Path | None = None) -> No
             del sys.modules[name]
 
 
-def _documentation(source: FmuSource, variables: list[tuple[str, str, str, str]],
-                   folder: Path) -> None:
-    python = f"{sys.version_info.major}.{sys.version_info.minor}"
+def documentation_page(source: FmuSource, variables: list[tuple[str, str, str, str]], built_by: str,
+                       needs: str, behaviour: str | None = None) -> str:
+    """The FMU's ``documentation/index.html``: what it is, what the importing machine ``needs``
+    (HTML), the slave's behaviour (its docstring unless given) and the variables (name,
+    causality, unit, description)."""
     rows = "\n".join(
         f"<tr><td><code>{html.escape(name)}</code></td><td>{causality}</td><td>{html.escape(unit)}</td>"
         f"<td>{html.escape(text)}</td></tr>" for name, causality, unit, text in variables)
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "index.html").write_text(f"""<!DOCTYPE html>
+    if behaviour is None:
+        behaviour = ast.get_docstring(ast.parse(source.script.read_text())) or ""
+    return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{source.model_name}</title></head>
 <body>
 <h1>{source.model_name}</h1>
-<p>{html.escape(source.summary)} Built by pupu3 {pupu3_model.__version__} with PythonFMU.</p>
+<p>{html.escape(source.summary)} {built_by}</p>
 <h2>What the importing machine needs</h2>
-<ul>
-<li>CPython {python} (the version this FMU was built with; the slave is Python code run by the
-embedded interpreter) with <code>numpy</code> installed. pupu3's own code is bundled in
-<code>resources/</code>: the pupu3 project need not be installed.</li>
-<li>A Python host (fmpy, libcosimpy, a Python script) already has the interpreter. A non-Python
-host (a Modelica or Simulink tool) on Linux must make <code>libpython{python}.so</code> available to the
-FMU, for example by starting the tool with <code>LD_PRELOAD=/path/to/libpython{python}.so</code>; on
-Windows, <code>python{python.replace('.', '')}.dll</code> must be on the PATH.</li>
-<li>Binaries are included for linux64 and win64 ({platform.system()} built this one).</li>
-</ul>
+{needs}
 <h2>Behaviour</h2>
-<pre>{html.escape(ast.get_docstring(ast.parse(source.script.read_text())) or "")}</pre>
+<pre>{html.escape(behaviour)}</pre>
 <p>Frames and signs: base frame with z0 pointing down (gravity +g z0); legs A, B, C at 0, +120, -120 deg;
 f10 and f_load along +z1 (positive pushes the nut up its rail), f21..f54 the components along the joint
 axes of the force body k-1 exerts on body k. Units are SI; temperatures in degC.</p>
@@ -127,7 +121,25 @@ axes of the force body k-1 exerts on body k. Units are SI; temperatures in degC.
 {rows}
 </table>
 </body></html>
-""")
+"""
+
+
+def _documentation(source: FmuSource, variables: list[tuple[str, str, str, str]],
+                   folder: Path) -> None:
+    python = f"{sys.version_info.major}.{sys.version_info.minor}"
+    needs = f"""<ul>
+<li>CPython {python} (the version this FMU was built with; the slave is Python code run by the
+embedded interpreter) with <code>numpy</code> installed. pupu3's own code is bundled in
+<code>resources/</code>: the pupu3 project need not be installed.</li>
+<li>A Python host (fmpy, libcosimpy, a Python script) already has the interpreter. A non-Python
+host (a Modelica or Simulink tool) on Linux must make <code>libpython{python}.so</code> available to the
+FMU, for example by starting the tool with <code>LD_PRELOAD=/path/to/libpython{python}.so</code>; on
+Windows, <code>python{python.replace('.', '')}.dll</code> must be on the PATH.</li>
+<li>Binaries are included for linux64 and win64 ({platform.system()} built this one).</li>
+</ul>"""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "index.html").write_text(documentation_page(
+        source, variables, f"Built by pupu3 {pupu3_model.__version__} with PythonFMU.", needs))
 
 
 def _complete_model_description(xml_text: bytes, slave_class, source: FmuSource) -> tuple[bytes, list]:

@@ -180,48 +180,18 @@ def test_fmu_runs_where_only_fmpy_and_numpy_are_installed(fmu, tmp_path, paper):
         np.testing.assert_allclose([r[column] for r in rows], getattr(expected, column), rtol=0, atol=1e-12)
 
 
-_LIBCOSIM_SCRIPT = textwrap.dedent("""
-    import json, sys
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimManipulator import CosimManipulator
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-    log_output_level(CosimLogLevel.ERROR)
-    path, inputs, mp = sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3])
-    execution = CosimExecution.from_step_size(step_size=int(0.1 * 1e9))
-    index = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=path, instance_name="osp"))
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    override = CosimManipulator.create_override()
-    execution.add_manipulator(manipulator=override)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer=observer)
-    execution.real_initial_value(index, refs["mp"], mp)
-    names_in = ["x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
-    names_out = [n for n in refs if n.startswith(("lambda", "f"))]
-    rows = []
-    for row in inputs:
-        override.slave_real_values(index, [refs[n] for n in names_in], row)
-        execution.step()  # inputs are applied, the step taken, the outputs observed
-        rows.append(dict(zip(names_out, observer.last_real_values(index, [refs[n] for n in names_out]))))
-    print(json.dumps(rows))
-""")
-
-
 def test_fmu_runs_in_libcosim(fmu, tmp_path, paper):
     """A second importer on another FMI library (OSP's libcosim via libcosimpy), same outputs."""
     params = paper.replace(mp=5.0)
     motion = example("horizontal", params, dt=0.1)
-    script = tmp_path / "osp_run.py"
-    script.write_text(_LIBCOSIM_SCRIPT)
-    done = subprocess.run([sys.executable, str(script), str(fmu), json.dumps(motion.samples().tolist()),
-                           "5.0"], capture_output=True, text=True, check=True, cwd=tmp_path)
+    done = subprocess.run([sys.executable, str(Path(__file__).resolve().parent / "libcosim_run.py"), str(fmu),
+                           json.dumps({"mp": 5.0}), json.dumps(list(MOTION_INPUTS)), json.dumps(list(OUTPUT_COLUMNS)),
+                           json.dumps(motion.samples().tolist())], capture_output=True, text=True, check=True,
+                          cwd=tmp_path)
     rows = json.loads(done.stdout.strip().splitlines()[-1])
     expected = inverse_dynamics(params, motion)
-    assert set(rows[0]) == set(OUTPUT_COLUMNS)
-    for column in OUTPUT_COLUMNS:
-        np.testing.assert_allclose([r[column] for r in rows], getattr(expected, column), rtol=0, atol=1e-12)
+    for m, column in enumerate(OUTPUT_COLUMNS):
+        np.testing.assert_allclose([r[m] for r in rows], getattr(expected, column), rtol=0, atol=1e-12)
 
 
 def test_build_command_writes_the_fmus(tmp_path):

@@ -13,7 +13,6 @@ import os
 import shutil
 import subprocess
 import sys
-import textwrap
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -277,31 +276,6 @@ def test_native_outputs_equal_the_python_model_on_random_cases(native_fmu_dir, v
     assert accepted > 100 and (refused >= 10 or model == "LeadScrewDrive")  # both kinds of rows were exercised
 
 
-_LIBCOSIM_RUN = textwrap.dedent("""
-    import json, sys
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimManipulator import CosimManipulator
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-    log_output_level(CosimLogLevel.ERROR)
-    path, parameters, names_in, names_out, inputs = sys.argv[1], *map(json.loads, sys.argv[2:6])
-    execution = CosimExecution.from_step_size(step_size=int(1e6))  # 1 ms
-    index = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=path, instance_name="osp"))
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    override = CosimManipulator.create_override()
-    execution.add_manipulator(manipulator=override)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer=observer)
-    for name, value in parameters.items():
-        execution.real_initial_value(index, refs[name], value)
-    rows = []
-    for row in inputs:
-        override.slave_real_values(index, [refs[n] for n in names_in], row)
-        execution.step()  # inputs are applied, the step taken, the outputs observed
-        rows.append(observer.last_real_values(index, [refs[n] for n in names_out]))
-    print(json.dumps(rows))
-""")
 
 
 def python_drive_after_each_step(case, rows: np.ndarray) -> list[np.ndarray]:
@@ -319,9 +293,7 @@ def test_native_fmus_run_in_libcosim(native_fmu_dir, tmp_path, model):
     inputs, outputs, random_case, parameters_of, reference, _ = MODELS[model]
     case = random_case(np.random.default_rng(21))
     rows = _example_rows(model, case, "horizontal", 0.05)
-    script = tmp_path / "osp_run.py"
-    script.write_text(_LIBCOSIM_RUN)
-    done = subprocess.run([sys.executable, str(script), str(_native(native_fmu_dir, 2, model)),
+    done = subprocess.run([sys.executable, str(HERE / "libcosim_run.py"), str(_native(native_fmu_dir, 2, model)),
                            json.dumps(parameters_of(case)), json.dumps(list(inputs)), json.dumps(list(outputs)),
                            json.dumps(rows[:, :len(inputs)].tolist())], capture_output=True, text=True, check=True,
                           cwd=tmp_path, timeout=120)
@@ -402,22 +374,33 @@ def _extract_binary(path: Path, model: str, platform: str, suffix: str, folder: 
     return target
 
 
-@pytest.mark.parametrize("model", NATIVE_MODELS)
-def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_dir, tmp_path, model):
+def _run_host(native_fmu_dir, folder: Path, model: str, windows: bool, seed: int, example_name: str, dt: float):
+    """Compile the C host for linux64 or win64, run it on the FMU's binary of that platform (under
+    wine for win64), check its output; returns (its lines, the binary)."""
     from fmpy import read_model_description
 
     path = _native(native_fmu_dir, 2, model)
-    host = _compile_host("gcc", tmp_path / "fmi2_host")
-    case = _example_case(model, 5)
-    rows = _example_rows(model, case, "horizontal", 0.05)
-    (tmp_path / "script.txt").write_text(_host_script(path, model, case, rows))
-    binary = _extract_binary(path, model, "linux64", ".so", tmp_path)
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
+    host = _compile_host("x86_64-w64-mingw32-gcc" if windows else "gcc",
+                         folder / ("fmi2_host.exe" if windows else "fmi2_host"))
+    case = _example_case(model, seed)
+    rows = _example_rows(model, case, example_name, dt)
+    (folder / "script.txt").write_text(_host_script(path, model, case, rows))
+    binary = _extract_binary(path, model, *(("win64", ".dll") if windows else ("linux64", ".so")), folder)
     guid = read_model_description(str(path)).guid
-    done = subprocess.run([str(host), str(binary), guid, str(tmp_path / "script.txt")], capture_output=True, text=True,
-                          timeout=60, check=False, env=env)
+    if windows:
+        command = [_wine(), str(host), binary.name, guid, "script.txt"]
+        env = dict(os.environ, WINEPREFIX=str(folder / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
+    else:
+        command = [str(host), str(binary), guid, "script.txt"]
+        env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600, check=False, env=env, cwd=folder)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    lines = _check_host_output(done.stdout, model, case, rows)
+    return _check_host_output(done.stdout.replace("\r\n", "\n"), model, case, rows), binary
+
+
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_dir, tmp_path, model):
+    lines, binary = _run_host(native_fmu_dir, tmp_path, model, False, 5, "horizontal", 0.05)
     assert "PYTHON 0" in lines  # no Python library mapped into the host process
     headers = subprocess.run(["objdump", "-p", str(binary)], capture_output=True, text=True, check=True).stdout
     needed = [line.split()[-1] for line in headers.splitlines() if line.strip().startswith("NEEDED")]
@@ -435,19 +418,7 @@ def _wine() -> str | None:
                     reason="needs Debian's wine64 and mingw-w64 (apt-get install wine64 gcc-mingw-w64-x86-64)")
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 def test_the_win64_dll_runs_the_same_host_under_wine(native_fmu_dir, tmp_path, model):
-    from fmpy import read_model_description
-
-    path = _native(native_fmu_dir, 2, model)
-    host = _compile_host("x86_64-w64-mingw32-gcc", tmp_path / "fmi2_host.exe")
-    case = _example_case(model, 6)
-    rows = _example_rows(model, case, "vertical", 0.1)
-    (tmp_path / "script.txt").write_text(_host_script(path, model, case, rows))
-    binary = _extract_binary(path, model, "win64", ".dll", tmp_path)
-    env = dict(os.environ, WINEPREFIX=str(tmp_path / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
-    done = subprocess.run([_wine(), str(host), binary.name, read_model_description(str(path)).guid, "script.txt"],
-                          capture_output=True, text=True, timeout=600, check=False, env=env, cwd=tmp_path)
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    _check_host_output(done.stdout.replace("\r\n", "\n"), model, case, rows)
+    _run_host(native_fmu_dir, tmp_path, model, True, 6, "vertical", 0.1)
 
 
 def test_build_fmu_native_writes_both_versions(tmp_path):

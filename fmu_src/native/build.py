@@ -16,7 +16,6 @@ For each FMU of ``fmu_src.native.models.TRACERS`` the build
 
 from __future__ import annotations
 
-import html
 import os
 import re
 import shutil
@@ -293,31 +292,15 @@ def _build_description(identifier: str, sources: list[str]) -> bytes:
 
 
 def _documentation(source: builder.FmuSource, root: ET.Element, fmi_version: int, platforms: list[str]) -> str:
-    rows = "\n".join(
-        f"<tr><td><code>{html.escape(v.get('name'))}</code></td><td>{v.get('causality')}</td>"
-        f"<td>{html.escape(v.find('Real').get('unit') or '')}</td>"
-        f"<td>{html.escape(v.get('description', ''))}</td></tr>"
-        for v in root.find("ModelVariables"))
+    variables = [(v.get("name"), v.get("causality"), v.find("Real").get("unit") or "", v.get("description", ""))
+                 for v in root.find("ModelVariables")]
     behaviour = re.sub(r"\(bundled in the FMU's resources\)", "(generated as C from it)",
                        builder.ast.get_docstring(builder.ast.parse(source.script.read_text())) or "")
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{source.model_name} (native)</title></head>
-<body>
-<h1>{source.model_name}, native build</h1>
-<p>{html.escape(source.summary)} Built by pupu3 {pupu3_model.__version__}: FMI {fmi_version}.0
-co-simulation, C generated with CasADi {ca.__version__} from pupu3's Python model.</p>
-<h2>What the importing machine needs</h2>
-<p>Nothing: the binaries ({", ".join(platforms)}) are self-contained C (the C library and libm
-only); no Python. The sources are included for other platforms.</p>
-<h2>Behaviour</h2>
-<pre>{html.escape(behaviour)}</pre>
-<h2>Variables</h2>
-<table border="1" cellpadding="3">
-<tr><th>name</th><th>causality</th><th>unit</th><th>description</th></tr>
-{rows}
-</table>
-</body></html>
-"""
+    needs = (f"<p>Nothing: the binaries ({', '.join(platforms)}) are self-contained C (the C library and libm"
+             " only); no Python. The sources are included for other platforms.</p>")
+    return builder.documentation_page(
+        source, variables, f"Built by pupu3 {pupu3_model.__version__} as native C: FMI {fmi_version}.0 co-simulation,"
+        f" generated with CasADi {ca.__version__} from pupu3's Python model.", needs, behaviour)
 
 
 def build_native_fmu(source: builder.FmuSource, out_dir: Path, fmi_version: int = 2,

@@ -446,6 +446,18 @@ static int p3_do_step(P3Core *c, const char *function, double point, double step
     return P3_OK;
 }
 
+/* SetupExperiment (FMI 2.0) or EnterInitializationMode (FMI 3.0): the start time. */
+static int p3_start(P3Core *c, const char *function, double start, int stop_defined, double stop)
+{
+    if (!isfinite(start) || (stop_defined && !(stop >= start))) {
+        p3_log(c, P3_ERROR, "%s: the start time %g s must be finite and not after the stop time %g s", function,
+               start, stop_defined ? stop : INFINITY);
+        return P3_ERROR;
+    }
+    c->time = start;
+    return P3_OK;
+}
+
 static const char *p3_phase_name(int phase)
 {
     switch (phase) {

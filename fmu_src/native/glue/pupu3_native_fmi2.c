@@ -99,13 +99,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     ENTER("fmi2SetupExperiment", P3_INSTANTIATED)
     (void)toleranceDefined;
     (void)tolerance;
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
-        p3_log(&s->core, P3_ERROR, "fmi2SetupExperiment: the start time %g s must be finite and not after the stop"
-               " time %g s", startTime, stopTimeDefined ? stopTime : INFINITY);
-        return fmi2Error;
-    }
-    s->core.time = startTime;
-    return fmi2OK;
+    return (fmi2Status)p3_start(&s->core, "fmi2SetupExperiment", startTime, stopTimeDefined, stopTime);
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)

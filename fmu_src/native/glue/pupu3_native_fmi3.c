@@ -129,12 +129,8 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     ENTER("fmi3EnterInitializationMode", P3_INSTANTIATED)
     (void)toleranceDefined;
     (void)tolerance;
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
-        p3_log(&s->core, P3_ERROR, "fmi3EnterInitializationMode: the start time %g s must be finite and not after"
-               " the stop time %g s", startTime, stopTimeDefined ? stopTime : INFINITY);
+    if (p3_start(&s->core, "fmi3EnterInitializationMode", startTime, stopTimeDefined, stopTime) != P3_OK)
         return fmi3Error;
-    }
-    s->core.time = startTime;
     s->core.phase = P3_INITIALIZATION;
     return fmi3OK;
 }
