@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -451,3 +452,32 @@ def test_the_build_script_builds_native_fmus(tmp_path):
     assert done.returncode == 0, done.stderr
     assert {p.name for p in (tmp_path / "fmus").iterdir()} == {f"{m}.fmu" for m in NATIVE_MODELS}
     assert all(_description(tmp_path / "fmus" / f"{m}.fmu").get("fmiVersion") == "2.0" for m in NATIVE_MODELS)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_the_sources_compile_without_a_warning_and_export_only_fmi(native_fmu_dir, tmp_path, model, version):
+    """What a tool builds from the FMU's sources: C99 with every warning an error, exporting the
+    FMI functions of its version and nothing else (the model's own symbols stay inside)."""
+    with zipfile.ZipFile(_native(native_fmu_dir, version, model)) as archive:
+        archive.extractall(tmp_path, [n for n in archive.namelist() if n.startswith("sources/")])
+    sources = sorted(str(p) for p in (tmp_path / "sources").glob("*.c"))
+    binary = tmp_path / "model.so"
+    done = subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra",
+                           "-Werror", "-Wno-unused-parameter", "-Wno-unused-function", f"-I{tmp_path / 'sources'}",
+                           f"-I{HEADERS}", "-DCASADI_SYMBOL_EXPORT=", "-o", str(binary), *sources, "-lm"],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    exported = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True,
+                              check=True).stdout.split()
+    functions = {name for name in exported if name.startswith("fmi")}
+    assert functions and all(name.startswith(f"fmi{version}") for name in functions)
+    assert not [name for name in exported if name.startswith(model)]  # the generated model is not exported
+    header = (HEADERS / f"fmi{version}Functions.h").read_text()
+    declared = set(re.findall(rf"FMI{version}_Export fmi{version}\w+TYPE\s+(fmi{version}\w+);", header))
+    if version == 2:  # a co-simulation FMU 2.0 exports the common and co-simulation functions only
+        declared -= {f"fmi2{name}" for name in ("EnterEventMode", "NewDiscreteStates", "EnterContinuousTimeMode",
+                                                "CompletedIntegratorStep", "SetTime", "SetContinuousStates",
+                                                "GetDerivatives", "GetEventIndicators", "GetContinuousStates",
+                                                "GetNominalsOfContinuousStates")}
+    assert len(declared) > 30 and declared <= functions, declared - functions

@@ -185,14 +185,18 @@ fmi2Status fmi2CancelStep(fmi2Component c)
     return fmi2Error;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value)
-{
-    ENTER("fmi2GetStatus", P3_STEPPING | P3_TERMINATED)
-    (void)kind;
-    (void)value;
-    p3_log(&s->core, P3_DISCARD, "fmi2GetStatus: steps are never asynchronous here");
-    return fmi2Discard;
-}
+/* The statuses this FMU does not have: its steps are synchronous, fmi2LastSuccessfulTime and
+ * fmi2Terminated are its only real and boolean ones. */
+#define NO_STATUS(name, ctype, why)                                                                      \
+    fmi2Status name(fmi2Component c, const fmi2StatusKind kind, ctype *value)                            \
+    {                                                                                                    \
+        ENTER(#name, P3_STEPPING | P3_TERMINATED)                                                        \
+        (void)kind;                                                                                      \
+        (void)value;                                                                                     \
+        p3_log(&s->core, P3_DISCARD, "%s: %s", #name, why);                                              \
+        return fmi2Discard;                                                                              \
+    }
+NO_STATUS(fmi2GetStatus, fmi2Status, "steps are never asynchronous here")
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value)
 {
@@ -205,15 +209,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Rea
     return fmi2OK;
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value)
-{
-    ENTER("fmi2GetIntegerStatus", P3_STEPPING | P3_TERMINATED)
-    (void)kind;
-    (void)value;
-    p3_log(&s->core, P3_DISCARD, "fmi2GetIntegerStatus: there is no integer status");
-    return fmi2Discard;
-}
-
+NO_STATUS(fmi2GetIntegerStatus, fmi2Integer, "there is no integer status")
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value)
 {
     ENTER("fmi2GetBooleanStatus", P3_STEPPING | P3_TERMINATED)
@@ -225,15 +221,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2
     return fmi2OK;
 }
 
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value)
-{
-    ENTER("fmi2GetStringStatus", P3_STEPPING | P3_TERMINATED)
-    (void)kind;
-    (void)value;
-    p3_log(&s->core, P3_DISCARD, "fmi2GetStringStatus: there is no string status");
-    return fmi2Discard;
-}
-
+NO_STATUS(fmi2GetStringStatus, fmi2String, "there is no string status")
 #define UNSUPPORTED(signature, name)                                                                     \
     fmi2Status signature                                                                                 \
     {                                                                                                    \
