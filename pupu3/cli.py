@@ -11,6 +11,7 @@ import argparse
 import dataclasses
 import math
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -366,7 +367,7 @@ def run_build_fmu(args: argparse.Namespace) -> None:
             print(f"built {path}")
         return
     from fmu_src.builder import FMUS
-    from fmu_src.native.build import PLATFORMS, NativeBuildError, build_native_fmus
+    from fmu_src.native.build import PLATFORMS, build_native_fmus
     from fmu_src.native.models import TRACERS
 
     platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
@@ -377,10 +378,7 @@ def run_build_fmu(args: argparse.Namespace) -> None:
     for source in FMUS:
         if source.model_name not in TRACERS:
             print(f"skipped {source.model_name}: no native build yet (its pythonfmu FMU: pupu3 build-fmu)")
-    try:
-        paths = build_native_fmus([s for s in FMUS if s.model_name in TRACERS], out, args.fmi_version, platforms)
-    except NativeBuildError as error:
-        raise UserError(str(error).splitlines()[0]) from None
+    paths = build_native_fmus([s for s in FMUS if s.model_name in TRACERS], out, args.fmi_version, platforms)
     for path in paths:
         print(f"built {path} (native, FMI {args.fmi_version}.0, {', '.join(platforms)})")
 
@@ -412,6 +410,11 @@ def run_dynamics(args: argparse.Namespace) -> None:
           + (f" and plots in {args.plots}" if args.plots else ""))
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as the command's one line on stderr, not Python's two with a file name."""
+    print(f"pupu3: warning: {message}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``pupu3``; returns the exit status."""
     parser = build_parser()
@@ -419,7 +422,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = parser.parse_args(argv)
-        with all_or_nothing():  # a command that fails leaves no file behind (a sweep's finished cases stay)
+        with all_or_nothing(), warnings.catch_warnings():  # a command that fails leaves no file behind
+            warnings.showwarning = _one_line_warning
             status = args.run(args)
     except (UserError, Pupu3Error) as exc:
         print(f"pupu3: error: {exc}", file=sys.stderr)

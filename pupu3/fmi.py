@@ -326,14 +326,18 @@ def process_fmu_dir(kind: str = "python") -> Path:
         import tempfile
 
         folder = Path(tempfile.mkdtemp(prefix=f"pupu3_fmus_{kind}_"))  # removed with the extracted copies
-        if kind == "python":
-            from fmu_src.builder import build_all
+        try:
+            if kind == "python":
+                from fmu_src.builder import build_all
 
-            build_all(folder)
-        else:
-            from fmu_src.native.build import build_native_all, host_platform
+                build_all(folder)
+            else:
+                from fmu_src.native.build import build_native_all, host_platform
 
-            build_native_all(folder, 2, (host_platform(),))
+                build_native_all(folder, 2, (host_platform(),))
+        except BaseException:  # nothing left behind by a build that failed
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
         _PROCESS_BUILD.append((kind, folder))
         built[kind] = folder
     return built[kind]

@@ -481,3 +481,24 @@ def test_the_sources_compile_without_a_warning_and_export_only_fmi(native_fmu_di
                                                 "GetDerivatives", "GetEventIndicators", "GetContinuousStates",
                                                 "GetNominalsOfContinuousStates")}
     assert len(declared) > 30 and declared <= functions, declared - functions
+
+
+def test_cosim_falls_back_to_pythonfmu_when_the_compiler_fails(tmp_path):
+    """A compiler on the PATH that cannot build (here: one that always fails): `pupu3 cosim` says so
+    in one line and runs through the pythonfmu FMUs; asked for native FMUs, it stops with exit 2."""
+    bare = tmp_path / "bin"
+    bare.mkdir()
+    (bare / "gcc").write_text("#!/bin/sh\necho 'fatal error: no headers here' >&2\nexit 1\n")
+    (bare / "gcc").chmod(0o755)
+    env = dict(os.environ, PATH=f"{bare}:{os.environ['PATH']}")
+    command = [sys.executable, "-m", "pupu3", "cosim", "--example", "vertical", "--dt", "0.01"]
+    done = subprocess.run([*command, "--out", str(tmp_path / "run")], capture_output=True, text=True, env=env,
+                          check=False, timeout=300)
+    assert done.returncode == 0, done.stderr
+    warning = [line for line in done.stderr.splitlines() if line.startswith("pupu3: warning:")]
+    assert len(warning) == 1 and "failed to compile" in warning[0] and "pythonfmu FMUs instead" in warning[0]
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["models"] == "pythonfmu FMUs"
+    done = subprocess.run([*command, "--fmu", "native", "--out", str(tmp_path / "asked")], capture_output=True,
+                          text=True, env=env, check=False, timeout=300)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "failed to compile" in done.stderr
+    assert not (tmp_path / "asked").exists()

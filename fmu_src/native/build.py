@@ -30,6 +30,7 @@ from pathlib import Path
 import casadi as ca
 
 import pupu3_model
+from pupu3_model.errors import Pupu3Error
 
 from .. import builder
 from ..guard.build import fmi_headers
@@ -56,8 +57,13 @@ def host_platform() -> str | None:
     return "linux64" if sys.platform.startswith("linux") else "win64" if sys.platform == "win32" else None
 
 
-class NativeBuildError(RuntimeError):
-    """A native FMU cannot be built here (a compiler is missing or failed); the message says which."""
+class NativeBuildError(Pupu3Error):
+    """A native FMU cannot be built here (a compiler is missing or failed): the message says which
+    in one line; ``details`` holds the compiler's output, if any."""
+
+    def __init__(self, message: str, details: str = ""):
+        super().__init__(message)
+        self.details = details
 
 
 def compiler(platform: str) -> str | None:
@@ -182,7 +188,8 @@ def compile_binary(platform: str, folder: Path, fmi_version: int, out: Path) -> 
     done = subprocess.run([cc, *flags, "-o", str(out), *map(str, sources), "-lm"], capture_output=True, text=True,
                           check=False)
     if done.returncode != 0:
-        raise NativeBuildError(f"{cc} failed to compile the native {out.stem} for {platform}:\n{done.stderr}")
+        first = next((line for line in done.stderr.splitlines() if "error" in line), done.stderr.strip()[:200])
+        raise NativeBuildError(f"{cc} failed to compile the native {out.stem} for {platform}: {first}", done.stderr)
 
 
 def _python_description(source: builder.FmuSource) -> ET.Element:

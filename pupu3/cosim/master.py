@@ -30,6 +30,7 @@ packages stepped directly (no FMI). They give the same numbers.
 from __future__ import annotations
 
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -281,6 +282,15 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
             fmu = fmu_kind(built_fmu("PUPU3InverseDynamics", fmu_dir))
         else:
             fmu = "native" if native_available() else "python"
+            if fmu == "native":
+                from fmu_src.native.build import NativeBuildError
+                from pupu3.fmi import process_fmu_dir
+
+                try:
+                    fmu_dir = process_fmu_dir("native")
+                except NativeBuildError as error:  # a compiler that cannot build here: the pythonfmu FMUs do
+                    warnings.warn(f"{error}; co-simulating through the pythonfmu FMUs instead", stacklevel=2)
+                    fmu = "python"
     models = {"native": "native FMUs", "python": "pythonfmu FMUs"}[fmu] if backend == "fmu" else "Python, without FMI"
 
     believed = config.controller_params or params
