@@ -375,9 +375,11 @@ def _extract_binary(path: Path, model: str, platform: str, suffix: str, folder: 
     return target
 
 
-def _run_host(native_fmu_dir, folder: Path, model: str, windows: bool, seed: int, example_name: str, dt: float):
+def _run_host(native_fmu_dir, folder: Path, model: str, windows: bool, seed: int, example_name: str, dt: float,
+              under: tuple[str, ...] = ()):
     """Compile the C host for linux64 or win64, run it on the FMU's binary of that platform (under
-    wine for win64), check its output; returns (its lines, the binary)."""
+    wine for win64, ``under`` another program for linux64), check its output; returns (its lines,
+    the binary)."""
     from fmpy import read_model_description
 
     path = _native(native_fmu_dir, 2, model)
@@ -392,7 +394,7 @@ def _run_host(native_fmu_dir, folder: Path, model: str, windows: bool, seed: int
         command = [_wine(), str(host), binary.name, guid, "script.txt"]
         env = dict(os.environ, WINEPREFIX=str(folder / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
     else:
-        command = [str(host), str(binary), guid, "script.txt"]
+        command = [*under, str(host), str(binary), guid, "script.txt"]
         env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
     done = subprocess.run(command, capture_output=True, text=True, timeout=600, check=False, env=env, cwd=folder)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
@@ -406,6 +408,16 @@ def test_a_c_host_without_python_gets_the_same_numbers_and_refusals(native_fmu_d
     headers = subprocess.run(["objdump", "-p", str(binary)], capture_output=True, text=True, check=True).stdout
     needed = [line.split()[-1] for line in headers.splitlines() if line.strip().startswith("NEEDED")]
     assert needed and not any("python" in library for library in needed), needed  # libm, libc only
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs Debian's valgrind")
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_the_c_host_runs_clean_under_valgrind(native_fmu_dir, tmp_path, model):
+    """No invalid read or write, no uninitialised value, no leak in the whole FMI sequence, bad
+    input and reset included."""
+    _run_host(native_fmu_dir, tmp_path, model, False, 7, "horizontal", 0.1,
+              under=("valgrind", "-q", "--error-exitcode=9", "--leak-check=full"))
 
 
 def _wine() -> str | None:
@@ -502,3 +514,24 @@ def test_cosim_falls_back_to_pythonfmu_when_the_compiler_fails(tmp_path):
                           text=True, env=env, check=False, timeout=300)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "failed to compile" in done.stderr
     assert not (tmp_path / "asked").exists()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpys_own_master_runs_the_native_fmu(native_fmu_dir, version):
+    """fmpy's simulate_fmu (its own call sequence for FMI 2.0 and 3.0) on the paper's horizontal
+    example: the library's forces at every communication point. fmpy records after each step,
+    before it sets the next inputs: the row of time t_k holds the outputs of the inputs of t_k-1."""
+    from fmpy import simulate_fmu
+
+    params = RobotParameters()
+    motion = example("horizontal", params, dt=0.01)
+    signals = np.array([(t, *row) for t, row in zip(motion.time, motion.samples(), strict=True)],
+                       dtype=[("time", float)] + [(name, float) for name in MOTION_INPUTS])
+    result = simulate_fmu(str(_native(native_fmu_dir, version)), stop_time=float(motion.time[-1]), step_size=0.01,
+                          output_interval=0.01, input=signals, output=["f10_A", "f32_C"])
+    expected = inverse_dynamics(params, motion)
+    np.testing.assert_allclose(result["time"], motion.time, atol=1e-9)
+    for name in ("f10_A", "f32_C"):
+        recorded, library = result[name], getattr(expected, name)
+        np.testing.assert_allclose(recorded[0], library[0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(recorded[1:], library[:-1], rtol=0, atol=1e-9)

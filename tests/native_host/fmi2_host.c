@@ -168,6 +168,12 @@ int main(int argc, char **argv)
     }
     fmi2Terminate(c);
     fmi2FreeInstance(c);
+    free(pvr);
+    free(pv);
+    free(ivr);
+    free(ovr);
+    free(steps);
+    free(y);
     printf("PYTHON %d\n", python_mappings());
     return 0;
 }
