@@ -86,6 +86,14 @@ def power_flow_weight(f_load, speed, ops=None):
     return np.where(np.equal(speed, 0.0), 1.0, blend)
 
 
+def _per_newton(torque, f_load, forward):
+    return torque / f_load
+
+
+def _forward_factor(torque, f_load, forward):
+    return forward
+
+
 OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
            "temperature_winding")
 """The drive's outputs, in the order of :meth:`Drive.outputs` and of the FMU's outputs."""
@@ -188,14 +196,16 @@ class Drive:
         self-locking screw holds any load without current; a ball screw is back-driven as soon
         as the motor gives less than f_load c eta_back).
         """
+        return self._ops.branch(speed != 0.0, self._moving_load, self._held_load, f_load, speed, torque)
+
+    def _moving_load(self, f_load, speed, torque):
+        return f_load * self._load_factor(f_load, speed)
+
+    def _held_load(self, f_load, speed, torque):
         ops = self._ops
-
-        def held():
-            forward, backward = f_load * self._forward, f_load * self._backward
-            low, high = ops.where(f_load >= 0.0, backward, forward), ops.where(f_load >= 0.0, forward, backward)
-            return ops.fmin(ops.fmax(torque, low), high)
-
-        return ops.branch(speed != 0.0, lambda: f_load * self._load_factor(f_load, speed), held)
+        forward, backward = f_load * self._forward, f_load * self._backward
+        low, high = ops.where(f_load >= 0.0, backward, forward), ops.where(f_load >= 0.0, forward, backward)
+        return ops.fmin(ops.fmax(torque, low), high)
 
     def _load_factor(self, f_load: float, speed: float) -> float:
         """Load torque per newton of ``f_load`` at motor ``speed`` (floats or arrays): forward or
@@ -387,19 +397,8 @@ class Drive:
         k, travel = motor.torque_constant, self.travel_per_radian
         current, speed = state
 
-        def moving():  # _load_factor written out: this is the per-step path
-            weight = power_flow_weight(flow, speed, ops if ops.symbolic else None)
-            factor = weight * self._forward + (1.0 - weight) * self._backward
-            sigma = ops.where(flow > 0.0, 1.0, -1.0)
-            slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
-                             * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
-            return f_load * factor, factor, slope
-
-        def at_rest():
-            held = self.load_torque(f_load, 0.0, k * current)
-            return held, ops.branch(f_load != 0.0, lambda: held / f_load, lambda: self._forward), 0.0
-
-        t_load, factor, load_slope = ops.branch(speed != 0.0, moving, at_rest)
+        t_load, factor, load_slope = ops.branch(speed != 0.0, self._moving_terms, self._held_terms, f_load, flow,
+                                                speed, k * current)
         spread = ops.tanh(speed / COULOMB_SPEED)
         coulomb_slope = motor.coulomb_friction / COULOMB_SPEED * (1.0 - spread * spread)  # sech^2 without overflow
         t_coulomb = motor.coulomb_friction * spread
@@ -418,6 +417,22 @@ class Drive:
         screw_loss = ((t_load - load_slope * speed) * int_w + load_slope * int_ww + factor / travel * carried
                       - mechanical)
         return (i1, w1), (int_i, int_w, int_ii, friction, screw_loss, mechanical)
+
+    def _moving_terms(self, f_load, flow, speed, torque):
+        """(load torque [N m], its factor per newton, its slope in the speed [N m s/rad]) of a
+        moving nut: :meth:`_load_factor` written out, this is the per-step path."""
+        ops = self._ops
+        weight = power_flow_weight(flow, speed, ops if ops.symbolic else None)
+        factor = weight * self._forward + (1.0 - weight) * self._backward
+        sigma = ops.where(flow > 0.0, 1.0, -1.0)
+        slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
+                         * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
+        return f_load * factor, factor, slope
+
+    def _held_terms(self, f_load, flow, speed, torque):
+        """The same at rest: the screw holds while the motor's ``torque`` lies in its band."""
+        held = self._held_load(f_load, speed, torque)
+        return held, self._ops.branch(f_load != 0.0, _per_newton, _forward_factor, held, f_load, self._forward), 0.0
 
     def _thermal_step(self, power: float, h: float) -> None:
         if self._ops.symbolic or self._thermal_h != h:  # floats: exp(A h) once per step size

@@ -13,6 +13,30 @@ from pupu3_model.scalar_ops import FLOAT_OPS
 Matrix2 = tuple[float, float, float, float]  # row-major (a, b, c, d) = [[a, b], [c, d]]
 
 
+def _real_pair(p, disc, limit, h, ops):  # two real eigenvalues l1 > l2
+    q = ops.sqrt(disc)
+    l1, l2 = p + q, p - q
+    e1, e2 = ops.exp(l1 * h), ops.exp(l2 * h)
+    return (l1 * e2 - l2 * e1) / (l1 - l2), (e1 - e2) / (l1 - l2)  # coefficients of I and of A
+
+
+def _complex_pair(p, disc, limit, h, ops):  # p +- i w
+    w = ops.sqrt(-disc)
+    ep = ops.exp(p * h)
+    k1 = ep * ops.sin(w * h) / w
+    return ep * ops.cos(w * h) - p * k1, k1
+
+
+def _double_pair(p, disc, limit, h, ops):  # a double eigenvalue p: exp = e^{ph} (I + h (A - p I))
+    ep = ops.exp(p * h)
+    k1 = ep * h
+    return ep - p * k1, k1
+
+
+def _not_real_pair(p, disc, limit, h, ops):
+    return ops.branch(disc < -limit, _complex_pair, _double_pair, p, disc, limit, h, ops)
+
+
 def expm2(a: float, b: float, c: float, d: float, h: float, ops=FLOAT_OPS) -> Matrix2:
     """``exp([[a, b], [c, d]] h)``, by the eigenvalues, stable for stiff decaying systems
     (Sylvester's formula exp(A h) = k0 I + k1 A for 2 x 2). ``ops``: floats, or the native
@@ -21,26 +45,8 @@ def expm2(a: float, b: float, c: float, d: float, h: float, ops=FLOAT_OPS) -> Ma
     half = 0.5 * (a - d)
     disc = half * half + b * c
     scale = ops.fabs(a) + ops.fabs(b) + ops.fabs(c) + ops.fabs(d)
-
-    def real():  # two real eigenvalues l1 > l2
-        q = ops.sqrt(disc)
-        l1, l2 = p + q, p - q
-        e1, e2 = ops.exp(l1 * h), ops.exp(l2 * h)
-        return (l1 * e2 - l2 * e1) / (l1 - l2), (e1 - e2) / (l1 - l2)  # coefficients of I and of A
-
-    def complex_pair():  # p +- i w
-        w = ops.sqrt(-disc)
-        ep = ops.exp(p * h)
-        k1 = ep * ops.sin(w * h) / w
-        return ep * ops.cos(w * h) - p * k1, k1
-
-    def double():  # a double eigenvalue p: exp = e^{ph} (I + h (A - p I))
-        ep = ops.exp(p * h)
-        k1 = ep * h
-        return ep - p * k1, k1
-
-    k0, k1 = ops.branch(disc > 1e-12 * scale * scale, real,
-                        lambda: ops.branch(disc < -1e-12 * scale * scale, complex_pair, double))
+    limit = 1e-12 * scale * scale
+    k0, k1 = ops.branch(disc > limit, _real_pair, _not_real_pair, p, disc, limit, h, ops)
     return (k0 + k1 * a, k1 * b, k1 * c, k0 + k1 * d)
 
 

@@ -168,19 +168,24 @@ class LeadScrew:
         return dataclasses.replace(self, **changes)
 
 
+def _locked_lowering(lead, diameter, efficiency, back_efficiency, ops):
+    tan_lead = lead / (math.pi * (diameter - 0.5 * lead))
+    lead_angle = ops.atan(tan_lead)
+    friction_angle = ops.atan(tan_lead / efficiency) - lead_angle
+    return ops.tan(lead_angle - friction_angle) / tan_lead
+
+
+def _back_driven_lowering(lead, diameter, efficiency, back_efficiency, ops):
+    return back_efficiency
+
+
 def lowering_efficiency(lead, diameter, efficiency, back_efficiency, ops=FLOAT_OPS):
     """:attr:`LeadScrew.lowering_efficiency` from the screw's figures (floats, or the native
     build's symbols): ``back_efficiency``, or when it is 0 (self-locking) the negative
     ``tan(lambda - rho') / tan(lambda)`` with tan(lambda) = lead / (pi (d - lead / 2)) and
     rho' from the forward efficiency tan(lambda) / tan(lambda + rho')."""
-
-    def locked():
-        tan_lead = lead / (math.pi * (diameter - 0.5 * lead))
-        lead_angle = ops.atan(tan_lead)
-        friction_angle = ops.atan(tan_lead / efficiency) - lead_angle
-        return ops.tan(lead_angle - friction_angle) / tan_lead
-
-    return ops.branch(back_efficiency == 0.0, locked, lambda: back_efficiency)
+    return ops.branch(back_efficiency == 0.0, _locked_lowering, _back_driven_lowering, lead, diameter, efficiency,
+                      back_efficiency, ops)
 
 
 MAX_GEAR_RATIO = 1000.0

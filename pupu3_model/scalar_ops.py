@@ -3,9 +3,11 @@
 A formula written against ``ops`` (``ops.sqrt(x)``, ``ops.where(c, a, b)``, ...) runs on floats
 with :data:`FLOAT_OPS`, and on CasADi's symbolic scalars with the native FMUs' build's
 ``SYMBOLIC_OPS`` (fmu_src/native/models.py), which generates C from it: one formula for the
-Python model and the native FMUs. ``where`` takes both values already computed; ``branch``
-takes two functions and, on floats, calls only the chosen one (the other may not be defined
-there: a square root of a negative number, a division by zero). On symbols both are built and
+Python model and the native FMUs. ``where`` takes both values already computed;
+``branch(condition, f, g, *args)`` takes two functions of the same arguments and, on floats,
+calls only the chosen one (the other may not be defined there: a square root of a negative
+number, a division by zero). Module-level functions with their arguments passed keep the float
+path free of closures made at every call. On symbols both are built and
 the C selects one, masking the other.
 """
 
@@ -19,8 +21,8 @@ def _where(condition, if_true, if_false):
     return if_true if condition else if_false
 
 
-def _branch(condition, if_true, if_false):
-    return if_true() if condition else if_false()
+def _branch(condition, if_true, if_false, *args):
+    return if_true(*args) if condition else if_false(*args)
 
 
 FLOAT_OPS = SimpleNamespace(

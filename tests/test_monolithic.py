@@ -53,9 +53,11 @@ def test_coupled_cosimulation_agrees_with_the_monolithic_solution(comparisons):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="the coupling lags the robot's off-diagonal mass terms by a step while the"
                                        " loop's start transient changes the accelerations fast, and the first step"
-                                       " from rest runs half a millisecond on the static holding rule: 9.5e-3 of the"
-                                       " peak current at 5 ms with 1 ms steps, 4.1e-3 with 0.5 ms; meeting 1e-3"
-                                       " needs a coupling implicit in the whole mass matrix (issue #9)")
+                                       " from rest runs on the static holding rule: 9.5e-3 of the peak current at"
+                                       " 5 ms with 1 ms steps, 4.1e-3 with 0.5 ms. A coupling implicit in the whole"
+                                       " mass matrix (tried: 8 fixed-point iterations a step, the drives rolled back)"
+                                       " gives 4.5e-4 at 1 ms but 6.6e-4 at 0.5 ms, the first step from rest then"
+                                       " dominating (issue #9)")
 def test_currents_agree_from_the_start_from_rest(comparisons):
     coarse, fine = comparisons[1e-3], comparisons[5e-4]
     assert coarse["current"].max() < 1e-3

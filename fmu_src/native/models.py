@@ -27,8 +27,8 @@ from pupu3_model.parameters import LEGS, central_discriminant, scalar_rules
 from pupu3_model.trajectories import MOTION_BOUNDS
 
 
-def _symbolic_branch(condition, if_true, if_false):
-    chosen, other = if_true(), if_false()
+def _symbolic_branch(condition, if_true, if_false, *args):
+    chosen, other = if_true(*args), if_false(*args)
     if isinstance(chosen, tuple):
         return tuple(ca.if_else(condition, a, b) for a, b in zip(chosen, other, strict=True))
     return ca.if_else(condition, chosen, other)
