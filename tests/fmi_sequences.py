@@ -236,6 +236,21 @@ def drive_parameter_recovery(raw: Raw) -> dict:
     return out
 
 
+def drive_initial_input(raw: Raw) -> dict:
+    """An input set while the parameters were invalid (only its finiteness could be checked then),
+    the parameters corrected: ExitInitializationMode refuses the input, a corrected one passes."""
+    raw.setup()
+    raw.enter()
+    out = {"set_parameter": raw.set(**{"screw.efficiency": 1.5}), "set_input": raw.set(f_load=1e9)}
+    raw.set(**{"screw.efficiency": 0.9})
+    out["exit_bad"] = raw.exit()
+    out["log"] = raw.messages()
+    out["set_fixed"] = raw.set(f_load=100.0)
+    out["exit_fixed"] = raw.exit()
+    out["step"] = raw.step(0.0, 1e-3)
+    return out
+
+
 def drive_runaway(raw: Raw) -> dict:
     """The static load rating pushing a motor with shorted terminals: back-driven until refused."""
     raw.init()

@@ -137,6 +137,14 @@ def test_the_drive_recovers_from_a_corrected_parameter(drive):
     assert status == OK and position > 0.0 and temperature == pytest.approx(25.0, abs=0.01)
 
 
+def test_an_input_the_parameters_could_not_check_is_refused_at_initialization(drive):
+    out = run(drive, "drive_initial_input")
+    assert out["set_input"] == OK  # the parameters were invalid: only finiteness could be checked
+    assert out["exit_bad"] == ERROR
+    assert any("f_load = 1" in m and "beyond 12000 N (the static load rating" in m for m in out["log"])
+    assert out["set_fixed"] == OK and out["exit_fixed"] == OK and out["step"] == OK
+
+
 def test_a_back_driven_runaway_is_refused_before_the_model_loses_meaning(drive):
     out = run(drive, "drive_runaway")
     assert out["last"] == DISCARD and 10 < out["steps"] < 3000
