@@ -184,7 +184,16 @@ def test_a_silent_server_as_scheduler_is_given_up_on_in_bounded_time(tmp_path):
     server.bind(("127.0.0.1", 0))
     server.listen(4)
     accepted = []
-    threading.Thread(target=lambda: accepted.extend(server.accept() for _ in range(4)), daemon=True).start()
+
+    def accept_silently():  # take connections and never answer, until the test closes the socket
+        try:
+            for _ in range(4):
+                accepted.append(server.accept())
+        except OSError:
+            pass
+
+    listener = threading.Thread(target=accept_silently, daemon=True)
+    listener.start()
     config = str(_file(tmp_path, "SWEEP.toml", SMALL_SWEEP))
     start = time.monotonic()
     done = pupu3("sweep", "--config", config, "--out", str(tmp_path / "out"), "--scheduler",
@@ -192,7 +201,10 @@ def test_a_silent_server_as_scheduler_is_given_up_on_in_bounded_time(tmp_path):
     refused(done, "no Dask scheduler answered", "within 20 s")
     assert time.monotonic() - start < 60
     _nothing_left(tmp_path, "SWEEP.toml")
+    server.shutdown(socket.SHUT_RDWR)  # wakes the accept the listener may still wait in
     server.close()
+    listener.join(timeout=10)
+    assert not listener.is_alive()
 
 
 @pytest.mark.slow
