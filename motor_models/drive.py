@@ -79,7 +79,7 @@ def power_flow_weight(f_load, speed, ops=None):
         if speed == 0.0:
             return 1.0
         return 0.5 * (1.0 + math.tanh((speed if f_load > 0.0 else -speed) / POWER_FLOW_SPEED))
-    if ops is not None:  # the native build's symbols (pupu3_model.scalar_ops): the float path's lines
+    if ops is not None and ops.symbolic:  # the native build's symbols (scalar_ops): the float path's lines
         return ops.where(speed == 0.0, 1.0, 0.5 * (1.0 + ops.tanh(ops.where(f_load > 0.0, speed, -speed)
                                                                    / POWER_FLOW_SPEED)))
     blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
@@ -210,7 +210,7 @@ class Drive:
     def _load_factor(self, f_load: float, speed: float) -> float:
         """Load torque per newton of ``f_load`` at motor ``speed`` (floats or arrays): forward or
         back-driving, blended by :func:`power_flow_weight`."""
-        weight = power_flow_weight(f_load, speed, self._ops if self._ops.symbolic else None)
+        weight = power_flow_weight(f_load, speed, self._ops)
         return weight * self._forward + (1.0 - weight) * self._backward
 
     def torque_demand(self, f_load, lambda_dot, lambda_ddot):
@@ -422,7 +422,7 @@ class Drive:
         """(load torque [N m], its factor per newton, its slope in the speed [N m s/rad]) of a
         moving nut: :meth:`_load_factor` written out, this is the per-step path."""
         ops = self._ops
-        weight = power_flow_weight(flow, speed, ops if ops.symbolic else None)
+        weight = power_flow_weight(flow, speed, ops)
         factor = weight * self._forward + (1.0 - weight) * self._backward
         sigma = ops.where(flow > 0.0, 1.0, -1.0)
         slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)

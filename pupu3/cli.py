@@ -366,20 +366,14 @@ def run_build_fmu(args: argparse.Namespace) -> None:
         for path in build_all(args.out or Path("build") / "fmu"):
             print(f"built {path}")
         return
-    from fmu_src.builder import FMUS
-    from fmu_src.native.build import PLATFORMS, build_native_fmus
-    from fmu_src.native.models import TRACERS
+    from fmu_src.native.build import PLATFORMS, build_native_all
 
     platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
     unknown = [p for p in platforms if p not in PLATFORMS[2]]
     if unknown or not platforms:
         raise UserError(f"--platforms: {', '.join(unknown) or 'none given'}: choose from {', '.join(PLATFORMS[2])}")
     out = args.out or Path("build") / ("fmu-native" if args.fmi_version == 2 else "fmu-native-fmi3")
-    for source in FMUS:
-        if source.model_name not in TRACERS:
-            print(f"skipped {source.model_name}: no native build yet (its pythonfmu FMU: pupu3 build-fmu)")
-    paths = build_native_fmus([s for s in FMUS if s.model_name in TRACERS], out, args.fmi_version, platforms)
-    for path in paths:
+    for path in build_native_all(out, args.fmi_version, platforms):
         print(f"built {path} (native, FMI {args.fmi_version}.0, {', '.join(platforms)})")
 
 
