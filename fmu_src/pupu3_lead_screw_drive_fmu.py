@@ -5,8 +5,12 @@ voltage ``u`` [V], ``f_load`` [N], the force the nut must receive (the inverse d
 ``f10``), and ``load_mass`` [kg], a mass the nut carries that the drive integrates itself (the
 coupled co-simulation's diagonal entry of the robot's mass matrix; 0 otherwise). Outputs: nut
 position and velocity, motor current, torque and speed, electrical and mechanical power,
-winding temperature. Every numeric motor, screw and gear figure is a parameter
-(``motor.resistance``, ``screw.lead``, ``gear.ratio``, ...); 0 marks an unknown optional figure.
+winding temperature; and the drive's interface Jacobian for an implicit coupling:
+``lambda_ddot_next`` [m/s2], the nut's mean acceleration over a step of the parameter
+``coupling_step`` [s] from now with the inputs held as set, and its derivatives by ``u`` and
+``f_load`` (``Drive.coupling_prediction``; direct feedthrough, computed when read). Every numeric
+motor, screw and gear figure is a parameter (``motor.resistance``, ``screw.lead``, ``gear.ratio``,
+...); 0 marks an unknown optional figure.
 The screw's end fixity and rolled/ground kind only enter the sizing checks, not the dynamics,
 and are not parameters here.
 
@@ -41,8 +45,16 @@ from motor_models import (
     load_motor,
     load_screw,
 )
-from motor_models.quantities import DRIVE_INPUTS, GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS, drive_parameters
-from pupu3_model import DriveError, Pupu3Error
+from motor_models.drive import MAX_STEP
+from motor_models.quantities import (
+    COUPLING_OUTPUTS,
+    DRIVE_INPUTS,
+    GEAR_PARAMETERS,
+    MOTOR_PARAMETERS,
+    SCREW_PARAMETERS,
+    drive_parameters,
+)
+from pupu3_model import DriveError, ParameterError, Pupu3Error
 
 _OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing",
              "max_winding_temperature", "dynamic_load", "static_load"}  # 0 in the FMU means unknown (None)
@@ -51,13 +63,15 @@ _OPTIONAL = {"max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_w
 class LeadScrewDrive(Pupu3Slave):
     description = "Brushed DC motor turning a lead screw through a gear: voltage and nut force in, nut motion out"
     dependencies: ClassVar[dict[str, tuple[str, ...]]] = {
-        **{name: () for name in OUTPUTS}, "power_electrical": ("u",), "power_mechanical": ("f_load", "load_mass")}
+        **{name: () for name in OUTPUTS}, "power_electrical": ("u",), "power_mechanical": ("f_load", "load_mass"),
+        **{name: DRIVE_INPUTS for name in COUPLING_OUTPUTS}}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._drive = None
         self._register(drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0),
-                       DRIVE_INPUTS, [0.0, 0.0, 0.0], OUTPUTS, nested=False)
+                       DRIVE_INPUTS, [0.0, 0.0, 0.0], (*OUTPUTS, *COUPLING_OUTPUTS), nested=False)
+        self._state_vrs = self._output_vrs[:len(OUTPUTS)]
 
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # u, f_load and load_mass at once: the master's usual call
@@ -71,12 +85,16 @@ class LeadScrewDrive(Pupu3Slave):
 
     def get_real(self, vrs):
         if vrs == self._output_vrs:  # every output in order: the master's usual call
+            return [*self._outputs(), *self._prediction()]
+        if vrs == self._state_vrs:  # every output but the coupling's, in order
             return list(self._outputs())
         index, getters = self._output_index, self._getters
         if any(vr not in getters for vr in vrs):
             self._get_each(vrs)  # refuses the unknown reference
             return [0.0] * len(vrs)
         outputs = self._outputs() if any(vr in index for vr in vrs) else None
+        if any(index.get(vr, -1) >= len(OUTPUTS) for vr in vrs):  # the interface Jacobian only when asked
+            outputs = (*outputs, *self._prediction())
         return [outputs[index[vr]] if vr in index else float(getters[vr]()) for vr in vrs]
 
     def _input_problem(self, values):
@@ -104,6 +122,12 @@ class LeadScrewDrive(Pupu3Slave):
         u, f_load, load_mass = self._inputs
         return drive.outputs(u, f_load + load_mass * drive.nut_acceleration)
 
+    def _prediction(self):
+        drive = self._build()
+        if drive is None:
+            return (0.0,) * len(COUPLING_OUTPUTS)
+        return drive.coupling_prediction(*self._inputs[:2], self._inputs[2], self._parameters["coupling_step"])
+
     def _parameters_changed(self):
         self._drive, self._failure = None, None
 
@@ -118,6 +142,8 @@ class LeadScrewDrive(Pupu3Slave):
                     n: (None if n in _OPTIONAL and v[f"screw.{n}"] == 0.0 else v[f"screw.{n}"])
                     for n in SCREW_PARAMETERS})
                 gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
+                if not 0.0 < v["coupling_step"] <= MAX_STEP:
+                    raise ParameterError(f"coupling_step must lie in (0, {MAX_STEP:g}] s, got {v['coupling_step']!r}")
                 self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"])
             except Pupu3Error as error:
                 self._failure = f"invalid parameters: {type(error).__name__}: {error}"
@@ -126,7 +152,7 @@ class LeadScrewDrive(Pupu3Slave):
         return self._drive
 
     def _output(self, index):
-        return self._outputs()[index]
+        return self._outputs()[index] if index < len(OUTPUTS) else self._prediction()[index - len(OUTPUTS)]
 
     def exit_initialization_mode(self):
         if self._build() is not None:

@@ -12,8 +12,9 @@ Model, per communication step of length h with ``u`` and ``f_load`` held (zero-o
 with J = J_rotor + J_gear + J_screw / N^2, the nut's travel per motor radian c = lead / (2 pi N),
 and the load torque chosen by the power flow at the start of the step (motor driving the load
 when f_load and the speed have the same sign, the load driving the motor otherwise, blended
-over +-2 rad/s of motor speed so that the switch does not depend on the step size; at rest,
-the screw holds while the motor torque lies between the two values below):
+over +-2 rad/s of motor speed so that the switch does not depend on the step size; at rest
+with a settled current, the screw holds while the motor torque lies between the two values
+below):
 
     T_load = f_load c / (eta eta_gear)          motor drives the load
     T_load = f_load c eta_back eta_gear         load drives the motor (0 if self-locking)
@@ -21,7 +22,9 @@ the screw holds while the motor torque lies between the two values below):
 The linear part is integrated exactly (matrix exponential, closed form for 2 x 2), so the step
 is accurate and stable for any h, from 0.1 ms to 10 ms and beyond, although the electrical time
 constant is a fraction of a millisecond. Coulomb friction ``T_c tanh(w / w_s)`` (w_s =
-0.5 rad/s, so that it does not chatter at rest) and the load torque are held over the step.
+0.5 rad/s, so that it does not chatter at rest) and the load torque are linearized in the speed
+inside the exact step; near zero speed, where they bend within a millisecond, the step runs as
+sub-steps linearized at their mid-speeds (second order in the step, see ``_piece``).
 The energies are the exact integrals over each step, so the account closes to rounding:
 
     electrical input = copper loss + friction loss + screw (and gear) loss + mechanical output
@@ -43,7 +46,7 @@ import numpy as np
 from pupu3_model.errors import DriveError
 from pupu3_model.scalar_ops import FLOAT_OPS
 
-from .linear2 import expm2, step_affine, step_integrals
+from .linear2 import expm2, solve2, step_affine, step_integrals
 from .motor import REFERENCE_TEMPERATURE, DCMotor
 from .screw import Gear, LeadScrew
 from .thermal import MAX_WINDING_TEMPERATURE, thermal_matrix  # a hotter step is refused
@@ -84,14 +87,6 @@ def power_flow_weight(f_load, speed, ops=None):
                                                                    / POWER_FLOW_SPEED)))
     blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
     return np.where(np.equal(speed, 0.0), 1.0, blend)
-
-
-def _per_newton(torque, f_load, forward):
-    return torque / f_load
-
-
-def _forward_factor(torque, f_load, forward):
-    return forward
 
 
 OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
@@ -325,39 +320,58 @@ class Drive:
         ``load_mass`` [kg] is a mass the nut carries that the drive integrates itself: the nut
         must then receive ``f_load + load_mass lambda_ddot``, and the mass enters the step as the
         inertia ``load_mass c^2`` reflected through the screw (times its efficiency factor). The
-        coupled co-simulation gives each drive its diagonal entry of the robot's actuator-space
-        mass matrix here, and the rest of the robot's force as ``f_load``.
+        coupled co-simulation gives each drive the mass its nut carries when the three nuts
+        accelerate alike here, and the rest of the robot's force as ``f_load``.
         """
         resistance, flow, state, totals, pieces = self._step_start(u, f_load, h, load_mass)
         if pieces:
-            state, totals = (self.current, self.speed), (0.0,) * 6
-            for _ in range(pieces):
-                state, part = self._linearized(u, f_load, flow, load_mass, resistance, state, h / pieces)
-                totals = tuple(x + y for x, y in zip(totals, part, strict=True))
+            state, totals = self._pieces(u, f_load, flow, load_mass, resistance, h, pieces)
         self._step_end(u, f_load, h, load_mass, resistance, state, totals)
+
+    def _pieces(self, u, f_load, flow, load_mass, resistance, h, pieces):
+        """The step from the present state as ``pieces`` sub-steps of h / pieces: the end (current,
+        speed) and the summed integrals (floats only: the native build loops in its C)."""
+        state, totals = (self.current, self.speed), (0.0,) * 6
+        for _ in range(pieces):
+            state, part = self._piece(u, f_load, flow, load_mass, resistance, state, h / pieces)
+            totals = tuple(x + y for x, y in zip(totals, part, strict=True))
+        return state, totals
 
     def _step_start(self, u, f_load, h, load_mass):
         """The step as one piece, and into how many sub-steps it must be cut (0: none).
 
         The speed-dependent torques (the screw's power-flow blend, Coulomb friction) change within
         a fraction of a millisecond near zero speed: held over the step they make the speed
-        chatter. Linearized about the step's start speed, their slopes (never negative: both
-        resist faster motion) join the viscous damping inside the exact step, stable at any step.
-        A step that does not stay clear of the band where they change (long against its time
-        constant) runs as sub-steps of at most _SUBSTEP, each linearized at its own start.
-        Returns (the winding's resistance [Ohm], the nut force the power flow follows [N], the
-        end (current, speed), the piece's integrals, the number of sub-steps).
+        chatter. Linearized about a speed, their slopes (never negative: both resist faster
+        motion) join the viscous damping inside the exact step, stable at any step. A step that
+        stays clear of the band where they change is one piece linearized at its start; any other
+        runs as :meth:`_piece` sub-steps, at least two and none longer than
+        :meth:`_band_substep`, so that their error shrinks with the step. Returns (the winding's
+        resistance [Ohm], the nut force the power flow follows [N], the end (current, speed) of the
+        one piece, its integrals, the number of sub-steps).
         """
         ops, speed = self._ops, self.speed
         resistance, flow = self._step_terms(f_load, load_mass)
-        state, totals = self._linearized(u, f_load, flow, load_mass, resistance, (self.current, speed), h)
+        state, totals = self._linearized(u, f_load, flow, load_mass, resistance, (self.current, speed), h, speed)
         w1 = state[1]
         far = ops.all_of(speed * w1 > 0.0, ops.fmin(ops.fabs(speed), ops.fabs(w1)) > 5.0 * POWER_FLOW_SPEED)
-        whole = ops.any_of(far, h <= _SUBSTEP, ops.all_of(speed == 0.0, w1 == 0.0))
         # h a rounding above a multiple of _SUBSTEP (a host stepping by differences of its time
         # points) takes as many pieces as the multiple: the same numbers whoever computed h
-        pieces = ops.where(whole, 0, ops.fmin(ops.ceil(h / _SUBSTEP - 1e-9), _MAX_SUBSTEPS))
+        pieces = ops.where(far, 0, ops.fmin(ops.fmax(ops.ceil(h / self._band_substep(f_load, load_mass) - 1e-9), 2),
+                                            _MAX_SUBSTEPS))
         return resistance, flow, state, totals, pieces
+
+    def _band_substep(self, f_load, load_mass):
+        """[s] the longest sub-step near zero speed: _SUBSTEP, or half the time in which the
+        speed-dependent torques' steepest slope (at rest: T_c / w_s + |f_load (c_fwd - c_back)| /
+        (2 w_pf), plus viscous friction) damps the rotating inertia with the carried mass, if
+        shorter (a drive light against its load)."""
+        ops, motor = self._ops, self.motor
+        steepest = (motor.coulomb_friction / COULOMB_SPEED + motor.viscous_friction
+                    + ops.fabs(f_load * (self._forward - self._backward)) / (2.0 * POWER_FLOW_SPEED))
+        carried = ops.fmax(0.0, 0.5 * (self._forward + self._backward)) * load_mass * self.travel_per_radian
+        inertia = self.inertia + carried
+        return ops.fmin(_SUBSTEP, 0.5 * inertia / ops.fmax(steepest, 1e-12))
 
     def _step_terms(self, f_load, load_mass):
         """What every piece of a step holds: the winding's resistance [Ohm] at its temperature, and
@@ -389,50 +403,121 @@ class Drive:
         if self._thermal is not None:
             self._thermal_step(copper / h, h)
 
-    def _linearized(self, u, f_load, flow, load_mass, resistance, state, h):
-        """One exact step of the linear part with the speed-dependent torques linearized at the
-        start speed; returns the end (current, speed) and the step's integrals and energies:
-        int i, int w, int i^2, friction, screw loss, mechanical work."""
-        ops, motor = self._ops, self.motor
-        k, travel = motor.torque_constant, self.travel_per_radian
-        current, speed = state
+    def _piece(self, u, f_load, flow, load_mass, resistance, state, h):
+        """One sub-step of h [s] from ``state`` (current, speed): held by the screw, or moving.
 
-        t_load, factor, load_slope = ops.branch(speed != 0.0, self._moving_terms, self._held_terms, f_load, flow,
-                                                speed, k * current)
-        spread = ops.tanh(speed / COULOMB_SPEED)
+        At rest, with a settled current whose torque k i lies between the two load torques of the
+        module docstring (:meth:`_held_load`), the screw's friction holds the nut: nothing moves
+        (``_held_piece``; a self-locking screw so holds any load without current). Otherwise the
+        speed-dependent torques are linearized at the start speed, and again at the mean of the
+        start and the end speed so found (the exponential midpoint rule, second order in h: near
+        zero speed their slopes change within a millisecond); at rest the screw's torque so
+        linearized is the limit of its power-flow blend, half forward and half back-driving, into
+        which a slipping nut moves.
+        """
+        return self._ops.branch(self._holds(u, f_load, resistance, state, h), self._held_piece, self._moving_piece,
+                                u, f_load, flow, load_mass, resistance, state, h)
+
+    def _holds(self, u, f_load, resistance, state, h):
+        """Whether the screw holds the nut at rest over the sub-step: the rotor still, the current
+        settled (it would not change with the rotor still) and its torque within the holding
+        band. A changing torque sets the nut moving through the power-flow blend, as the
+        continuous model (its friction regularized) has it."""
+        ops, k = self._ops, self.motor.torque_constant
+        current, speed = state
+        torque = k * current
+        return ops.all_of(speed == 0.0, current - u / resistance == 0.0,
+                          self._held_load(f_load, 0.0, torque) == torque)
+
+    def _held_piece(self, u, f_load, flow, load_mass, resistance, state, h):
+        current = state[0]  # settled: nothing moves, no friction, no work
+        return (current, 0.0 * current), (current * h, 0.0, current * current * h, 0.0, 0.0, 0.0)
+
+    def _moving_piece(self, u, f_load, flow, load_mass, resistance, state, h):
+        (_, w1), _ = self._linearized(u, f_load, flow, load_mass, resistance, state, h, state[1])
+        return self._linearized(u, f_load, flow, load_mass, resistance, state, h, 0.5 * (state[1] + w1))
+
+    def _linear_terms(self, f_load, flow, load_mass, resistance, about):
+        """The step's linear system with the speed-dependent torques linearized at motor speed
+        ``about`` [rad/s]: the matrix (a, b, c, d) of d(i, w)/dt, the torque T0 - g w0 that the
+        drive vector holds, and (load torque, its factor per newton, its slope, Coulomb torque, its
+        slope, the inertia with the carried mass) for the energies."""
+        ops, motor = self._ops, self.motor
+        t_load, factor, load_slope = self._moving_terms(f_load, flow, about)
+        spread = ops.tanh(about / COULOMB_SPEED)
         coulomb_slope = motor.coulomb_friction / COULOMB_SPEED * (1.0 - spread * spread)  # sech^2 without overflow
         t_coulomb = motor.coulomb_friction * spread
-        inductance, viscous = motor.inductance, motor.viscous_friction
-        inertia = self.inertia + factor * load_mass * travel  # J + the carried mass reflected through the screw
+        inertia = self.inertia + factor * load_mass * self.travel_per_radian  # J + the carried mass through the screw
         slope = coulomb_slope + load_slope
-        a, b, c, d = -resistance / inductance, -k / inductance, k / inertia, -(viscous + slope) / inertia
+        k, inductance = motor.torque_constant, motor.inductance
+        matrix = (-resistance / inductance, -k / inductance, k / inertia, -(motor.viscous_friction + slope) / inertia)
+        return matrix, t_load + t_coulomb - slope * about, (t_load, factor, load_slope, t_coulomb, coulomb_slope,
+                                                              inertia)
+
+    def _linearized(self, u, f_load, flow, load_mass, resistance, state, h, about):
+        """One exact step of the linear part with the speed-dependent torques linearized at the
+        motor speed ``about``; returns the end (current, speed) and the step's integrals and
+        energies: int i, int w, int i^2, friction, screw loss, mechanical work."""
+        ops, motor = self._ops, self.motor
+        travel = self.travel_per_radian
+        current, speed = state
+        (a, b, c, d), held, (t_load, factor, load_slope, t_coulomb, coulomb_slope, inertia) = self._linear_terms(
+            f_load, flow, load_mass, resistance, about)
         phi = expm2(a, b, c, d, h, ops)
-        drive = (u / inductance, -(t_load + t_coulomb - slope * speed) / inertia)
-        (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed), drive)
+        (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed),
+                                                    (u / motor.inductance, -held / inertia))
         (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, h, equilibrium, y0, y1)
         carried = load_mass * travel * travel * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to it
         mechanical = f_load * travel * int_w + carried
         # each linearized torque T0 + g (w - w0) does (T0 - g w0) int(w) + g int(w^2) of work
-        friction = viscous * int_ww + (t_coulomb - coulomb_slope * speed) * int_w + coulomb_slope * int_ww
-        screw_loss = ((t_load - load_slope * speed) * int_w + load_slope * int_ww + factor / travel * carried
+        friction = (motor.viscous_friction * int_ww + (t_coulomb - coulomb_slope * about) * int_w
+                    + coulomb_slope * int_ww)
+        screw_loss = ((t_load - load_slope * about) * int_w + load_slope * int_ww + factor / travel * carried
                       - mechanical)
         return (i1, w1), (int_i, int_w, int_ii, friction, screw_loss, mechanical)
 
-    def _moving_terms(self, f_load, flow, speed, torque):
-        """(load torque [N m], its factor per newton, its slope in the speed [N m s/rad]) of a
-        moving nut: :meth:`_load_factor` written out, this is the per-step path."""
+    def _moving_terms(self, f_load, flow, speed):
+        """(load torque [N m], its factor per newton, its slope in the speed [N m s/rad]) at motor
+        ``speed``: :meth:`_load_factor` written out, this is the per-step path; at rest the
+        blend's limit, half and half (a nut set moving leaves rest through the blend)."""
         ops = self._ops
-        weight = power_flow_weight(flow, speed, ops)
-        factor = weight * self._forward + (1.0 - weight) * self._backward
         sigma = ops.where(flow > 0.0, 1.0, -1.0)
+        weight = 0.5 * (1.0 + ops.tanh(sigma * speed / POWER_FLOW_SPEED))
+        factor = weight * self._forward + (1.0 - weight) * self._backward
         slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
                          * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
         return f_load * factor, factor, slope
 
-    def _held_terms(self, f_load, flow, speed, torque):
-        """The same at rest: the screw holds while the motor's ``torque`` lies in its band."""
-        held = self._held_load(f_load, speed, torque)
-        return held, self._ops.branch(f_load != 0.0, _per_newton, _forward_factor, held, f_load, self._forward), 0.0
+    # ------------------------------------------------------------------ coupling
+    def coupling_prediction(self, u, f_load, load_mass: float, h):
+        """What a co-simulation master needs to couple this drive implicitly with others: the nut's
+        mean acceleration over the next step of h [s] with these inputs held, ``lambda_ddot_next``
+        [m/s^2], and its derivatives per volt of ``u`` [m/s^2/V] and per newton of ``f_load``
+        [m/s^2/N] (the drive's interface Jacobian). Changes nothing.
+
+        The acceleration is that of :meth:`step` itself. The derivatives are those of one exact
+        step linearized at the mean of the start and end speeds, the speed-dependent slopes held:
+        exact for the linear part, which carries the inputs.
+        """
+        resistance, flow, state, _, pieces = self._step_start(u, f_load, h, load_mass)
+        if pieces:
+            state, _ = self._pieces(u, f_load, flow, load_mass, resistance, h, pieces)
+        return self._coupling_terms(u, f_load, load_mass, h, state)
+
+    def _coupling_terms(self, u, f_load, load_mass, h, end):
+        """:meth:`coupling_prediction` from the step's end (current, speed) ``end``."""
+        ops, travel, speed = self._ops, self.travel_per_radian, self.speed
+        resistance, flow = self._step_terms(f_load, load_mass)
+        w1 = end[1]
+        (a, b, c, d), _, terms = self._linear_terms(f_load, flow, load_mass, resistance, 0.5 * (speed + w1))
+        phi = expm2(a, b, c, d, h, ops)
+        # the end state of x' = A x + g with g held is phi x0 + (phi - I) A^-1 g: linear in g,
+        # which takes u / L in its current row and -factor f_load / inertia in its speed row
+        per_volt = solve2(a, b, c, d, 1.0 / self.motor.inductance, 0.0)
+        per_newton = solve2(a, b, c, d, 0.0, -terms[1] / terms[5])
+        d_volt = phi[2] * per_volt[0] + phi[3] * per_volt[1] - per_volt[1]
+        d_newton = phi[2] * per_newton[0] + phi[3] * per_newton[1] - per_newton[1]
+        return travel * (w1 - speed) / h, travel * d_volt / h, travel * d_newton / h
 
     def _thermal_step(self, power: float, h: float) -> None:
         if self._ops.symbolic or self._thermal_h != h:  # floats: exp(A h) once per step size

@@ -17,10 +17,17 @@ GEAR_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("gear.") for name in 
 """Gear's fields, as the drive FMU's ``gear.*`` parameters."""
 DRIVE_INPUTS: tuple[str, str, str] = ("u", "f_load", "load_mass")
 """The drive's inputs, in the order of :meth:`Drive.step`'s arguments and of the FMU's inputs."""
+COUPLING_OUTPUTS: tuple[str, str, str] = ("lambda_ddot_next", "lambda_ddot_per_volt", "lambda_ddot_per_newton")
+"""The drive's interface Jacobian, in the order of :meth:`Drive.coupling_prediction`'s values
+and of the FMU's last outputs: what a master needs to couple drives implicitly."""
+DEFAULT_COUPLING_STEP = 1e-3
+"""[s] the step the drive FMU's coupling outputs look ahead by, unless its parameter says otherwise."""
 
 
-def drive_parameters(motor, screw, gear, lambda0: float) -> dict[str, float]:
-    """The LeadScrewDrive FMU's parameter values for these components, by name (unknown as 0)."""
+def drive_parameters(motor, screw, gear, lambda0: float, coupling_step: float = DEFAULT_COUPLING_STEP
+                     ) -> dict[str, float]:
+    """The LeadScrewDrive FMU's parameter values for these components, by name (unknown as 0):
+    the components' figures, ``lambda0`` [m] and ``coupling_step`` [s]."""
     values = {}
     for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
                                   ("gear", gear, GEAR_PARAMETERS)):
@@ -28,4 +35,5 @@ def drive_parameters(motor, screw, gear, lambda0: float) -> dict[str, float]:
             value = getattr(source, name)
             values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
     values["lambda0"] = float(lambda0)
+    values["coupling_step"] = float(coupling_step)
     return values

@@ -300,6 +300,37 @@ def actuator_dynamics(params: RobotParameters, time, lam, lam_dot, lam_ddot,
                             mass_matrix=mass, bias=bias, f10=np.einsum("nij,nj->ni", mass, lam_ddot) + bias)
 
 
+def carried_masses(mass_matrix) -> tuple[float, float, float]:
+    """[kg] per leg, the mass its nut carries when the three nuts accelerate alike: the row sums
+    of M, within [0, M_jj]. The coupled co-simulation lets each drive integrate this share of
+    the robot inside its own step (``Drive.step``'s ``load_mass``): a start from rest and a
+    motion along the robot's axis accelerate the nuts alike, so within a step the force left to
+    exchange then hardly changes (docs/drives.md)."""
+    return tuple(min(max(sum(row), 0.0), row[j]) for j, row in enumerate(mass_matrix))
+
+
+def coupled_nut_forces(mass_matrix, bias, carried, free, per_newton) -> tuple[float, float, float]:
+    """The forces [N] the three drives must receive over the coming step, beyond their carried
+    masses, so that the rigid robot and the drives agree on the step's nut accelerations.
+
+    Each drive j integrates ``carried[j]`` [kg] itself (``Drive.step``'s ``load_mass``) and
+    answers a force r_j held over the step with the mean nut acceleration a_j = ``free[j]`` +
+    ``per_newton[j]`` r_j [m/s^2, m/s^2/N] (its interface Jacobian, ``Drive.coupling_prediction``).
+    The robot asks f10 = M a + h (``mass_matrix`` M [kg], ``bias`` h [N], at the step's start), of
+    which the drive already gives ``carried`` a, so r = (M - diag(carried)) a + h. Both together:
+
+        (I - (M - diag(carried)) diag(per_newton)) r = (M - diag(carried)) free + h,
+
+    solved by Cramer's rule. The drives' accelerations and the robot's forces then agree over
+    each step (an implicit coupling), however small the drives' own inertia against the robot's.
+    """
+    rest = [[mass_matrix[i][k] - (carried[i] if i == k else 0.0) for k in range(3)] for i in range(3)]
+    rows = [[(1.0 if i == k else 0.0) - rest[i][k] * per_newton[k] for k in range(3)] for i in range(3)]
+    rhs = [sum(rest[i][k] * free[k] for k in range(3)) + bias[i] for i in range(3)]
+    forces, _ = cramer_terms(rows, rhs)  # not finite when singular: the caller says so
+    return forces
+
+
 def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
     raise WorkspaceError(f"nut positions outside the workspace at t = {time[k]:.6g} s (sample {k}): no"
                          f" platform pose has lambda = ({', '.join(f'{v:.6g}' for v in lam[k])}) m",
@@ -307,4 +338,4 @@ def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
 
 
 __all__ = ["BIAS_OUTPUTS", "MASS_OUTPUTS", "MECHANICS_OUTPUTS", "NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel",
-           "ActuatorState", "actuator_dynamics"]
+           "ActuatorState", "actuator_dynamics", "carried_masses", "coupled_nut_forces"]

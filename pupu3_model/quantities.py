@@ -96,9 +96,17 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("power_electrical", "W", "electrical input power u i of {leg}", True),
         ("power_mechanical", "W", "mechanical power delivered to the nut of {leg}, f_load lambda_dot", True),
         ("temperature_winding", "degC", "winding temperature of the motor of {leg}", True),
-        ("load_mass", "kg", "mass the nut of {leg} carries and its drive integrates itself: its diagonal entry of the"
-         " robot's actuator-space mass matrix in the coupled co-simulation, else 0", True),
+        ("load_mass", "kg", "mass the nut of {leg} carries and its drive integrates itself: in the coupled"
+         " co-simulation the row sum of the robot's actuator-space mass matrix at the start pose (the mass it carries"
+         " when the nuts accelerate alike, within [0, M_jj]), else 0", True),
         ("lambda0", "m", "initial nut position of the drive (it starts at rest there)"),
+        ("coupling_step", "s", "the step the drive's interface Jacobian looks ahead by: lambda_ddot_next and its"
+         " derivatives are those of a step this long (the co-simulation's step)"),
+        ("lambda_ddot_next", "m/s2", "mean nut acceleration of {leg} over the next step of coupling_step with the"
+         " inputs held as they are: the drive's prediction for an implicit coupling", True),
+        ("lambda_ddot_per_volt", "m/(s2.V)", "derivative of lambda_ddot_next of {leg} by the voltage u", True),
+        ("lambda_ddot_per_newton", "m/(s2.N)", "derivative of lambda_ddot_next of {leg} by the force f_load (negative:"
+         " a nut pushed back accelerates less)", True),
         ("lambda_ref", "m", "reference nut position of {leg} (the inverse dynamics' lambda of the motion)", True),
         ("error", "m", "tracking error of {leg}: lambda_ref - lambda", True),
     ],

@@ -42,23 +42,34 @@ def comparisons():
 
 @pytest.mark.slow
 def test_coupled_cosimulation_agrees_with_the_monolithic_solution(comparisons):
+    """From the start from rest on: at 1 ms within 1e-3 of the excursion in nut position and of
+    the peak current, and the gap at least halves with the step (first order at least)."""
     coarse, fine = comparisons[1e-3], comparisons[5e-4]
-    assert coarse["position"].max() < 1e-3
-    settled_coarse = coarse["current"][coarse["time"] >= SETTLED].max()
-    settled_fine = fine["current"][fine["time"] >= SETTLED].max()
-    assert settled_coarse < 1e-3
-    assert settled_fine <= 0.5 * settled_coarse  # first order in the step: the gap at least halves
+    for quantity in ("position", "current"):
+        assert coarse[quantity].max() < 1e-3, quantity
+        assert fine[quantity].max() <= 0.5 * coarse[quantity].max(), quantity
+    settled = coarse["time"] >= SETTLED  # and the settled motion, where the loop's start has decayed
+    assert fine["current"][fine["time"] >= SETTLED].max() <= 0.5 * coarse["current"][settled].max()
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the coupling lags the robot's off-diagonal mass terms by a step while the"
-                                       " loop's start transient changes the accelerations fast, and the first step"
-                                       " from rest runs on the static holding rule: 9.5e-3 of the peak current at"
-                                       " 5 ms with 1 ms steps, 4.1e-3 with 0.5 ms. A coupling implicit in the whole"
-                                       " mass matrix (tried: 8 fixed-point iterations a step, the drives rolled back)"
-                                       " gives 4.5e-4 at 1 ms but 6.6e-4 at 0.5 ms, the first step from rest then"
-                                       " dominating (issue #9)")
-def test_currents_agree_from_the_start_from_rest(comparisons):
-    coarse, fine = comparisons[1e-3], comparisons[5e-4]
-    assert coarse["current"].max() < 1e-3
-    assert fine["current"].max() <= 0.5 * coarse["current"].max()
+def test_the_coupling_holds_a_robot_far_heavier_than_its_drives():
+    """Rotor and screw with a hundredth of their inertia: the drive reflects 0.16 kg to the nut
+    against the robot's 24 kg (M's diagonal), where exchanging the legs' shares a step late
+    would contract by only 0.89 a step. The implicit coupling follows the monolithic solution
+    from the start from rest, its sub-steps near zero speed shortened to the drive's faster
+    band (measured: 1.2e-4 of the peak current at 1 ms)."""
+    params = RobotParameters()
+    motor, screw = load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW)
+    motor = load_motor(DEFAULT_MOTOR, rotor_inertia=motor.rotor_inertia / 100)
+    screw = load_screw(DEFAULT_SCREW, inertia=screw.inertia / 100)
+    dt = 1e-3
+    whole = example("vertical", params, dt=dt)
+    n = round(0.03 / dt) + 1
+    part = Trajectory(whole.time[:n], whole.position[:n], whole.velocity[:n], whole.acceleration[:n],
+                      name="vertical, first 30 ms")
+    positions, currents = monolithic(params, part, motor, screw, Gear(), dt, rtol=1e-8, atol=1e-10)
+    config = CosimConfig(motor=motor, screw=screw, dt=dt)
+    cosim = run_cosimulation(params, part, config, backend="python", progress=False).columns
+    assert np.abs(_leg_columns(cosim, "current") - currents).max() < 1e-3 * np.abs(currents).max()
+    assert np.abs(_leg_columns(cosim, "lambda") - positions).max() < 1e-7  # m: the excursion is 0.27 m

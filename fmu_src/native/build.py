@@ -149,6 +149,9 @@ def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple
 #define N_ANY_CHECKS {max(len(traced.checks), len(traced.parameter_checks), len(traced.input_checks),
                           len(traced.step_checks), 1)}
 #define PIECE_SIZE {traced.piece_size}
+#define MODEL_HAS_COUPLING {int(traced.coupling is not None)}
+#define N_COUPLING_OUTPUTS {traced.coupling.size1_out(0) if traced.coupling is not None else 0}
+#define COUPLING_STEP_INDEX {traced.coupling_step_index}
 #define N_TOTALS {traced.piece.size1_out(1) if traced.stepped else 0}
 #define MODEL_SZ_ARG {sizes("sz_arg")}
 #define MODEL_SZ_RES {sizes("sz_res")}

@@ -27,11 +27,14 @@ from pupu3_model.parameters import LEGS, central_discriminant, scalar_rules
 from pupu3_model.trajectories import MOTION_BOUNDS
 
 
-def _symbolic_branch(condition, if_true, if_false, *args):
-    chosen, other = if_true(*args), if_false(*args)
-    if isinstance(chosen, tuple):
-        return tuple(ca.if_else(condition, a, b) for a, b in zip(chosen, other, strict=True))
+def _select(condition, chosen, other):
+    if isinstance(chosen, tuple):  # nested as the branches return them: (state, integrals), say
+        return tuple(_select(condition, a, b) for a, b in zip(chosen, other, strict=True))
     return ca.if_else(condition, chosen, other)
+
+
+def _symbolic_branch(condition, if_true, if_false, *args):
+    return _select(condition, if_true(*args), if_false(*args))
 
 
 SYMBOLIC_OPS = SimpleNamespace(
@@ -72,7 +75,9 @@ class TracedModel:
     h) -> (s, T, n), then, when n > 0, n pieces ``piece`` (p, u, x, s, h / n) -> (s, T_piece)
     from x's s with T summed, then ``step_end`` (p, u, x, s, T, h) -> (x_new, ok, values) with
     ``step_checks``. ``validate`` (p) -> (ok, values) checks the parameters, ``start`` (p) -> x
-    the state after a reset.
+    the state after a reset. A stepped model may have ``coupling`` (p, u, x, s) -> its last
+    outputs, from the end s of a step of the parameter ``coupling_step_index`` that the glue runs
+    when they are read (the drive's interface Jacobian); ``evaluate`` then gives the others.
     """
 
     parameters: tuple[str, ...]
@@ -92,12 +97,16 @@ class TracedModel:
     piece: ca.Function | None = None
     step_end: ca.Function | None = None
     piece_size: int = 0  # the number of values in s, and in T
+    coupling: ca.Function | None = None
+    coupling_step_index: int = -1
 
     def functions(self) -> dict[str, ca.Function]:
         """The functions to generate as C, by their role."""
         roles = {"evaluate": self.evaluate, "validate": self.validate, "start": self.start}
         if self.stepped:
             roles.update(inputs=self.inputs, step_start=self.step_start, piece=self.piece, step_end=self.step_end)
+        if self.coupling is not None:
+            roles.update(coupling=self.coupling)
         return roles
 
 
@@ -300,8 +309,8 @@ DRIVE_STATE = ("current", "speed", "angle", "winding_rise", "housing_rise", "vol
 
 def lead_screw_drive() -> TracedModel:
     """``LeadScrewDrive``: ``motor_models.Drive``'s step and outputs traced, the symbolic figures in
-    place of the components' (the same methods: ``_step_start``, ``_linearized``,
-    ``_step_end``, ``outputs``, whose branches go through ``Drive._ops``)."""
+    place of the components' (the same methods: ``_step_start``, ``_piece``, ``_step_end``,
+    ``outputs``, ``coupling_prediction``, whose branches go through ``Drive._ops``)."""
     from types import SimpleNamespace as Namespace
 
     from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, OUTPUTS, Gear, load_motor, load_screw
@@ -315,7 +324,13 @@ def lead_screw_drive() -> TracedModel:
         Energy,
         _drive_constants,
     )
-    from motor_models.quantities import DRIVE_INPUTS, GEAR_PARAMETERS, MOTOR_PARAMETERS, SCREW_PARAMETERS
+    from motor_models.quantities import (
+        COUPLING_OUTPUTS,
+        DRIVE_INPUTS,
+        GEAR_PARAMETERS,
+        MOTOR_PARAMETERS,
+        SCREW_PARAMETERS,
+    )
     from motor_models.quantities import drive_parameters as parameter_values
     from motor_models.screw import lowering_efficiency
     from motor_models.thermal import MAX_WINDING_TEMPERATURE, thermal_matrix
@@ -347,8 +362,13 @@ def lead_screw_drive() -> TracedModel:
     def state_of(drive):
         return [getattr(drive, name) for name in DRIVE_STATE]
 
-    outputs = drive_at(x).outputs(voltage, f_load + load_mass * drive_at(x).nut_acceleration)
+    now = drive_at(x)
+    outputs = now.outputs(voltage, f_load + load_mass * now.nut_acceleration)
     evaluate = _check_function("evaluate", [p, u, x], (), [ca.vertcat(*outputs), x])
+    # the interface Jacobian from the end (current, speed) of a step of coupling_step, which the
+    # glue takes as step_start and the pieces give it (Drive.coupling_prediction)
+    coupling = ca.Function("coupling", [p, u, x, s_in], [ca.vertcat(*drive_at(x)._coupling_terms(
+        voltage, f_load, load_mass, values["coupling_step"], tuple(ca.vertsplit(s_in))))])
 
     supply = values["motor.supply_voltage"]
     static_load = values["screw.static_load"]
@@ -373,7 +393,7 @@ def lead_screw_drive() -> TracedModel:
 
     piece_drive = drive_at(x)
     resistance, flow = piece_drive._step_terms(f_load, load_mass)
-    state, part = piece_drive._linearized(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
+    state, part = piece_drive._piece(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
     piece = ca.Function("piece", [p, u, x, s_in, hp], [ca.vertcat(*state), ca.vertcat(*part)])
 
     end_drive = drive_at(x)
@@ -401,12 +421,18 @@ def lead_screw_drive() -> TracedModel:
     step_end = _check_function("step_end", [p, u, x, s_in, t_in, h], step_checks, [ca.vertcat(*x_new)])
 
     start = ca.Function("start", [p], [ca.SX.zeros(len(DRIVE_STATE))])  # Drive.reset: at rest, at ambient
-    parameter_checks = tuple(_component_checks(values))
+    coupling_step = values["coupling_step"]
+    parameter_checks = (*_component_checks(values), Check(
+        ca.logic_and(coupling_step > 0.0, coupling_step <= MAX_STEP),
+        f"invalid parameters: ParameterError: coupling_step must lie in (0, {MAX_STEP:g}] s, got %.15g",
+        (coupling_step,), ERROR))
     return TracedModel(
-        parameters=names, inputs_names=DRIVE_INPUTS, outputs=OUTPUTS, states=len(DRIVE_STATE), evaluate=evaluate,
+        parameters=names, inputs_names=DRIVE_INPUTS, outputs=(*OUTPUTS, *COUPLING_OUTPUTS), states=len(DRIVE_STATE),
+        evaluate=evaluate,
         validate=_check_function("validate", [p], parameter_checks, []), start=start, checks=(),
         parameter_checks=parameter_checks, stepped=True, input_checks=tuple(input_checks), step_checks=step_checks,
-        inputs=inputs, step_start=step_start, piece=piece, step_end=step_end, piece_size=2)
+        inputs=inputs, step_start=step_start, piece=piece, step_end=step_end, piece_size=2, coupling=coupling,
+        coupling_step_index=names.index("coupling_step"))
 
 
 TRACERS = {"PUPU3InverseDynamics": inverse_dynamics, "PUPU3Mechanics": mechanics,

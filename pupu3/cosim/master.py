@@ -8,20 +8,21 @@ At each communication point t_k = t0 + k h:
    expects each nut to need;
 2. each leg's PID compares lambda_ref(t_k) with its drive's nut position at t_k (its state, no
    delay), adds the feedforward voltage of that expected force and returns u_k;
-3. the load each drive feels: with ``load="coupled"`` (the default) the robot itself, solved
-   at the drives' actual nut motion (forward kinematics, then the actuator-space dynamics
-   f10 = M lambda_ddot + h, docs/drives.md): each drive integrates its nut with its own diagonal
-   mass M_jj inside its exact step, and receives the rest, f10_j - M_jj lambda_ddot_j, held over
-   the step; with ``load="reference"`` the reference's f10, as if the robot followed the
-   reference exactly;
+3. the load each drive feels: with ``load="coupled"`` (the default) the robot itself at the
+   drives' actual nut motion (forward kinematics, then the actuator-space dynamics f10 =
+   M lambda_ddot + h, docs/drives.md): each drive integrates the mass its nut carries when the
+   nuts accelerate alike (``carried_masses``) inside its exact step, and receives the rest of
+   the robot's force, held over the step and solved so that the drives' accelerations over the
+   step (their interface Jacobians, ``Drive.coupling_prediction``) and the robot's forces agree
+   (``coupled_nut_forces``); with ``load="reference"`` the reference's f10, as if the robot
+   followed the reference exactly;
 4. every component steps from t_k to t_{k+1} with u_k and its load held.
 
-So u and the load's rest are held over the step (zero-order hold); the measurement is not
-delayed. The nut accelerations in step 3 are those of the step just finished, (lambda_dot(t_k) -
-lambda_dot(t_{k-1})) / h, zero at the start from rest. A row of the time series at t holds the
-drives' state at t, the forces of the actual motion at t (f10 and the joint forces) and the
-voltage applied just before t, so power_electrical = u current there; the first row has the
-drives at rest with no voltage applied yet.
+So u and the load are held over the step (zero-order hold); the measurement is not delayed. A
+row of the time series at t holds the drives' state at t, the forces of the actual motion at t
+(f10 and the joint forces, with the nut accelerations of the step just finished, zero at the
+start from rest) and the voltage applied just before t, so power_electrical = u current there;
+the first row has the drives at rest with no voltage applied yet.
 
 Two backends run the same loop: ``"fmu"`` through the FMUs and fmpy, ``"python"`` with the
 packages stepped directly (no FMI). They give the same numbers.
@@ -39,7 +40,7 @@ import numpy as np
 from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
 from motor_models.control_design import PidController, PidDesign, design_pid, loop_margins
-from motor_models.quantities import DRIVE_INPUTS, drive_parameters
+from motor_models.quantities import COUPLING_OUTPUTS, DRIVE_INPUTS, drive_parameters
 from pupu3_model import (
     FORCE_FAMILIES,
     LEGS,
@@ -50,16 +51,13 @@ from pupu3_model import (
     Trajectory,
     TrajectoryError,
 )
+from pupu3_model.errors import DriveError
 from pupu3_model.trajectories import time_grid
 
 from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
 from .voltages import VoltageSchedule
 
 LOADS = ("coupled", "reference")
-MASS_UPDATE_STEPS = 10
-"""The coupled plant refreshes the drives' diagonal masses M_jj every this many steps: they only
-split the force between the drive's implicit part and the exchanged rest (the sum is exact for
-any split), so a slowly varying M_jj need not be recomputed at every step."""
 PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "f21", "f32", "f43", "f54", "u", "current", "torque",
                    "speed", "power_electrical", "power_mechanical", "temperature_winding")
 """Per-leg columns of the time series (each with the leg's suffix), in order."""
@@ -139,7 +137,7 @@ class _FmuInverseDynamics:
 class _ReferenceLoad:
     """The load of ``load="reference"``: each drive receives the reference's f10, no mass."""
 
-    masses = (0.0, 0.0, 0.0)
+    coupled = False
 
     def forces(self, ref, lam, lam_dot, lam_ddot, time):
         return ref[9:24]  # f10, f21, f32, f43, f54 of A, B, C
@@ -152,27 +150,26 @@ class _PythonMechanics:
     """The load of ``load="coupled"``: the robot solved at the drives' actual nut motion.
 
     ``forces`` returns f10 and the joint forces (A, B, C per family) of the actual motion, and
-    keeps ``masses``, the diagonal of M, refreshed every :data:`MASS_UPDATE_STEPS` calls.
+    keeps ``mass_matrix`` M and ``bias`` h there for the coming step's coupling.
     """
+
+    coupled = True
 
     def __init__(self, params: RobotParameters, start: tuple[float, float, float]):
         from pupu3_model.mechanics import ActuatorSpaceModel
 
         self.model = ActuatorSpaceModel(params)
         self.pose = tuple(float(v) for v in start)
-        self.masses = (0.0, 0.0, 0.0)
-        self._calls = 0
+        self._first = True
 
     def forces(self, ref, lam, lam_dot, lam_ddot, time):
         model = self.model
-        first = self._calls == 0  # from the motion's checked start on, each pose continues the last
-        position, velocity, acceleration = model.platform_motion(lam, lam_dot, lam_ddot, self.pose, time, check=first)
-        self.pose = position
-        if self._calls % MASS_UPDATE_STEPS == 0:
-            mass = model.state(lam, lam_dot, guess=position, time=time, check=False).mass_matrix
-            self.masses = (mass[0][0], mass[1][1], mass[2][2])
-        self._calls += 1
-        return model.inverse.evaluate_tuple(position, velocity, acceleration, time)[9:24]
+        # from the motion's checked start on, each pose continues the last
+        state = model.state(lam, lam_dot, lam_ddot, self.pose, time, check=self._first)
+        self._first = False
+        self.pose = state.position
+        self.mass_matrix, self.bias = state.mass_matrix, state.bias
+        return model.inverse.evaluate_tuple(state.position, state.velocity, state.acceleration, time)[9:24]
 
     def close(self):
         pass
@@ -181,55 +178,73 @@ class _PythonMechanics:
 class _FmuMechanics:
     """:class:`_PythonMechanics` through the ``PUPU3Mechanics`` FMU: the same numbers."""
 
+    coupled = True
+
     def __init__(self, path: Path, params: RobotParameters, lam0, h: float):
         from pupu3.fmi import Slave
-        from pupu3_model.mechanics import NUT_INPUTS
+        from pupu3_model.mechanics import BIAS_OUTPUTS, MASS_OUTPUTS, NUT_INPUTS
 
         self._h = h
         self.slave = Slave(path, "mechanics", params.scalars())
         self.slave.initialize(0.0, dict(zip(NUT_INPUTS, [*lam0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
         self._set = self.slave.real_setter(NUT_INPUTS)
-        self._get_forces = self.slave.real_getter([f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS])
-        self._get_masses = self.slave.real_getter([f"mass_{leg}{leg}" for leg in LEGS])
+        forces = [f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS]
+        self._get = self.slave.real_getter([*forces, *MASS_OUTPUTS, *BIAS_OUTPUTS])  # one call a step
         self._step = self.slave.stepper()
-        self.masses = (0.0, 0.0, 0.0)
-        self._calls = 0
 
     def forces(self, ref, lam, lam_dot, lam_ddot, time):
         self._set([*lam, *lam_dot, *lam_ddot])
-        if self._calls % MASS_UPDATE_STEPS == 0:
-            self.masses = tuple(self._get_masses())
-        self._calls += 1
-        forces = self._get_forces()
+        values = self._get()
+        m = values[15:24]
+        self.mass_matrix, self.bias = (m[0:3], m[3:6], m[6:9]), values[24:27]
         self._step(time, self._h)
-        return forces
+        return values[:15]
 
     def close(self):
         self.slave.close()
 
 
 class _PythonDrive:
-    def __init__(self, motor, screw, gear, lambda0):
+    def __init__(self, motor, screw, gear, lambda0, load_mass: float, coupled: bool, h: float):
         self.drive = Drive(motor, screw, gear, lambda0)
+        self._coupled, self._h = coupled, h
+        self.prediction = self.drive.coupling_prediction(0.0, 0.0, load_mass, h) if coupled else None
 
     def outputs(self):
         return self.drive.outputs()
 
     def step(self, u, f_load, load_mass, time, h):
-        self.drive.step(u, f_load, h, load_mass)
+        drive = self.drive
+        drive.step(u, f_load, h, load_mass)
+        if self._coupled:  # the FMU's lambda_ddot_next .. per_newton, read with its outputs
+            self.prediction = drive.coupling_prediction(u, f_load, load_mass, self._h)
 
     def close(self):
         pass
 
 
 class _FmuDrive:
-    def __init__(self, path: Path, motor, screw, gear, lambda0, name: str):
+    def __init__(self, path: Path, motor, screw, gear, lambda0, name: str, load_mass: float, coupled: bool,
+                 h: float):
         from pupu3.fmi import Slave
 
-        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0))
-        self.slave.initialize(0.0)
-        self._set, self.outputs = self.slave.real_setter(DRIVE_INPUTS), self.slave.real_getter(DRIVE_OUTPUTS)
+        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0, h))
+        self.slave.initialize(0.0, {"load_mass": load_mass})
+        self._set = self.slave.real_setter(DRIVE_INPUTS)
         self._step = self.slave.stepper()
+        n = len(DRIVE_OUTPUTS)
+        if coupled:  # the interface Jacobian comes in the same call as the outputs
+            get = self.slave.real_getter((*DRIVE_OUTPUTS, *COUPLING_OUTPUTS))
+            self.prediction = tuple(get()[n:])
+
+            def outputs():
+                values = get()
+                self.prediction = values[n:]
+                return values[:n]
+
+            self.outputs = outputs
+        else:
+            self.outputs, self.prediction = self.slave.real_getter(DRIVE_OUTPUTS), None
 
     def step(self, u, f_load, load_mass, time, h):
         self._set((u, f_load, load_mass))
@@ -319,8 +334,11 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
 
     if config.voltages is not None:
         config.voltages.check(float(times[0]), motor.supply_voltage)
-    if coupled:
-        coupling_contraction(params, design_drive, lambda0)  # refuses a split that would not converge
+    carried = (0.0, 0.0, 0.0)
+    if coupled:  # any split of M is exact; this one leaves little to exchange within a step (carried_masses)
+        from pupu3_model.mechanics import ActuatorSpaceModel, carried_masses
+
+        carried = carried_masses(ActuatorSpaceModel(params).state(lambda0, (0.0, 0.0, 0.0)).mass_matrix)
     components = []
     try:
         plant = _ReferenceLoad()
@@ -337,14 +355,15 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
             drives = []
             for j, leg in enumerate(LEGS):
                 drives.append(_FmuDrive(drive_path, config.motor, config.screw, config.gear, lambda0[j],
-                                        f"drive_{leg}"))
+                                        f"drive_{leg}", carried[j], coupled, h))
                 components.append(drives[-1])
         else:
             if coupled:
                 plant = _PythonMechanics(params, tuple(motion.position[0]))
             reference = _PythonInverseDynamics(believed)
-            drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j]) for j in range(3)]
-        table = _loop(times, inputs, h, reference, plant, drives, controllers, config, progress)
+            drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j], carried[j], coupled, h)
+                      for j in range(3)]
+        table = _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress)
     finally:
         for component in reversed(components):
             component.close()
@@ -371,36 +390,16 @@ def _believed_masses(params: RobotParameters, sample, time: float) -> tuple[floa
     return (mass[0][0], mass[1][1], mass[2][2])
 
 
-def coupling_contraction(params: RobotParameters, drive: Drive, lam) -> float:
-    """The factor by which the coupled scheme's exchanged accelerations contract per step.
+def _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress):
+    from pupu3_model.mechanics import coupled_nut_forces
 
-    Each drive integrates M_jj with its own inertia J / c^2 (reflected to the nut [kg]); the
-    off-diagonal terms act with the accelerations of the step before, an explicit iteration
-    on the accelerations whose factor is the spectral radius of D^-1 M_off, D = diag(M) + J / c^2,
-    at the nuts' positions ``lam`` [m] (at rest). Below 1 the scheme is stable; at 1 or more it
-    would diverge and is refused (ParameterError).
-    """
-    from pupu3_model import ParameterError
-    from pupu3_model.mechanics import ActuatorSpaceModel
-
-    mass = np.array(ActuatorSpaceModel(params).state(lam, (0.0, 0.0, 0.0)).mass_matrix)
-    diagonal = np.diag(mass) + drive.inertia / drive.travel_per_radian**2
-    rho = float(np.max(np.abs(np.linalg.eigvals((mass - np.diag(np.diag(mass))) / diagonal[:, None]))))
-    if not rho < 1.0:
-        raise ParameterError(f"the coupled co-simulation would not converge with this drive on this robot: the"
-                             f" legs' coupling contracts by {rho:.2f} per step (needs < 1; the drive's reflected"
-                             f" inertia {drive.inertia / drive.travel_per_radian**2:.3g} kg is too small against"
-                             " the robot's); use --load reference")
-    return rho
-
-
-def _loop(times, inputs, h, reference, plant, drives, controllers, config, progress):
     n = len(times)
     rows = []  # one tuple per step: the per-leg columns of A, then B, then C
     feedforward = config.feedforward
     voltage_demand = Drive(config.motor, config.screw, config.gear).voltage_demand  # the feedforward's inverse model
     states = [d.outputs() for d in drives]
     applied = [0.0, 0.0, 0.0]
+    loads = [0.0, 0.0, 0.0]  # the forces the drives received over the step just finished
     lam_ddot = [0.0, 0.0, 0.0]  # the nuts' accelerations over the step just finished (at rest before the start)
     updates = [c.update for c in controllers]
     bar = _progress(n, progress)
@@ -427,10 +426,22 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, config, progr
         if k + 1 == n:
             break
         reference.step(t, h)
-        masses = plant.masses
+        if plant.coupled:
+            # each drive's mean nut acceleration over the step, to first order about its last inputs
+            free, per_newton = [], []
+            for j in range(3):
+                next_acc, per_volt, slope = drives[j].prediction
+                free.append(next_acc + per_volt * (commands[j] - applied[j]) - slope * loads[j])
+                per_newton.append(slope)
+            loads = coupled_nut_forces(plant.mass_matrix, plant.bias, carried, free, per_newton)
+            if not all(abs(f) < float("inf") for f in loads):
+                raise DriveError(f"the robot and the drives cannot be coupled at t = {t:.6g} s: the coupled"
+                                 " nut forces would not be finite; use --load reference")
+        else:
+            loads = forces[0:3]
         for j in range(3):
             drive = drives[j]
-            drive.step(commands[j], forces[j] - masses[j] * lam_ddot[j], masses[j], t, h)
+            drive.step(commands[j], loads[j], carried[j], t, h)
             states[j] = drive.outputs()
             lam_ddot[j] = (states[j][1] - lam_dot[j]) / h
         applied = commands

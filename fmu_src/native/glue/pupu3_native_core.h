@@ -151,6 +151,10 @@ static int p3_check_parameters(P3Core *c)
     return c->parameters_ok ? P3_OK : P3_ERROR;
 }
 
+#if MODEL_HAS_COUPLING
+static int p3_coupling(P3Core *c);
+#endif
+
 /* Evaluate the outputs for the current inputs when they changed: P3_OK, or the status of the
  * first failed check (its reason in c->reason; c->y keeps the last valid outputs). */
 static int p3_evaluate(P3Core *c)
@@ -188,6 +192,11 @@ static int p3_evaluate(P3Core *c)
             return c->failure = CHECK_STATUS[i];
         }
     }
+#if MODEL_HAS_COUPLING
+    int coupled = p3_coupling(c);
+    if (coupled != P3_OK)
+        return c->failure = coupled;
+#endif
     for (int i = 0; i < N_OUTPUTS; i++) {
         if (!isfinite(c->y_new[i])) {
             snprintf(c->reason, sizeof(c->reason), "output %s would not be finite (%g)", OUTPUT_NAME[i], c->y_new[i]);
@@ -341,22 +350,10 @@ static int p3_exit_initialization(P3Core *c, const char *function)
 }
 
 #if MODEL_STEPPED
-/* One step of h of a stepped model, from its state x: the step as one piece, or cut into the
- * pieces step_start asks for (each from the last one's end), then step_end's new state and
- * checks. P3_OK with x moved on, or the failed check's status with x as it was. */
-static int p3_step_model(P3Core *c, double h)
+/* The step of h from the state x as one piece, or cut into the pieces step_start asks for
+ * (each from the last one's end): the end in c->piece, the integrals in c->totals. */
+static int p3_pieces(P3Core *c, double h)
 {
-    if (p3_check_parameters(c) != P3_OK)
-        return P3_ERROR;
-    if (!c->state_known) {
-        c->arg[0] = c->p;
-        c->res[0] = c->x;
-        if (MODEL_START(c->arg, c->res, c->iw, c->w, 0) != 0) {
-            strcpy(c->reason, "the model's start state could not be evaluated");
-            return P3_ERROR;
-        }
-        c->state_known = 1;
-    }
     double piece_h = 0.0;
     c->arg[0] = c->p;
     c->arg[1] = c->u;
@@ -391,6 +388,27 @@ static int p3_step_model(P3Core *c, double h)
                 c->totals[i] += c->part[i];
         }
     }
+    return P3_OK;
+}
+
+/* One step of h of a stepped model, from its state x: its pieces, then step_end's new state and
+ * checks. P3_OK with x moved on, or the failed check's status with x as it was. */
+static int p3_step_model(P3Core *c, double h)
+{
+    if (p3_check_parameters(c) != P3_OK)
+        return P3_ERROR;
+    if (!c->state_known) {
+        c->arg[0] = c->p;
+        c->res[0] = c->x;
+        if (MODEL_START(c->arg, c->res, c->iw, c->w, 0) != 0) {
+            strcpy(c->reason, "the model's start state could not be evaluated");
+            return P3_ERROR;
+        }
+        c->state_known = 1;
+    }
+    int outcome = p3_pieces(c, h);
+    if (outcome != P3_OK)
+        return outcome;
     c->arg[0] = c->p;
     c->arg[1] = c->u;
     c->arg[2] = c->x;
@@ -413,6 +431,27 @@ static int p3_step_model(P3Core *c, double h)
     }
     memcpy(c->x, c->x_new, sizeof(double) * N_STATES);
     c->stale = 1; /* the outputs follow the state */
+    return P3_OK;
+}
+#endif
+
+#if MODEL_HAS_COUPLING
+/* The last outputs, the coupling's: the step of the parameter COUPLING_STEP_INDEX from the
+ * state x with the inputs as they are (its pieces only: nothing is kept), into c->y_new. */
+static int p3_coupling(P3Core *c)
+{
+    int outcome = p3_pieces(c, c->p[COUPLING_STEP_INDEX]);
+    if (outcome != P3_OK)
+        return outcome;
+    c->arg[0] = c->p;
+    c->arg[1] = c->u;
+    c->arg[2] = c->x;
+    c->arg[3] = c->piece;
+    c->res[0] = c->y_new + (N_OUTPUTS - N_COUPLING_OUTPUTS);
+    if (MODEL_COUPLING(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        strcpy(c->reason, "the coupling outputs could not be evaluated");
+        return P3_DISCARD;
+    }
     return P3_OK;
 }
 #endif
