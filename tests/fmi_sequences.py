@@ -236,6 +236,21 @@ def drive_parameter_recovery(raw: Raw) -> dict:
     return out
 
 
+def drive_coupling_step(raw: Raw) -> dict:
+    """A coupling step of 0 refused at initialization; corrected, the interface Jacobian reads
+    finite, and a step later still."""
+    raw.setup()
+    raw.enter()
+    out = {"set": raw.set(coupling_step=0.0), "exit_bad": raw.exit(), "log_bad": raw.messages()}
+    out["set_fixed"] = raw.set(coupling_step=2e-3)
+    out["exit_fixed"] = raw.exit()
+    raw.set(u=5.0, f_load=20.0)
+    out["before"] = raw.get("lambda_ddot_next", "lambda_ddot_per_volt", "lambda_ddot_per_newton")
+    out["step"] = raw.step(0.0, 2e-3)
+    out["after"] = raw.get("lambda_ddot_next", "lambda_ddot_per_volt", "lambda_ddot_per_newton")
+    return out
+
+
 def drive_initial_input(raw: Raw) -> dict:
     """An input set while the parameters were invalid (only its finiteness could be checked then),
     the parameters corrected: ExitInitializationMode refuses the input, a corrected one passes."""

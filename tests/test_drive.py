@@ -353,3 +353,82 @@ def test_a_step_a_rounding_longer_gives_the_same_motion():
         rounded.step(u, f_load, (k + 1) * 1_000_000 / 1e9 - k * 1_000_000 / 1e9)
         longest = max(longest, abs(exact.speed - rounded.speed))
     assert longest < 1e-9 * max(1.0, abs(exact.speed))
+
+
+def _from_rest_against_solve_ivp(motor, screw, force, u, steps):
+    """Max |current - exact| [A] over 20 ms from rest under constant ``u`` and ``force``, for each
+    step size: the exact solution of the same ODE (its friction and power-flow blend
+    regularized, tanh), by LSODA with steps far below the band's time constant (Radau, left to
+    choose its first step, sticks at the blend's kink at rest)."""
+    from scipy.integrate import solve_ivp
+
+    from motor_models.drive import COULOMB_SPEED, POWER_FLOW_SPEED
+
+    drive = Drive(motor, screw)
+    c = drive.travel_per_radian
+    forward, backward = c / screw.efficiency, c * screw.lowering_efficiency
+    sign = math.copysign(1.0, force)
+
+    def rhs(_t, y):
+        i, w = y
+        weight = 0.5 * (1.0 + math.tanh(sign * w / POWER_FLOW_SPEED))
+        torque = (force * (weight * forward + (1.0 - weight) * backward) + motor.viscous_friction * w
+                  + motor.coulomb_friction * math.tanh(w / COULOMB_SPEED))
+        return [(u - motor.resistance * i - motor.torque_constant * w) / motor.inductance,
+                (motor.torque_constant * i - torque) / drive.inertia]
+
+    exact = solve_ivp(rhs, (0.0, 0.02), [0.0, 0.0], method="LSODA", rtol=1e-11, atol=1e-13, max_step=2e-6,
+                      dense_output=True)
+    gaps = []
+    for h in steps:
+        drive, currents = Drive(motor, screw), []
+        for _ in range(round(0.02 / h)):
+            drive.step(u, force, h)
+            currents.append(drive.current)
+        gaps.append(np.abs(np.array(currents) - exact.sol(h * np.arange(1, len(currents) + 1))[0]).max())
+    return gaps
+
+
+def test_a_start_from_rest_converges_to_the_exact_solution_at_second_order():
+    """A ball screw back-driven from rest by 15 N while the current rises (0.3 V): the speed
+    falls through the friction band and turns. The sub-steps' midpoint rule makes the error
+    fall fourfold per halved step (measured 2.9e-5, 6.1e-6, 1.4e-6 A of 0.136 A); the former
+    first-order sub-steps and static start were 1.2e-3 A off at any step."""
+    motor = load_motor("RE30-48V", copper_temperature_coefficient=0.0)
+    gaps = _from_rest_against_solve_ivp(motor, load_screw("R12-05"), 15.0, 0.3, (1e-3, 5e-4, 2.5e-4))
+    assert gaps[0] < 1e-4
+    assert gaps[1] < 0.3 * gaps[0] and gaps[2] < 0.3 * gaps[1]
+
+
+def test_the_interface_jacobian_is_the_next_step_and_its_derivatives():
+    """``coupling_prediction`` gives the next step's mean nut acceleration exactly, and
+    derivatives by u and f_load that central differences of the step itself confirm: to 1e-6
+    clear of the friction band, within 15 % inside it, where the step's sub-steps re-linearize
+    the speed-dependent torques that the derivatives hold (measured up to 13 % at 2 ms while the
+    nut slows through the band, 2 % at 1 ms from rest): a coupling's first-order term."""
+    import copy
+
+    drive = Drive(load_motor("RE30-48V"), load_screw("R12-05"))
+    inputs = [(1.0, 15.0)] * 3 + [(5.0, 20.0)] * 300 + [(0.5, 20.0)] * 20
+    checked = 0
+    for k, (u, f_load) in enumerate(inputs):
+        drive.step(u, f_load, 1e-3, 2.0)
+        if k not in (0, 2, 150, 302, 310, 322):
+            continue
+        for h in (5e-4, 1e-3, 2e-3):
+            def acceleration(volts, newtons, h=h):
+                after = copy.deepcopy(drive)
+                after.step(volts, newtons, h, 2.0)
+                return after.nut_acceleration
+
+            next_acc, per_volt, per_newton = drive.coupling_prediction(u, f_load, 2.0, h)
+            assert next_acc == acceleration(u, f_load)
+            band = abs(drive.speed) < 10.0
+            tolerance = 0.15 if band else 1e-6
+            assert per_volt == pytest.approx((acceleration(u + 1e-3, f_load) - acceleration(u - 1e-3, f_load)) / 2e-3,
+                                             rel=tolerance)
+            assert per_newton == pytest.approx(
+                (acceleration(u, f_load + 1e-2) - acceleration(u, f_load - 1e-2)) / 2e-2, rel=tolerance)
+            assert per_newton < 0.0 < per_volt
+            checked += band
+    assert checked >= 6  # both regimes were seen

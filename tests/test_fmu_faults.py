@@ -137,6 +137,15 @@ def test_the_drive_recovers_from_a_corrected_parameter(drive):
     assert status == OK and position > 0.0 and temperature == pytest.approx(25.0, abs=0.01)
 
 
+def test_a_coupling_step_that_is_not_positive_is_refused(drive):
+    out = run(drive, "drive_coupling_step")
+    assert out["exit_bad"] == ERROR and "coupling_step must lie in (0, 3600] s" in out["log_bad"][0]
+    assert out["exit_fixed"] == OK and out["step"] == OK
+    for when in ("before", "after"):
+        status, (next_acc, per_volt, per_newton) = out[when]
+        assert status == OK and math.isfinite(next_acc) and per_newton < 0.0 < per_volt, when
+
+
 def test_an_input_the_parameters_could_not_check_is_refused_at_initialization(drive):
     out = run(drive, "drive_initial_input")
     assert out["set_input"] == OK  # the parameters were invalid: only finiteness could be checked

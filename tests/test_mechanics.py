@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import random_parameters, random_reachable_move
 
-from pupu3_model import WorkspaceError, example, inverse_dynamics, kinematics, mechanical_energy
+from pupu3_model import RobotParameters, WorkspaceError, example, inverse_dynamics, kinematics, mechanical_energy
 from pupu3_model.mechanics import ActuatorSpaceModel, actuator_dynamics
 
 
@@ -100,3 +100,27 @@ def _still(position):
     from pupu3_model import Trajectory
 
     return Trajectory([0.0], [position], [[0.0] * 3], [[0.0] * 3])
+
+
+def test_the_coupled_forces_make_the_robot_and_the_drives_agree():
+    """``coupled_nut_forces``: with each drive answering a = free + per_newton r, the robot's
+    forces at those accelerations, less each drive's carried share, are the forces it solved
+    for; and a drive that cannot be pushed (per_newton 0) gets the robot's force at its free
+    acceleration. On the robot's own M and h at a random reachable pose and speed."""
+    from pupu3_model.mechanics import carried_masses, coupled_nut_forces
+
+    rng = np.random.default_rng(5)
+    params = RobotParameters()
+    model = ActuatorSpaceModel(params)
+    motion = inverse_dynamics(params, random_reachable_move(rng, params, 0.05))
+    for k in (3, len(motion.lambda_) // 2):
+        state = model.state(motion.lambda_[k], motion.lambda_dot[k])
+        mass, bias = np.array(state.mass_matrix), np.array(state.bias)
+        carried = np.array(carried_masses(state.mass_matrix))
+        assert np.all((0.0 <= carried) & (carried <= np.diag(mass)))
+        free, per_newton = rng.normal(0.0, 2.0, 3), -rng.uniform(0.01, 1.0, 3)
+        forces = np.array(coupled_nut_forces(state.mass_matrix, state.bias, carried, free, per_newton))
+        accelerations = free + per_newton * forces
+        np.testing.assert_allclose(mass @ accelerations + bias - carried * accelerations, forces, rtol=0, atol=1e-9)
+        stiff = coupled_nut_forces(state.mass_matrix, state.bias, carried, free, (0.0, 0.0, 0.0))
+        np.testing.assert_allclose(stiff, mass @ free + bias - carried * free, rtol=0, atol=1e-9)
