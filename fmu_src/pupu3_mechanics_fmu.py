@@ -1,14 +1,18 @@
 """FMU ``PUPU3Mechanics``: the 3-PUU robot seen from its actuators, an FMI 2.0 co-simulation slave.
 
 A thin adapter over ``pupu3_model.mechanics`` (bundled in the FMU's resources). Inputs are the
-nut motions ``lambda_*``, ``lambda_dot_*``, ``lambda_ddot_*`` (legs A, B, C); outputs what a drive
-needs to feel the robot: the platform's pose, velocity and acceleration (``x .. az``), the
-actuator and joint forces of that actual motion (``f10_* .. f54_*``), the actuator-space mass
-matrix (``mass_AA .. mass_CC``) and the bias ``bias_*``, with ``f10 = M lambda_ddot + h``.
+nut motions ``lambda_*``, ``lambda_dot_*``, ``lambda_ddot_*`` (legs A, B, C), and what the drives
+say of the coming step: ``lambda_ddot_free_*``, ``lambda_ddot_per_newton_*`` (their interface
+Jacobians) and ``load_mass_*`` (the mass each carries itself). Outputs what a drive needs to feel
+the robot: the platform's pose, velocity and acceleration (``x .. az``), the actuator and joint
+forces of that actual motion (``f10_* .. f54_*``), the actuator-space mass matrix (``mass_AA ..
+mass_CC``) and the bias ``bias_*``, with ``f10 = M lambda_ddot + h``, and ``f_load_*``, the forces
+the drives must receive over the coming step for robot and drives to agree on it
+(``coupled_nut_forces``; with the coupling inputs at 0, h).
 
 Outputs have direct feedthrough, computed when read; the forward kinematics continues from the
 pose of the last evaluation (the first from the central configuration, checked against the
-inverse geometry). M is computed only when one of its entries is read.
+inverse geometry). M, h and f_load are computed only when one of them is read.
 
 Refusals (each logged with its reason, whatever the host's logging settings; docs/fmus.md):
 - fmi2SetReal of a NaN or infinite parameter, or of a parameter after initialization: fmi2Error,
@@ -19,13 +23,24 @@ Refusals (each logged with its reason, whatever the host's logging settings; doc
   valid values (never NaN). Valid inputs afterwards give valid outputs again.
 """
 
+import math
 from typing import ClassVar
 
 from pupu3_slave import Pupu3Slave
 from pythonfmu.enums import Fmi2Status
 
 from pupu3_model import FORCE_FAMILIES, LEGS, MOTION_INPUTS, ParameterError, Pupu3Error, RobotParameters
-from pupu3_model.mechanics import BIAS_OUTPUTS, MASS_OUTPUTS, MECHANICS_OUTPUTS, NUT_INPUTS, ActuatorSpaceModel
+from pupu3_model.mechanics import (
+    BIAS_OUTPUTS,
+    COUPLED_OUTPUTS,
+    COUPLING_INPUTS,
+    MASS_OUTPUTS,
+    MECHANICS_INPUTS,
+    MECHANICS_OUTPUTS,
+    NUT_INPUTS,
+    ActuatorSpaceModel,
+    coupled_nut_forces,
+)
 
 FORCES = tuple(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS)
 MASSES, BIASES, OUTPUTS = MASS_OUTPUTS, BIAS_OUTPUTS, MECHANICS_OUTPUTS
@@ -37,6 +52,8 @@ def _dependencies(output: str) -> tuple[str, ...]:
         return positions
     if output in ("vx", "vy", "vz") or output in BIASES:
         return speeds
+    if output in COUPLED_OUTPUTS:
+        return (*speeds, *COUPLING_INPUTS)
     return NUT_INPUTS
 
 
@@ -50,12 +67,11 @@ class PUPU3Mechanics(Pupu3Slave):
         scalars = RobotParameters().scalars()
         self._motion = (0.0, 0.0, RobotParameters().h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self._forces = (0.0,) * len(FORCES)
-        self._mass = (0.0,) * len(MASSES) + (0.0,) * len(BIASES)
+        self._mass = (0.0,) * (len(MASSES) + len(BIASES) + len(COUPLED_OUTPUTS))
         self._model = None
         self._pose = None  # the last pose found: the next forward kinematics starts there
         self._mass_stale = True
-        self._register(scalars, NUT_INPUTS,
-                       [0.0] * len(NUT_INPUTS), OUTPUTS)
+        self._register(scalars, MECHANICS_INPUTS, [0.0] * len(MECHANICS_INPUTS), OUTPUTS)
 
     def get_real(self, vrs):
         values = self._get_each(vrs)
@@ -71,7 +87,8 @@ class PUPU3Mechanics(Pupu3Slave):
 
     def _set_input(self, index, value):
         self._inputs[index] = float(value)
-        self._stale = self._mass_stale = True
+        self._mass_stale = True
+        self._stale = self._stale or index < len(NUT_INPUTS)  # the coupling's inputs move f_load only
 
     def _output(self, index):
         if index < len(MOTION_INPUTS) + len(FORCES):
@@ -118,6 +135,12 @@ class PUPU3Mechanics(Pupu3Slave):
         try:
             state = self._ensure_model().state(self._inputs[0:3], self._inputs[3:6], guess=self._pose,
                                                time=self._time, check=False)
-            self._mass = (*(value for row in state.mass_matrix for value in row), *state.bias)
+            mass = tuple(value for row in state.mass_matrix for value in row)
+            free, per_newton, carried = self._inputs[9:12], self._inputs[12:15], self._inputs[15:18]
+            loads = coupled_nut_forces(mass, state.bias, carried, free, per_newton)
+            for name, value in zip(COUPLED_OUTPUTS, loads, strict=True):
+                if not math.isfinite(value):  # a NaN coupling input, or a system with no solution
+                    raise ValueError(f"output {name} would not be finite ({value:g})")
+            self._mass = (*mass, *state.bias, *loads)
         except (Pupu3Error, ArithmeticError, ValueError) as error:
             self._fail(error)

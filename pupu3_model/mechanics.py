@@ -43,10 +43,18 @@ MASS_OUTPUTS: tuple[str, ...] = tuple(f"mass_{row}{col}" for row in LEGS for col
 """The actuator-space mass matrix M by entry, row-major (row: the leg whose force, column: the
 leg whose acceleration)."""
 BIAS_OUTPUTS: tuple[str, ...] = tuple(f"bias_{leg}" for leg in LEGS)
+COUPLING_INPUTS: tuple[str, ...] = tuple(f"{family}_{leg}" for family in ("lambda_ddot_free", "lambda_ddot_per_newton",
+                                                                          "load_mass") for leg in LEGS)
+"""What the drives say of the coming step (:func:`coupled_nut_forces`'s ``free``, ``per_newton``
+and ``carried``), legs A, B, C each: the mechanics FMU's inputs after the nut motions."""
+MECHANICS_INPUTS: tuple[str, ...] = (*NUT_INPUTS, *COUPLING_INPUTS)
+"""The mechanics FMU's inputs, in order."""
+COUPLED_OUTPUTS: tuple[str, ...] = tuple(f"f_load_{leg}" for leg in LEGS)
+"""The forces each drive must receive over the coming step (:func:`coupled_nut_forces`)."""
 MECHANICS_OUTPUTS: tuple[str, ...] = (*MOTION_INPUTS, *(f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS),
-                                      *MASS_OUTPUTS, *BIAS_OUTPUTS)
+                                      *MASS_OUTPUTS, *BIAS_OUTPUTS, *COUPLED_OUTPUTS)
 """The mechanics FMU's outputs, in order: the platform's motion, the forces of that actual motion,
-M and h."""
+M, h, and the forces the drives must receive over the coming step."""
 _NEWTON_TOLERANCE = 1e-13  # m: the pose's Newton step at convergence
 _NEWTON_ITERATIONS = 50
 
@@ -309,14 +317,15 @@ def carried_masses(mass_matrix) -> tuple[float, float, float]:
     return tuple(min(max(sum(row), 0.0), row[j]) for j, row in enumerate(mass_matrix))
 
 
-def coupled_nut_forces(mass_matrix, bias, carried, free, per_newton) -> tuple[float, float, float]:
+def coupled_nut_forces(mass, bias, carried, free, per_newton) -> tuple[float, float, float]:
     """The forces [N] the three drives must receive over the coming step, beyond their carried
     masses, so that the rigid robot and the drives agree on the step's nut accelerations.
 
     Each drive j integrates ``carried[j]`` [kg] itself (``Drive.step``'s ``load_mass``) and
     answers a force r_j held over the step with the mean nut acceleration a_j = ``free[j]`` +
     ``per_newton[j]`` r_j [m/s^2, m/s^2/N] (its interface Jacobian, ``Drive.coupling_prediction``).
-    The robot asks f10 = M a + h (``mass_matrix`` M [kg], ``bias`` h [N], at the step's start), of
+    The robot asks f10 = M a + h (``mass`` M [kg] row by row, as MASS_OUTPUTS, and ``bias`` h
+    [N], at the step's start), of
     which the drive already gives ``carried`` a, so r = (M - diag(carried)) a + h. Both together:
 
         (I - (M - diag(carried)) diag(per_newton)) r = (M - diag(carried)) free + h,
@@ -324,9 +333,14 @@ def coupled_nut_forces(mass_matrix, bias, carried, free, per_newton) -> tuple[fl
     solved by Cramer's rule. The drives' accelerations and the robot's forces then agree over
     each step (an implicit coupling), however small the drives' own inertia against the robot's.
     """
-    rest = [[mass_matrix[i][k] - (carried[i] if i == k else 0.0) for k in range(3)] for i in range(3)]
-    rows = [[(1.0 if i == k else 0.0) - rest[i][k] * per_newton[k] for k in range(3)] for i in range(3)]
-    rhs = [sum(rest[i][k] * free[k] for k in range(3)) + bias[i] for i in range(3)]
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = mass  # written out: once a step, in floats
+    m00, m11, m22 = m00 - carried[0], m11 - carried[1], m22 - carried[2]
+    a0, a1, a2 = free
+    s0, s1, s2 = per_newton
+    rows = ((1.0 - m00 * s0, -m01 * s1, -m02 * s2), (-m10 * s0, 1.0 - m11 * s1, -m12 * s2),
+            (-m20 * s0, -m21 * s1, 1.0 - m22 * s2))
+    rhs = (m00 * a0 + m01 * a1 + m02 * a2 + bias[0], m10 * a0 + m11 * a1 + m12 * a2 + bias[1],
+           m20 * a0 + m21 * a1 + m22 * a2 + bias[2])
     forces, _ = cramer_terms(rows, rhs)  # not finite when singular: the caller says so
     return forces
 
@@ -337,5 +351,6 @@ def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
                          time=float(time[k]))
 
 
-__all__ = ["BIAS_OUTPUTS", "MASS_OUTPUTS", "MECHANICS_OUTPUTS", "NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel",
-           "ActuatorState", "actuator_dynamics", "carried_masses", "coupled_nut_forces"]
+__all__ = ["BIAS_OUTPUTS", "COUPLED_OUTPUTS", "COUPLING_INPUTS", "MASS_OUTPUTS", "MECHANICS_INPUTS",
+           "MECHANICS_OUTPUTS", "NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel", "ActuatorState",
+           "actuator_dynamics", "carried_masses", "coupled_nut_forces"]

@@ -89,7 +89,9 @@ _SECTIONS: dict[str, list[tuple]] = {
     ],
     "Drive signals (per leg; the drive FMU's inputs and outputs, the co-simulation's time series)": [
         ("u", "V", "terminal voltage of the motor of {leg}", True),
-        ("f_load", "N", "axial force the nut of {leg} must receive along +z1 (the inverse dynamics' f10)", True),
+        ("f_load", "N", "axial force the nut of {leg} must receive along +z1 beyond its load_mass (the inverse"
+         " dynamics' f10; in the coupled co-simulation the robot's force over the coming step less the carried"
+         " mass's)", True),
         ("current", "A", "motor current of {leg}", True),
         ("torque", "N.m", "motor torque k i of {leg}", True),
         ("speed", "rad/s", "motor speed of {leg}", True),
@@ -102,6 +104,9 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("lambda0", "m", "initial nut position of the drive (it starts at rest there)"),
         ("coupling_step", "s", "the step the drive's interface Jacobian looks ahead by: lambda_ddot_next and its"
          " derivatives are those of a step this long (the co-simulation's step)"),
+        ("lambda_ddot_free", "m/s2", "mean nut acceleration of {leg} over the coming step if its drive received no"
+         " force beyond its load_mass: its lambda_ddot_next, carried to the new voltage and to zero force along"
+         " its derivatives (the coupled co-simulation's input to the robot)", True),
         ("lambda_ddot_next", "m/s2", "mean nut acceleration of {leg} over the next step of coupling_step with the"
          " inputs held as they are: the drive's prediction for an implicit coupling", True),
         ("lambda_ddot_per_volt", "m/(s2.V)", "derivative of lambda_ddot_next of {leg} by the voltage u", True),

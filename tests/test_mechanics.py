@@ -119,8 +119,8 @@ def test_the_coupled_forces_make_the_robot_and_the_drives_agree():
         carried = np.array(carried_masses(state.mass_matrix))
         assert np.all((0.0 <= carried) & (carried <= np.diag(mass)))
         free, per_newton = rng.normal(0.0, 2.0, 3), -rng.uniform(0.01, 1.0, 3)
-        forces = np.array(coupled_nut_forces(state.mass_matrix, state.bias, carried, free, per_newton))
+        forces = np.array(coupled_nut_forces(mass.ravel(), state.bias, carried, free, per_newton))
         accelerations = free + per_newton * forces
         np.testing.assert_allclose(mass @ accelerations + bias - carried * accelerations, forces, rtol=0, atol=1e-9)
-        stiff = coupled_nut_forces(state.mass_matrix, state.bias, carried, free, (0.0, 0.0, 0.0))
+        stiff = coupled_nut_forces(mass.ravel(), state.bias, carried, free, (0.0, 0.0, 0.0))
         np.testing.assert_allclose(stiff, mass @ free + bias - carried * free, rtol=0, atol=1e-9)

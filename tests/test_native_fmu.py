@@ -35,7 +35,7 @@ from pupu3_model import (
     example,
     inverse_dynamics,
 )
-from pupu3_model.mechanics import MECHANICS_OUTPUTS, NUT_INPUTS, ActuatorSpaceModel
+from pupu3_model.mechanics import MECHANICS_INPUTS, MECHANICS_OUTPUTS, ActuatorSpaceModel, coupled_nut_forces
 
 HERE = Path(__file__).resolve().parent
 MODEL = "PUPU3InverseDynamics"
@@ -80,11 +80,12 @@ def python_outputs(params: RobotParameters, rows: np.ndarray) -> list[np.ndarray
 
 
 def python_mechanics(params: RobotParameters, rows: np.ndarray) -> list[np.ndarray | None]:
-    """What the Python mechanics FMU gives per row of nut motions (it continues from the last
-    pose found), None where it refuses the row."""
+    """What the Python mechanics FMU gives per row of nut motions and coupling inputs (it
+    continues from the last pose found), None where it refuses the row."""
     model, pose, out = ActuatorSpaceModel(params), None, []
     for row in rows:
         lam, lam_dot, lam_ddot = row[0:3], row[3:6], row[6:9]
+        free, per_newton, carried = row[9:12], row[12:15], row[15:18]
         try:
             position, velocity, acceleration = model.platform_motion(lam, lam_dot, lam_ddot, pose, check=pose is None)
             forces = model.inverse.evaluate_tuple(position, velocity, acceleration)[9:24]
@@ -93,16 +94,20 @@ def python_mechanics(params: RobotParameters, rows: np.ndarray) -> list[np.ndarr
             out.append(None)
             continue
         pose = position
-        out.append(np.array([*position, *velocity, *acceleration, *forces,
-                             *(v for r in state.mass_matrix for v in r), *state.bias]))
+        mass = [v for r in state.mass_matrix for v in r]
+        loads = coupled_nut_forces(mass, state.bias, carried, free, per_newton)
+        out.append(np.array([*position, *velocity, *acceleration, *forces, *mass, *state.bias, *loads]))
     return out
 
 
 def nut_motion(rng: np.random.Generator, params: RobotParameters, dt: float = 0.02) -> np.ndarray:
     """Rows of nut motions along a random reachable move, with a few nut positions no pose can
-    take among them."""
+    take among them, and random coupling inputs (the drives' free accelerations, their
+    derivatives by force, the masses they carry)."""
     forces = inverse_dynamics(params, random_reachable_move(rng, params, dt))
-    rows = np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot])
+    n = len(forces.lambda_)
+    coupling = np.hstack([rng.normal(0.0, 2.0, (n, 3)), -rng.uniform(0.0, 0.2, (n, 3)), rng.uniform(0.0, 5.0, (n, 3))])
+    rows = np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot, coupling])
     for k in rng.choice(np.arange(2, len(rows) - 1), size=3, replace=False):
         rows[k, 0] += 0.5  # leg A's nut half a metre away
     return rows
@@ -150,7 +155,7 @@ def python_drive(case, rows: np.ndarray) -> list[np.ndarray | None]:
 MODELS = {
     "PUPU3InverseDynamics": (MOTION_INPUTS, OUTPUT_COLUMNS, random_scalar_robot, lambda case: case.scalars(),
                              python_outputs, lambda rng, case: random_motion(rng, case, 150)),
-    "PUPU3Mechanics": (NUT_INPUTS, MECHANICS_OUTPUTS, random_scalar_robot, lambda case: case.scalars(),
+    "PUPU3Mechanics": (MECHANICS_INPUTS, MECHANICS_OUTPUTS, random_scalar_robot, lambda case: case.scalars(),
                        python_mechanics, nut_motion),
     "LeadScrewDrive": (DRIVE_INPUTS, (*DRIVE_OUTPUTS, *COUPLING_OUTPUTS), random_drive,
                        lambda case: drive_parameters(*case, 0.0), python_drive, drive_rows),
@@ -325,7 +330,9 @@ def _example_rows(model: str, case, name: str, dt: float) -> np.ndarray:
     if model == "PUPU3InverseDynamics":
         return motion.samples()
     forces = inverse_dynamics(case, motion)
-    return np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot])
+    n = len(forces.lambda_)  # and drives that say of each step a free acceleration, a slope and a mass
+    coupling = np.hstack([np.full((n, 3), 0.5), np.full((n, 3), -0.05), np.full((n, 3), 2.5)])
+    return np.hstack([forces.lambda_, forces.lambda_dot, forces.lambda_ddot, coupling])
 
 
 def _host_script(path: Path, model: str, case, rows: np.ndarray) -> str:

@@ -229,9 +229,10 @@ def mechanics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
     the Python FMU does at its first.
     """
     from pupu3_model.mechanics import (
+        MECHANICS_INPUTS,
         MECHANICS_OUTPUTS,
-        NUT_INPUTS,
         closure_legs,
+        coupled_nut_forces,
         cramer_terms,
         leg_closures,
         newton_step,
@@ -239,11 +240,12 @@ def mechanics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
     )
 
     names = tuple(RobotParameters().scalars())
-    p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(NUT_INPUTS)), ca.SX.sym("x", 3)
+    p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(MECHANICS_INPUTS)), ca.SX.sym("x", 3)
     values = dict(zip(names, ca.vertsplit(p), strict=True))
     robot = _robot(values)
     nuts = ca.vertsplit(u)
     lam, lam_dot, lam_ddot = nuts[0:3], nuts[3:6], nuts[6:9]
+    free, per_newton, carried = nuts[9:12], nuts[12:15], nuts[15:18]
     legs, l2_sq = closure_legs(values, SYMBOLIC_OPS), values["l2"] ** 2
     position = tuple(ca.vertsplit(x))
     step = (0.0, 0.0, 0.0)
@@ -274,10 +276,11 @@ def mechanics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
     f10 = [_inverse_terms(values, robot, position, velocity, a, max_condition)[0][9:12] for a in accelerations[:4]]
     bias = f10[0]
     mass = [f10[k + 1][i] - bias[i] for i in range(3) for k in range(3)]  # row i (leg), column k
-    outputs = [*position, *velocity, *accelerations[4], *forces[9:24], *mass, *bias]
+    loads = coupled_nut_forces(mass, bias, carried, free, per_newton)
+    outputs = [*position, *velocity, *accelerations[4], *forces[9:24], *mass, *bias, *loads]
     assert len(outputs) == len(MECHANICS_OUTPUTS)
     outputs = ca.vertsplit(ca.cse(ca.vertcat(*outputs)))
-    return _model(names, NUT_INPUTS, MECHANICS_OUTPUTS, p, u, x, outputs, position, [0.0, 0.0, values["h"]],
+    return _model(names, MECHANICS_INPUTS, MECHANICS_OUTPUTS, p, u, x, outputs, position, [0.0, 0.0, values["h"]],
                   checks, robot_parameter_checks(values))
 
 

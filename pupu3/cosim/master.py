@@ -33,6 +33,7 @@ from __future__ import annotations
 import sys
 import warnings
 from dataclasses import dataclass, field
+from math import isfinite
 from pathlib import Path
 
 import numpy as np
@@ -139,7 +140,7 @@ class _ReferenceLoad:
 
     coupled = False
 
-    def forces(self, ref, lam, lam_dot, lam_ddot, time):
+    def forces(self, ref, lam, lam_dot, lam_ddot, free, per_newton, time):
         return ref[9:24]  # f10, f21, f32, f43, f54 of A, B, C
 
     def close(self):
@@ -149,27 +150,33 @@ class _ReferenceLoad:
 class _PythonMechanics:
     """The load of ``load="coupled"``: the robot solved at the drives' actual nut motion.
 
-    ``forces`` returns f10 and the joint forces (A, B, C per family) of the actual motion, and
-    keeps ``mass_matrix`` M and ``bias`` h there for the coming step's coupling.
+    ``forces`` returns f10 and the joint forces (A, B, C per family) of the actual motion, then
+    the forces the drives must receive over the coming step, given what they say of it (``free``
+    and ``per_newton``) and what they carry (``carried``): the mechanics FMU's outputs
+    ``f10_A .. f54_C`` and ``f_load_A .. f_load_C``.
     """
 
     coupled = True
 
-    def __init__(self, params: RobotParameters, start: tuple[float, float, float]):
+    def __init__(self, params: RobotParameters, start: tuple[float, float, float], carried):
         from pupu3_model.mechanics import ActuatorSpaceModel
 
         self.model = ActuatorSpaceModel(params)
         self.pose = tuple(float(v) for v in start)
+        self._carried = carried
         self._first = True
 
-    def forces(self, ref, lam, lam_dot, lam_ddot, time):
+    def forces(self, ref, lam, lam_dot, lam_ddot, free, per_newton, time):
+        from pupu3_model.mechanics import coupled_nut_forces
+
         model = self.model
         # from the motion's checked start on, each pose continues the last
         state = model.state(lam, lam_dot, lam_ddot, self.pose, time, check=self._first)
         self._first = False
         self.pose = state.position
-        self.mass_matrix, self.bias = state.mass_matrix, state.bias
-        return model.inverse.evaluate_tuple(state.position, state.velocity, state.acceleration, time)[9:24]
+        forces = model.inverse.evaluate_tuple(state.position, state.velocity, state.acceleration, time)[9:24]
+        mass = tuple(value for row in state.mass_matrix for value in row)
+        return (*forces, *coupled_nut_forces(mass, state.bias, self._carried, free, per_newton))
 
     def close(self):
         pass
@@ -180,50 +187,54 @@ class _FmuMechanics:
 
     coupled = True
 
-    def __init__(self, path: Path, params: RobotParameters, lam0, h: float):
+    def __init__(self, path: Path, params: RobotParameters, lam0, carried, h: float):
         from pupu3.fmi import Slave
-        from pupu3_model.mechanics import BIAS_OUTPUTS, MASS_OUTPUTS, NUT_INPUTS
+        from pupu3_model.mechanics import COUPLED_OUTPUTS, COUPLING_INPUTS, NUT_INPUTS
 
         self._h = h
         self.slave = Slave(path, "mechanics", params.scalars())
-        self.slave.initialize(0.0, dict(zip(NUT_INPUTS, [*lam0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
-        self._set = self.slave.real_setter(NUT_INPUTS)
+        carrying = {f"load_mass_{leg}": m for leg, m in zip(LEGS, carried, strict=True)}  # for the whole run
+        self.slave.initialize(0.0, {**dict(zip(NUT_INPUTS, [*lam0, *[0.0] * 6], strict=True)), **carrying})
+        self._set = self.slave.real_setter((*NUT_INPUTS, *COUPLING_INPUTS[:6]))
         forces = [f"{family}_{leg}" for family in FORCE_FAMILIES for leg in LEGS]
-        self._get = self.slave.real_getter([*forces, *MASS_OUTPUTS, *BIAS_OUTPUTS])  # one call a step
+        self._get = self.slave.real_getter([*forces, *COUPLED_OUTPUTS])  # one call a step
         self._step = self.slave.stepper()
 
-    def forces(self, ref, lam, lam_dot, lam_ddot, time):
-        self._set([*lam, *lam_dot, *lam_ddot])
+    def forces(self, ref, lam, lam_dot, lam_ddot, free, per_newton, time):
+        self._set([*lam, *lam_dot, *lam_ddot, *free, *per_newton])
         values = self._get()
-        m = values[15:24]
-        self.mass_matrix, self.bias = (m[0:3], m[3:6], m[6:9]), values[24:27]
         self._step(time, self._h)
-        return values[:15]
+        return values
 
     def close(self):
         self.slave.close()
 
 
 class _PythonDrive:
+    """A drive stepped in Python; in the coupled mode ``outputs`` ends with its interface
+    Jacobian (COUPLING_OUTPUTS), as the FMU's do."""
+
     def __init__(self, motor, screw, gear, lambda0, load_mass: float, coupled: bool, h: float):
         self.drive = Drive(motor, screw, gear, lambda0)
-        self._coupled, self._h = coupled, h
-        self.prediction = self.drive.coupling_prediction(0.0, 0.0, load_mass, h) if coupled else None
+        self._h = h
+        self._prediction = self.drive.coupling_prediction(0.0, 0.0, load_mass, h) if coupled else ()
 
     def outputs(self):
-        return self.drive.outputs()
+        return (*self.drive.outputs(), *self._prediction)
 
     def step(self, u, f_load, load_mass, time, h):
         drive = self.drive
         drive.step(u, f_load, h, load_mass)
-        if self._coupled:  # the FMU's lambda_ddot_next .. per_newton, read with its outputs
-            self.prediction = drive.coupling_prediction(u, f_load, load_mass, self._h)
+        if self._prediction:
+            self._prediction = drive.coupling_prediction(u, f_load, load_mass, self._h)
 
     def close(self):
         pass
 
 
 class _FmuDrive:
+    """A drive FMU; in the coupled mode ``outputs`` reads its interface Jacobian in the same call."""
+
     def __init__(self, path: Path, motor, screw, gear, lambda0, name: str, load_mass: float, coupled: bool,
                  h: float):
         from pupu3.fmi import Slave
@@ -232,19 +243,7 @@ class _FmuDrive:
         self.slave.initialize(0.0, {"load_mass": load_mass})
         self._set = self.slave.real_setter(DRIVE_INPUTS)
         self._step = self.slave.stepper()
-        n = len(DRIVE_OUTPUTS)
-        if coupled:  # the interface Jacobian comes in the same call as the outputs
-            get = self.slave.real_getter((*DRIVE_OUTPUTS, *COUPLING_OUTPUTS))
-            self.prediction = tuple(get()[n:])
-
-            def outputs():
-                values = get()
-                self.prediction = values[n:]
-                return values[:n]
-
-            self.outputs = outputs
-        else:
-            self.outputs, self.prediction = self.slave.real_getter(DRIVE_OUTPUTS), None
+        self.outputs = self.slave.real_getter((*DRIVE_OUTPUTS, *COUPLING_OUTPUTS) if coupled else DRIVE_OUTPUTS)
 
     def step(self, u, f_load, load_mass, time, h):
         self._set((u, f_load, load_mass))
@@ -347,7 +346,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
 
             fmu_dir = process_fmu_dir(fmu) if fmu_dir is None else fmu_dir
             if coupled:
-                plant = _FmuMechanics(built_fmu("PUPU3Mechanics", fmu_dir), params, lambda0, h)
+                plant = _FmuMechanics(built_fmu("PUPU3Mechanics", fmu_dir), params, lambda0, carried, h)
                 components.append(plant)
             reference = _FmuInverseDynamics(built_fmu("PUPU3InverseDynamics", fmu_dir), believed, inputs[0])
             components.append(reference)
@@ -359,7 +358,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                 components.append(drives[-1])
         else:
             if coupled:
-                plant = _PythonMechanics(params, tuple(motion.position[0]))
+                plant = _PythonMechanics(params, tuple(motion.position[0]), carried)
             reference = _PythonInverseDynamics(believed)
             drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j], carried[j], coupled, h)
                       for j in range(3)]
@@ -391,8 +390,6 @@ def _believed_masses(params: RobotParameters, sample, time: float) -> tuple[floa
 
 
 def _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress):
-    from pupu3_model.mechanics import coupled_nut_forces
-
     n = len(times)
     rows = []  # one tuple per step: the per-leg columns of A, then B, then C
     feedforward = config.feedforward
@@ -402,43 +399,44 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, carried, conf
     loads = [0.0, 0.0, 0.0]  # the forces the drives received over the step just finished
     lam_ddot = [0.0, 0.0, 0.0]  # the nuts' accelerations over the step just finished (at rest before the start)
     updates = [c.update for c in controllers]
+    coupled = plant.coupled
     bar = _progress(n, progress)
     for k in range(n):
         t = float(times[k])
         ref = reference.evaluate(inputs[k], t)
         open_loop = config.voltages.at(t) if config.voltages is not None else None
-        lam = [states[j][0] for j in range(3)]
-        lam_dot = [states[j][1] for j in range(3)]
-        forces = plant.forces(ref, lam, lam_dot, lam_ddot, t)  # f10, f21, f32, f43, f54 of A, B, C
-        commands = []
+        a, b, c = states
+        lam, lam_dot = (a[0], b[0], c[0]), (a[1], b[1], c[1])
+        if open_loop is not None:
+            commands = list(open_loop)
+        else:
+            commands = [updates[j](ref[j], states[j][0],
+                                   voltage_demand(ref[9 + j], ref[3 + j], ref[6 + j]) if feedforward else 0.0,
+                                   states[j][4]) for j in range(3)]
+        if coupled:
+            # each drive's mean nut acceleration over the coming step, to first order about its last
+            # inputs (lambda_ddot_next, per volt, per newton: its outputs after the eight, COUPLING_OUTPUTS)
+            free = (a[8] + a[9] * (commands[0] - applied[0]) - a[10] * loads[0],
+                    b[8] + b[9] * (commands[1] - applied[1]) - b[10] * loads[1],
+                    c[8] + c[9] * (commands[2] - applied[2]) - c[10] * loads[2])
+            per_newton = (a[10], b[10], c[10])
+        else:
+            free = per_newton = None
+        # f10, f21, f32, f43, f54 of A, B, C of the actual motion; coupled, then the coming step's f_load
+        forces = plant.forces(ref, lam, lam_dot, lam_ddot, free, per_newton, t)
         row = []
         for j in range(3):
             state = states[j]
-            lam_ref = ref[j]
-            if open_loop is not None:
-                commands.append(open_loop[j])
-            else:
-                ff = voltage_demand(ref[9 + j], ref[3 + j], ref[6 + j]) if feedforward else 0.0
-                commands.append(updates[j](lam_ref, state[0], ff, state[4]))
-            row.extend((lam_ref, state[0], lam_ref - state[0], forces[j], forces[3 + j], forces[6 + j],
+            row.extend((ref[j], state[0], ref[j] - state[0], forces[j], forces[3 + j], forces[6 + j],
                         forces[9 + j], forces[12 + j], applied[j], *state[2:8]))
         rows.append(row)
         if k + 1 == n:
             break
         reference.step(t, h)
-        if plant.coupled:
-            # each drive's mean nut acceleration over the step, to first order about its last inputs
-            free, per_newton = [], []
-            for j in range(3):
-                next_acc, per_volt, slope = drives[j].prediction
-                free.append(next_acc + per_volt * (commands[j] - applied[j]) - slope * loads[j])
-                per_newton.append(slope)
-            loads = coupled_nut_forces(plant.mass_matrix, plant.bias, carried, free, per_newton)
-            if not all(abs(f) < float("inf") for f in loads):
-                raise DriveError(f"the robot and the drives cannot be coupled at t = {t:.6g} s: the coupled"
-                                 " nut forces would not be finite; use --load reference")
-        else:
-            loads = forces[0:3]
+        loads = forces[15:18] if coupled else forces[0:3]
+        if not isfinite(loads[0] + loads[1] + loads[2]):
+            raise DriveError(f"the robot and the drives cannot be coupled at t = {t:.6g} s: the nut forces of the"
+                             " coming step would not be finite; use --load reference")
         for j in range(3):
             drive = drives[j]
             drive.step(commands[j], loads[j], carried[j], t, h)
