@@ -415,10 +415,10 @@ class Drive:
         linearized is the limit of its power-flow blend, half forward and half back-driving, into
         which a slipping nut moves.
         """
-        return self._ops.branch(self._holds(u, f_load, resistance, state, h), self._held_piece, self._moving_piece,
+        return self._ops.branch(self._holds(u, f_load, resistance, state), self._held_piece, self._moving_piece,
                                 u, f_load, flow, load_mass, resistance, state, h)
 
-    def _holds(self, u, f_load, resistance, state, h):
+    def _holds(self, u, f_load, resistance, state):
         """Whether the screw holds the nut at rest over the sub-step: the rotor still, the current
         settled (it would not change with the rotor still) and its torque within the holding
         band. A changing torque sets the nut moving through the power-flow blend, as the
