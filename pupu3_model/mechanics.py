@@ -227,16 +227,26 @@ class ActuatorSpaceModel:
               check: bool = True) -> ActuatorState:
         """Pose, M, h and f10 = M lambda_ddot + h at the nut motion (``lam`` [m], ``lam_dot``
         [m/s], ``lam_ddot`` [m/s^2])."""
+        return self.state_and_forces(lam, lam_dot, lam_ddot, guess, time, check)[0]
+
+    def state_and_forces(self, lam, lam_dot, lam_ddot=(0.0, 0.0, 0.0), guess=None, time: float | None = None,
+                         check: bool = True) -> tuple[ActuatorState, tuple[float, ...]]:
+        """:meth:`state`, and the actuator and joint forces f10 .. f54 of that motion (15 [N], A, B, C
+        per family: the inverse dynamics' outputs 9 to 23). Every force is affine in the nut
+        accelerations, so all come from the four evaluations that give M and h."""
         position = self.forward_kinematics(lam, guess, time, check)
         units = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
         velocity, accelerations, _ = self._rates(lam, lam_dot, (*units, lam_ddot), position, time)
-        forces = [self.inverse.evaluate_tuple(position, velocity, accelerations[m], time)[9:12] for m in range(4)]
-        bias = forces[0]
+        forces = [self.inverse.evaluate_tuple(position, velocity, accelerations[m], time)[9:24] for m in range(4)]
+        bias = forces[0][0:3]
         mass = tuple(tuple(forces[k + 1][i] - bias[i] for k in range(3)) for i in range(3))
         lam_ddot = tuple(float(v) for v in lam_ddot)
-        f10 = tuple(sum(mass[i][k] * lam_ddot[k] for k in range(3)) + bias[i] for i in range(3))
-        return ActuatorState(position=tuple(position), velocity=tuple(velocity), acceleration=tuple(accelerations[4]),
-                             mass_matrix=mass, bias=tuple(bias), f10=f10)
+        base, per_acceleration = forces[0], forces[1:4]
+        actual = tuple(base[n] + sum((per_acceleration[k][n] - base[n]) * lam_ddot[k] for k in range(3))
+                       for n in range(15))
+        state = ActuatorState(position=tuple(position), velocity=tuple(velocity), acceleration=tuple(accelerations[4]),
+                              mass_matrix=mass, bias=tuple(bias), f10=actual[0:3])
+        return state, actual
 
 
 @dataclass(frozen=True)

@@ -171,10 +171,9 @@ class _PythonMechanics:
 
         model = self.model
         # from the motion's checked start on, each pose continues the last
-        state = model.state(lam, lam_dot, lam_ddot, self.pose, time, check=self._first)
+        state, forces = model.state_and_forces(lam, lam_dot, lam_ddot, self.pose, time, check=self._first)
         self._first = False
         self.pose = state.position
-        forces = model.inverse.evaluate_tuple(state.position, state.velocity, state.acceleration, time)[9:24]
         mass = tuple(value for row in state.mass_matrix for value in row)
         return (*forces, *coupled_nut_forces(mass, state.bias, self._carried, free, per_newton))
 
