@@ -88,7 +88,8 @@ class PUPU3Mechanics(Pupu3Slave):
     def _set_input(self, index, value):
         self._inputs[index] = float(value)
         self._mass_stale = True
-        self._stale = self._stale or index < len(NUT_INPUTS)  # the coupling's inputs move f_load only
+        # the coupling's inputs move f_load only, unless the last evaluation failed: then all again
+        self._stale = self._stale or index < len(NUT_INPUTS) or self._failure is not None
 
     def _output(self, index):
         if index < len(MOTION_INPUTS) + len(FORCES):

@@ -301,6 +301,21 @@ def mechanics_bad_nuts(raw: Raw) -> dict:
     return out
 
 
+def mechanics_bad_coupling(raw: Raw) -> dict:
+    """The coupled forces at rest in the central configuration, then with a NaN free
+    acceleration (discarded, the last forces kept), then valid again."""
+    raw.init()
+    out = {"zero": raw.get("f_load_A", "bias_A")}
+    raw.set(lambda_ddot_free_A=0.5, lambda_ddot_per_newton_A=-0.05, load_mass_A=2.0)
+    out["coupled"] = raw.get("f_load_A", "f_load_B")
+    raw.set(lambda_ddot_free_A=math.nan)
+    out["nan"] = raw.get("f_load_A", "f_load_B")
+    raw.set(lambda_ddot_free_A=0.5)
+    out["recovered"] = raw.get("f_load_A", "f_load_B")
+    out["log"] = raw.messages()
+    return out
+
+
 def simulate_until_discard(path: str) -> dict:
     """fmpy's own master on an input that leaves the workspace at 0.5 s: it must end, not hang."""
     import numpy as np

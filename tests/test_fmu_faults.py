@@ -162,6 +162,18 @@ def test_a_back_driven_runaway_is_refused_before_the_model_loses_meaning(drive):
     assert "the winding would reach" in out["log"][0] or "the nut would run at" in out["log"][0]
 
 
+@pytest.mark.parametrize("build", ["python", "native"])
+def test_the_mechanics_fmu_discards_coupling_inputs_it_cannot_solve_with(fmu_dir, native_fmu_dir, build):
+    folder = fmu_dir if build == "python" else native_fmu_dir / "fmi2"
+    out = run(folder / "PUPU3Mechanics.fmu", "mechanics_bad_coupling")
+    status, (f_load, bias) = out["zero"]
+    assert status == OK and f_load == bias  # drives that cannot be pushed and carry nothing: h
+    assert out["coupled"][0] == OK and out["coupled"][1][0] != f_load
+    assert out["nan"][0] == DISCARD and out["nan"][1] == out["coupled"][1]  # the last valid forces, not NaN
+    assert out["recovered"] == out["coupled"]
+    assert any("f_load_A would not be finite" in m for m in out["log"])
+
+
 def test_the_mechanics_fmu_discards_nuts_no_pose_can_take_and_recovers(fmu_dir):
     out = run(fmu_dir / "PUPU3Mechanics.fmu", "mechanics_bad_nuts")
     assert out["get"][0] == DISCARD and out["get"][1] == out["first"][1][:1] + out["first"][1][2:]
