@@ -351,7 +351,8 @@ static int p3_exit_initialization(P3Core *c, const char *function)
 
 #if MODEL_STEPPED
 /* The step of h from the state x as one piece, or cut into the pieces step_start asks for
- * (each from the last one's end): the end in c->piece, the integrals in c->totals. */
+ * (each from the last one's end): the end in c->piece, the integrals in c->totals, and
+ * c->arg[0..3] set to (p, u, x, the end). */
 static int p3_pieces(P3Core *c, double h)
 {
     double piece_h = 0.0;
@@ -388,6 +389,11 @@ static int p3_pieces(P3Core *c, double h)
                 c->totals[i] += c->part[i];
         }
     }
+    /* what takes the step's end next (step_end, coupling) reads p, u, x and the end first */
+    c->arg[0] = c->p;
+    c->arg[1] = c->u;
+    c->arg[2] = c->x;
+    c->arg[3] = c->piece;
     return P3_OK;
 }
 
@@ -409,10 +415,6 @@ static int p3_step_model(P3Core *c, double h)
     int outcome = p3_pieces(c, h);
     if (outcome != P3_OK)
         return outcome;
-    c->arg[0] = c->p;
-    c->arg[1] = c->u;
-    c->arg[2] = c->x;
-    c->arg[3] = c->piece;
     c->arg[4] = c->totals;
     c->arg[5] = &h;
     c->res[0] = c->x_new;
@@ -443,10 +445,6 @@ static int p3_coupling(P3Core *c)
     int outcome = p3_pieces(c, c->p[COUPLING_STEP_INDEX]);
     if (outcome != P3_OK)
         return outcome;
-    c->arg[0] = c->p;
-    c->arg[1] = c->u;
-    c->arg[2] = c->x;
-    c->arg[3] = c->piece;
     c->res[0] = c->y_new + (N_OUTPUTS - N_COUPLING_OUTPUTS);
     if (MODEL_COUPLING(c->arg, c->res, c->iw, c->w, 0) != 0) {
         strcpy(c->reason, "the coupling outputs could not be evaluated");
