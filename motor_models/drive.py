@@ -69,22 +69,25 @@ MAX_LOAD_MASS = 1e6
 _SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
 
 
-def power_flow_weight(f_load, speed, ops=None):
+def power_flow_blend(f_load, speed, ops=FLOAT_OPS):
+    """The blend of :func:`power_flow_weight` without its rule at rest, ``(1 + tanh(sign(f_load)
+    speed / w_pf)) / 2`` (a ``f_load`` of 0 counting as negative): the step's, whose nut leaves
+    rest through it. One sample: floats, or the native build's symbols."""
+    return 0.5 * (1.0 + ops.tanh(ops.where(f_load > 0.0, speed, -speed) / POWER_FLOW_SPEED))
+
+
+def power_flow_weight(f_load, speed):
     """Share of the forward efficiency in the screw's load torque, float or array alike.
 
     1 where the motor drives the load (``f_load`` [N] and motor ``speed`` [rad/s] of one sign),
     0 where the load drives the motor, blended as ``(1 + tanh(sign(f_load) speed / w_pf)) / 2``
     over w_pf = :data:`POWER_FLOW_SPEED`: a hard switch at zero speed would move by a whole step
     when the step size changes. At rest (speed exactly 0) it is 1: to set the load moving the
-    motor must drive it through the screw, whichever way it goes next.
+    motor must drive it through the screw, whichever way it goes next (the inverse model's rule:
+    the feedforward and the screening).
     """
-    if speed.__class__ is float and f_load.__class__ is float:  # one sample (FMU, feedforward): stay lean
-        if speed == 0.0:
-            return 1.0
-        return 0.5 * (1.0 + math.tanh((speed if f_load > 0.0 else -speed) / POWER_FLOW_SPEED))
-    if ops is not None and ops.symbolic:  # the native build's symbols (scalar_ops): the float path's lines
-        return ops.where(speed == 0.0, 1.0, 0.5 * (1.0 + ops.tanh(ops.where(f_load > 0.0, speed, -speed)
-                                                                   / POWER_FLOW_SPEED)))
+    if speed.__class__ is float and f_load.__class__ is float:  # one sample (feedforward): stay lean
+        return 1.0 if speed == 0.0 else power_flow_blend(f_load, speed)
     blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
     return np.where(np.equal(speed, 0.0), 1.0, blend)
 
@@ -182,21 +185,10 @@ class Drive:
         """Residual of the energy account since the start [J] (zero to rounding)."""
         return self.energy.balance(self.stored_energy() - self._stored0)
 
-    def load_torque(self, f_load: float, speed: float, torque: float) -> float:
-        """Torque the screw asks of the motor shaft [N m], by the direction of power flow.
-
-        Moving: the forward formula when the motor drives the load (f_load and speed of one
-        sign), the back-driving one otherwise. At rest the screw's friction holds the nut while
-        the motor's ``torque`` lies between the two: the load torque then balances it (a
-        self-locking screw holds any load without current; a ball screw is back-driven as soon
-        as the motor gives less than f_load c eta_back).
-        """
-        return self._ops.branch(speed != 0.0, self._moving_load, self._held_load, f_load, speed, torque)
-
-    def _moving_load(self, f_load, speed, torque):
-        return f_load * self._load_factor(f_load, speed)
-
-    def _held_load(self, f_load, speed, torque):
+    def _held_load(self, f_load, torque):
+        """The load torque [N m] of a nut at rest against the motor's ``torque``: it balances it
+        while it lies between the back-driving and the forward load torques (the screw's friction
+        holds), else the nearer of the two."""
         ops = self._ops
         forward, backward = f_load * self._forward, f_load * self._backward
         low, high = ops.where(f_load >= 0.0, backward, forward), ops.where(f_load >= 0.0, forward, backward)
@@ -205,7 +197,7 @@ class Drive:
     def _load_factor(self, f_load: float, speed: float) -> float:
         """Load torque per newton of ``f_load`` at motor ``speed`` (floats or arrays): forward or
         back-driving, blended by :func:`power_flow_weight`."""
-        weight = power_flow_weight(f_load, speed, self._ops)
+        weight = power_flow_weight(f_load, speed)
         return weight * self._forward + (1.0 - weight) * self._backward
 
     def torque_demand(self, f_load, lambda_dot, lambda_ddot):
@@ -427,7 +419,7 @@ class Drive:
         current, speed = state
         torque = k * current
         return ops.all_of(speed == 0.0, current - u / resistance == 0.0,
-                          self._held_load(f_load, 0.0, torque) == torque)
+                          self._held_load(f_load, torque) == torque)
 
     def _held_piece(self, u, f_load, flow, load_mass, resistance, state, h):
         current = state[0]  # settled: nothing moves, no friction, no work
@@ -481,8 +473,8 @@ class Drive:
         ``speed``: :meth:`_load_factor` written out, this is the per-step path; at rest the
         blend's limit, half and half (a nut set moving leaves rest through the blend)."""
         ops = self._ops
+        weight = power_flow_blend(flow, speed, ops)
         sigma = ops.where(flow > 0.0, 1.0, -1.0)
-        weight = 0.5 * (1.0 + ops.tanh(sigma * speed / POWER_FLOW_SPEED))
         factor = weight * self._forward + (1.0 - weight) * self._backward
         slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
                          * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
