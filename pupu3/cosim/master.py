@@ -53,6 +53,14 @@ from pupu3_model import (
     TrajectoryError,
 )
 from pupu3_model.errors import DriveError
+from pupu3_model.mechanics import (
+    COUPLED_OUTPUTS,
+    COUPLING_INPUTS,
+    NUT_INPUTS,
+    ActuatorSpaceModel,
+    carried_masses,
+    coupled_nut_forces,
+)
 from pupu3_model.trajectories import time_grid
 
 from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
@@ -159,23 +167,23 @@ class _PythonMechanics:
     coupled = True
 
     def __init__(self, params: RobotParameters, start: tuple[float, float, float], carried):
-        from pupu3_model.mechanics import ActuatorSpaceModel
-
         self.model = ActuatorSpaceModel(params)
         self.pose = tuple(float(v) for v in start)
         self._carried = carried
         self._first = True
 
     def forces(self, ref, lam, lam_dot, lam_ddot, free, per_newton, time):
-        from pupu3_model.mechanics import coupled_nut_forces
-
         model = self.model
         # from the motion's checked start on, each pose continues the last
         state, forces = model.state_and_forces(lam, lam_dot, lam_ddot, self.pose, time, check=self._first)
         self._first = False
         self.pose = state.position
         mass = tuple(value for row in state.mass_matrix for value in row)
-        return (*forces, *coupled_nut_forces(mass, state.bias, self._carried, free, per_newton))
+        loads = coupled_nut_forces(mass, state.bias, self._carried, free, per_newton)
+        if not isfinite(loads[0] + loads[1] + loads[2]):  # the FMU discards these (FmuError)
+            raise DriveError(f"the robot and the drives cannot be coupled at t = {time:.6g} s: the nut forces of"
+                             " the coming step would not be finite; use --load reference")
+        return (*forces, *loads)
 
     def close(self):
         pass
@@ -188,8 +196,6 @@ class _FmuMechanics:
 
     def __init__(self, path: Path, params: RobotParameters, lam0, carried, h: float):
         from pupu3.fmi import Slave
-        from pupu3_model.mechanics import COUPLED_OUTPUTS, COUPLING_INPUTS, NUT_INPUTS
-
         self._h = h
         self.slave = Slave(path, "mechanics", params.scalars())
         carrying = {f"load_mass_{leg}": m for leg, m in zip(LEGS, carried, strict=True)}  # for the whole run
@@ -334,8 +340,6 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         config.voltages.check(float(times[0]), motor.supply_voltage)
     carried = (0.0, 0.0, 0.0)
     if coupled:  # any split of M is exact; this one leaves little to exchange within a step (carried_masses)
-        from pupu3_model.mechanics import ActuatorSpaceModel, carried_masses
-
         carried = carried_masses(ActuatorSpaceModel(params).state(lambda0, (0.0, 0.0, 0.0)).mass_matrix)
     components = []
     try:
@@ -381,8 +385,6 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
 
 def _believed_masses(params: RobotParameters, sample, time: float) -> tuple[float, float, float]:
     """The diagonal of M [kg] at the reference's pose ``sample`` (x .. az), at rest."""
-    from pupu3_model.mechanics import ActuatorSpaceModel
-
     lam = InverseDynamicsModel(params).evaluate_tuple(sample[0:3], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]
     mass = ActuatorSpaceModel(params).state(lam, (0.0, 0.0, 0.0), guess=sample[0:3], time=time).mass_matrix
     return (mass[0][0], mass[1][1], mass[2][2])
@@ -433,9 +435,6 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, carried, conf
             break
         reference.step(t, h)
         loads = forces[15:18] if coupled else forces[0:3]
-        if not isfinite(loads[0] + loads[1] + loads[2]):
-            raise DriveError(f"the robot and the drives cannot be coupled at t = {t:.6g} s: the nut forces of the"
-                             " coming step would not be finite; use --load reference")
         for j in range(3):
             drive = drives[j]
             drive.step(commands[j], loads[j], carried[j], t, h)
