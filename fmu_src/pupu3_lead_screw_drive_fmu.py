@@ -72,6 +72,7 @@ class LeadScrewDrive(Pupu3Slave):
         self._register(drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0),
                        DRIVE_INPUTS, [0.0, 0.0, 0.0], (*OUTPUTS, *COUPLING_OUTPUTS), nested=False)
         self._state_vrs = self._output_vrs[:len(OUTPUTS)]
+        self._last_prediction = (0.0,) * len(COUPLING_OUTPUTS)
 
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # u, f_load and load_mass at once: the master's usual call
@@ -126,7 +127,13 @@ class LeadScrewDrive(Pupu3Slave):
         drive = self._build()
         if drive is None:
             return (0.0,) * len(COUPLING_OUTPUTS)
-        return drive.coupling_prediction(*self._inputs[:2], self._inputs[2], self._parameters["coupling_step"])
+        values = drive.coupling_prediction(*self._inputs, self._parameters["coupling_step"])
+        for name, value in zip(COUPLING_OUTPUTS, values, strict=True):
+            if not math.isfinite(value):  # as the native glue: refused, the last valid values kept
+                self._refuse(f"output {name} would not be finite ({value:g})", Fmi2Status.discard)
+                return self._last_prediction
+        self._last_prediction = values
+        return values
 
     def _parameters_changed(self):
         self._drive, self._failure = None, None
