@@ -22,7 +22,16 @@ import numpy as np
 
 from ._engine import leg_forces, leg_motion, platform_forces
 from .errors import SingularityError, TrajectoryError, WorkspaceError
-from .kinematics import DEFAULT_MAX_CONDITION, leg_column, limits_error, setup, singularity_error, solve_motion
+from .kinematics import (
+    DEFAULT_MAX_CONDITION,
+    leg_column,
+    limits_error,
+    motion_problems,
+    raise_earliest,
+    setup,
+    singularity_error,
+    solve_motion,
+)
 from .parameters import LEGS, RobotParameters
 from .trajectories import MOTION_BOUNDS, MOTION_INPUTS, Trajectory, motion_problem
 
@@ -141,18 +150,22 @@ def _solve_small(params: RobotParameters, trajectory: Trajectory, max_condition:
 
 
 def _solve_chunk(params, position, velocity, acceleration, time, max_condition, offset) -> dict[str, np.ndarray]:
-    s, m = solve_motion(params, position, velocity, acceleration, time, max_condition)
+    s, m = solve_motion(params, position, velocity, acceleration, time, max_condition, offset, check=False)
     acc = tuple(np.ascontiguousarray(acceleration[:, j]) for j in range(3))
     with np.errstate(invalid="ignore", divide="ignore"):
         legs = leg_forces(s.stacked, s.masses, m, acc[2])
         f10, f21, f32, f43, f54, cond_sq = platform_forces(*(tuple(v[i] for v in legs) for i in range(3)),
                                                            s.masses, acc)
-    cond = np.sqrt(cond_sq)
+        cond = np.sqrt(cond_sq)
+    # the earliest refused sample of the chunk, whatever refuses it; at one sample, in the order
+    # the single-sample path checks it (the legs, their limits, the robot Jacobian)
+    problems = motion_problems(params, m, time, max_condition, offset)
     bad = ~(cond <= max_condition)
     if bad.any():
         k = int(np.argmax(bad))
-        raise singularity_error("", float(cond[k]), f"t = {time[k]:.6g} s (sample {offset + k})",
-                                float(time[k]), max_condition)
+        problems.append((k, singularity_error("", float(cond[k]), f"t = {time[k]:.6g} s (sample {offset + k})",
+                                              float(time[k]), max_condition)))
+    raise_earliest(problems)
     return {
         "lambda_": (s.l1 + m.s).T, "lambda_dot": m.lam_dot.T, "lambda_ddot": m.lam_ddot.T,
         "f10": np.stack(f10, axis=1), "f21": np.stack(f21, axis=1), "f32": np.stack(f32, axis=1),

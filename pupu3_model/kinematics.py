@@ -82,16 +82,21 @@ def setup(params: RobotParameters) -> Setup:
     return Setup(params, legs, stacked, masses, geometry.l1)
 
 
-def _where(time: np.ndarray | None, k: int) -> str:
-    return f"t = {time[k]:.6g} s (sample {k})" if time is not None else f"sample {k}"
+def _where(time: np.ndarray | None, k: int, offset: int = 0) -> str:
+    """Sample ``k`` of ``time``, labelled by its index in the whole motion (``offset`` + k)."""
+    return f"t = {time[k]:.6g} s (sample {offset + k})" if time is not None else f"sample {offset + k}"
 
 
 def solve_motion(params: RobotParameters, position: np.ndarray, velocity: np.ndarray,
                  acceleration: np.ndarray, time: np.ndarray | None = None,
-                 max_condition: float = DEFAULT_MAX_CONDITION) -> tuple[Setup, LegMotion]:
-    """Run the engine's leg motion on (N, 3) arrays; check workspace and singularities.
+                 max_condition: float = DEFAULT_MAX_CONDITION, offset: int = 0,
+                 check: bool = True) -> tuple[Setup, LegMotion]:
+    """Run the engine's leg motion on (N, 3) arrays; check workspace, singularities and limits.
 
-    Returns the setup and a :class:`LegMotion` whose fields are (3 legs, N) arrays.
+    Returns the setup and a :class:`LegMotion` whose fields are (3 legs, N) arrays. ``offset``
+    is the index of the first sample in the whole motion (a chunk's start), for the messages.
+    ``check`` False leaves the checks to the caller (:func:`motion_problems`), which adds its own
+    and raises the earliest of all.
     """
     s = setup(params)
     pos = tuple(np.ascontiguousarray(position[:, j]) for j in range(3))
@@ -99,37 +104,75 @@ def solve_motion(params: RobotParameters, position: np.ndarray, velocity: np.nda
     acc = tuple(np.ascontiguousarray(acceleration[:, j]) for j in range(3))
     with np.errstate(invalid="ignore", divide="ignore"):
         motion = LegMotion._make(leg_motion(s.stacked, pos, vel, acc, np.sqrt))
-    check_motion(motion.disc, motion.cond, time, max_condition)
-    error = limits_error(params, motion.s, motion.rx, motion.ry, motion.rz, time)
-    if error is not None:
-        raise error
+    if check:
+        raise_earliest(motion_problems(params, motion, time, max_condition, offset))
     return s, motion
 
 
-def check_motion(disc: np.ndarray, cond: np.ndarray, time: np.ndarray | None, max_condition: float) -> None:
+def motion_problems(params: RobotParameters, motion: LegMotion, time: np.ndarray | None, max_condition: float,
+                    offset: int = 0) -> list[tuple[int, Exception]]:
+    """The earliest sample of each kind of refusal of the legs' motion, as (index in the arrays,
+    error): out of the workspace or a near-singular Q_i, then a stroke or U-joint angle limit
+    (the order in which the single-sample path checks one sample)."""
+    problems = []
+    found = motion_error(motion.disc, motion.cond, time, max_condition, offset)
+    if found is not None:
+        problems.append(found)
+    found = limit_violation(params, motion.s, motion.rx, motion.ry, motion.rz, time, offset)
+    if found is not None:
+        problems.append(found)
+    return problems
+
+
+def raise_earliest(problems: list[tuple[int, Exception]]) -> None:
+    """Raise the error of the earliest sample among ``problems`` (index, error); at the same
+    sample, the first listed."""
+    if problems:
+        raise min(problems, key=lambda problem: problem[0])[1]
+
+
+def check_motion(disc: np.ndarray, cond: np.ndarray, time: np.ndarray | None, max_condition: float,
+                 offset: int = 0) -> None:
     """Raise for the earliest sample out of the workspace or near a singularity of a leg."""
+    found = motion_error(disc, cond, time, max_condition, offset)
+    if found is not None:
+        raise found[1]
+
+
+def motion_error(disc: np.ndarray, cond: np.ndarray, time: np.ndarray | None, max_condition: float,
+                 offset: int = 0) -> tuple[int, WorkspaceError | SingularityError] | None:
+    """The earliest sample out of the workspace or near a singularity of a leg, as (index,
+    error), or None."""
     outside = disc < 0.0
     singular = ~(cond <= max_condition) & ~outside
     bad = outside | singular
     if not bad.any():
-        return
+        return None
     k = int(np.argmax(bad.any(axis=0)))
     if outside[:, k].any():
         leg = LEGS[int(np.argmax(outside[:, k]))]
-        raise WorkspaceError(
-            f"pose outside the workspace at {_where(time, k)}: leg {leg} cannot reach the platform"
+        return k, WorkspaceError(
+            f"pose outside the workspace at {_where(time, k, offset)}: leg {leg} cannot reach the platform"
             f" (inverse geometry has no real solution; discriminant {disc[int(np.argmax(outside[:, k])), k]:.3g} m2)",
             leg=leg, time=None if time is None else float(time[k]))
     i = int(np.argmax(singular[:, k]))
-    raise singularity_error(LEGS[i], float(cond[i, k]), _where(time, k), None if time is None else float(time[k]),
-                            max_condition)
+    return k, singularity_error(LEGS[i], float(cond[i, k]), _where(time, k, offset),
+                                None if time is None else float(time[k]), max_condition)
 
 
-def limits_error(params: RobotParameters, s, rx, ry, rz, time, sample: int | None = None) -> WorkspaceError | None:
+def limits_error(params: RobotParameters, s, rx, ry, rz, time, offset: int = 0) -> WorkspaceError | None:
     """The error for the first leg outside its rail's stroke or bending its U-joints past
     ``max_joint_angle``, or None. ``s`` is lambda - l1 and ``r`` the rod A1 -> A4 in the leg's
-    frame (the engine's), per leg: sequences of three floats, or (3, N) arrays with ``time``
-    (N,) and the earliest bad sample reported."""
+    frame (the engine's), per leg: sequences of three floats with ``time`` a float (one
+    sample), or (3, N) arrays with ``time`` (N,) and the earliest bad sample reported, leg by
+    leg at that sample (``offset``: the index of the arrays' first sample in the whole motion)."""
+    found = limit_violation(params, s, rx, ry, rz, time, offset)
+    return None if found is None else found[1]
+
+
+def limit_violation(params: RobotParameters, s, rx, ry, rz, time,
+                    offset: int = 0) -> tuple[int, WorkspaceError] | None:
+    """:func:`limits_error` with the index of the sample it names (0 for a single sample)."""
     if not params.limits_given:
         return None
     geometry = params.geometry
@@ -142,21 +185,23 @@ def limits_error(params: RobotParameters, s, rx, ry, rz, time, sample: int | Non
     bad = bad_stroke | bad_angle
     if not bad.any():
         return None
-    if bad.ndim == 1:
-        j, k, at = int(np.argmax(bad)), None, time
-    else:
+    if bad.ndim == 1:  # one sample: the first leg past a limit
+        j = int(np.argmax(bad))
+        k, at, lam_j, angle_j, stroke_j = 0, time, float(lam[j]), float(angle[j]), bool(bad_stroke[j])
+        where = f"t = {time:.6g} s" if time is not None else "this sample"
+    else:  # (3 legs, N): the earliest sample past a limit, then the first leg past one there
         k = int(np.argmax(bad.any(axis=0)))
-        j, at = int(np.argmax(bad[:, k])), None if time is None else float(time[k])
-    where = _where(time, k) if k is not None else (f"t = {time:.6g} s" if time is not None else "this sample")
-    lam_j = float(lam[j] if k is None else lam[j, k])
-    if (bad_stroke[j] if k is None else bad_stroke[j, k]):
+        j = int(np.argmax(bad[:, k]))
+        at = None if time is None else float(time[k])
+        lam_j, angle_j, stroke_j = float(lam[j, k]), float(angle[j, k]), bool(bad_stroke[j, k])
+        where = _where(time, k, offset)
+    if stroke_j:
         stroke = f"[{params.stroke_min:g}, {params.stroke_max:g}] m"
-        return WorkspaceError(f"pose outside the workspace at {where}: leg {LEGS[j]}'s nut would be at lambda ="
-                              f" {lam_j:.6g} m, outside its rail's stroke {stroke}", leg=LEGS[j], time=at)
-    angle_j = float(angle[j] if k is None else angle[j, k])
-    return WorkspaceError(f"pose outside the workspace at {where}: leg {LEGS[j]}'s U-joints would bend by"
-                          f" {angle_j:.4g} rad, more than max_joint_angle = {params.max_joint_angle:g} rad",
-                          leg=LEGS[j], time=at)
+        return k, WorkspaceError(f"pose outside the workspace at {where}: leg {LEGS[j]}'s nut would be at lambda ="
+                                 f" {lam_j:.6g} m, outside its rail's stroke {stroke}", leg=LEGS[j], time=at)
+    return k, WorkspaceError(f"pose outside the workspace at {where}: leg {LEGS[j]}'s U-joints would bend by"
+                             f" {angle_j:.4g} rad, more than max_joint_angle = {params.max_joint_angle:g} rad",
+                             leg=LEGS[j], time=at)
 
 
 def singularity_error(leg: str, condition: float, where: str, time: float | None,
