@@ -45,7 +45,7 @@ from motor_models import (
     load_motor,
     load_screw,
 )
-from motor_models.drive import MAX_STEP
+from motor_models.drive import MAX_STEP, stops
 from motor_models.quantities import (
     COUPLING_OUTPUTS,
     DRIVE_INPUTS,
@@ -151,7 +151,7 @@ class LeadScrewDrive(Pupu3Slave):
                 gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
                 if not 0.0 < v["coupling_step"] <= MAX_STEP:
                     raise ParameterError(f"coupling_step must lie in (0, {MAX_STEP:g}] s, got {v['coupling_step']!r}")
-                self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"])
+                self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"], **stops(v["stroke_min"], v["stroke_max"]))
             except Pupu3Error as error:
                 self._failure = f"invalid parameters: {type(error).__name__}: {error}"
         if self._drive is None and report:

@@ -4,31 +4,41 @@ Inputs: the terminal voltage ``u`` [V] and ``f_load`` [N], the axial force the n
 (the inverse dynamics' ``f10``, along +z1; the nut's own mass is already in it, so only rotating
 inertia belongs here). Positive voltage turns the motor forward, which moves the nut along +z1.
 
-Model, per communication step of length h with ``u`` and ``f_load`` held (zero-order hold):
+Model, per communication step of length h with ``u`` and ``f_load`` held (zero-order hold), in
+the three modes of the Modelica Standard Library's ``LossyGear`` (stuck, forward, backward):
 
     L di/dt = u - R(T_w) i - k w
-    J dw/dt = k i - b w - T_coulomb - T_load
+    J dw/dt = k i - b w - T_c sign(w) - T_load          moving (w != 0)
+    w = 0                                              stuck: the screw's friction holds the nut
 
-with J = J_rotor + J_gear + J_screw / N^2, the nut's travel per motor radian c = lead / (2 pi N),
-and the load torque chosen by the power flow at the start of the step (motor driving the load
-when f_load and the speed have the same sign, the load driving the motor otherwise, blended
-over +-2 rad/s of motor speed so that the switch does not depend on the step size; at rest
-with a settled current, the screw holds while the motor torque lies between the two values
-below):
+with J = J_rotor + J_gear + J_screw / N^2 and the nut's travel per motor radian c = lead /
+(2 pi N). The load torque follows the power flow, as in LossyGear:
 
-    T_load = f_load c / (eta eta_gear)          motor drives the load
-    T_load = f_load c eta_back eta_gear         load drives the motor (0 if self-locking)
+    T_load = f_load c / (eta eta_gear)          motor drives the load (f_load and w of one sign)
+    T_load = f_load c eta_low eta_gear          load drives the motor (eta_low < 0: self-locking)
 
-The linear part is integrated exactly (matrix exponential, closed form for 2 x 2), so the step
-is accurate and stable for any h, from 0.1 ms to 10 ms and beyond, although the electrical time
-constant is a fraction of a millisecond. Coulomb friction ``T_c tanh(w / w_s)`` (w_s =
-0.5 rad/s, so that it does not chatter at rest) and the load torque are linearized in the speed
-inside the exact step; near zero speed, where they bend within a millisecond, the step runs as
-sub-steps linearized at their mid-speeds (second order in the step, see ``_piece``).
-The energies are the exact integrals over each step, so the account closes to rounding:
+so that the motor always puts in at least the power the nut delivers, at every speed: the
+screw's loss (T_load - f_load c) w is never negative. A nut at rest stays stuck while the motor
+torque k i lies in the holding band
 
-    electrical input = copper loss + friction loss + screw (and gear) loss + mechanical output
-                       + change of kinetic and magnetic energy.
+    [min(F fwd, F bwd) - T_c, max(F fwd, F bwd) + T_c],   fwd = c / (eta eta_g), bwd = c eta_low eta_g
+
+(:meth:`Drive.holding_band`), which crosses zero for a self-locking screw (eta_low < 0); it
+leaves rest the moment the torque leaves the band, towards the edge it crossed, and a moving nut
+whose speed reaches zero is caught again if its torque lies in the band. With ``stroke_min`` /
+``stroke_max`` set, a nut that reaches an end stop is stopped there inelastically (its rotating
+and carried kinetic energy goes into the stop, booked as ``Energy.stop``), and stays until the
+torque pulls it away (the band open towards the stop).
+
+Inside each mode the equations are linear and are integrated exactly (matrix exponential,
+closed form for 2 x 2), for any h from 0.1 ms to 10 ms and beyond; a mode change inside a step
+is located to rounding (the torque leaving the band in closed form, the speed reaching zero or
+the nut reaching a stop by a safeguarded Newton iteration on the exact solution), and the step
+goes on from it in the new mode. The energies are the exact integrals over each step, so the
+account closes to rounding:
+
+    electrical input = copper loss + friction loss + screw (and gear) loss + stop loss
+                       + mechanical output + change of kinetic and magnetic energy.
 
 The two-node thermal model (winding-housing, housing-ambient) is stepped exactly too, driven by
 the step's mean copper loss; the winding's resistance follows its temperature.
@@ -51,45 +61,51 @@ from .motor import REFERENCE_TEMPERATURE, DCMotor
 from .screw import Gear, LeadScrew
 from .thermal import MAX_WINDING_TEMPERATURE, thermal_matrix  # a hotter step is refused
 
-COULOMB_SPEED = 0.5
-"""[rad/s] the speed over which Coulomb friction ramps up (tanh), so it does not chatter at rest."""
-POWER_FLOW_SPEED = 2.0
-"""[rad/s] the motor speed over which the screw's forward and back-driving torques blend (tanh)."""
 INPUT_VOLTAGE_FACTOR = 10.0
 """|u| may reach this many times the motor's supply voltage: beyond, a voltage is a typo."""
 UNRATED_FORCE_LIMIT = 1e5
 """[N] the largest |f_load| on a screw whose static load rating is unknown (10 t)."""
 MAX_STEP = 3600.0
 """[s] the longest step the drive takes (an hour: a thermal study's step)."""
-_MAX_SUBSTEPS = 2000  # a long step near zero speed is cut into at most this many sub-steps, not h / _SUBSTEP
+_MAX_SUBSTEPS = 2000  # a step with more mode changes than one piece resolves is cut into at most this many
 MAX_NUT_SPEED = 100.0
 """[m/s] a step ending with the nut faster than this is refused (a runaway, beyond any screw)."""
 MAX_LOAD_MASS = 1e6
 """[kg] the largest mass the nut may carry (the robot's mass matrix near its condition limit)."""
-_SUBSTEP = 5e-4  # [s] the longest sub-step of a step that crosses the band of the speed-dependent torques
+_SUBSTEP = 5e-4  # [s] the longest sub-step of a step whose mode changes more often than one piece resolves
+_EVENT_ITERATIONS = 10  # safeguarded Newton iterations that locate a mode change inside a piece (to rounding)
 
 
-def power_flow_blend(f_load, speed, ops=FLOAT_OPS):
-    """The blend of :func:`power_flow_weight` without its rule at rest, ``(1 + tanh(sign(f_load)
-    speed / w_pf)) / 2`` (a ``f_load`` of 0 counting as negative): the step's, whose nut leaves
-    rest through it. One sample: floats, or the native build's symbols."""
-    return 0.5 * (1.0 + ops.tanh(ops.where(f_load > 0.0, speed, -speed) / POWER_FLOW_SPEED))
+def stops(stroke_min: float, stroke_max: float) -> dict[str, float]:
+    """The :class:`Drive` keywords of end stops given as the FMUs write them: -+1e6 m and beyond
+    (``pupu3_model.parameters.NO_LIMIT``) for none."""
+    from pupu3_model.parameters import NO_LIMIT
+
+    return {"stroke_min": -math.inf if stroke_min <= -NO_LIMIT else stroke_min,
+            "stroke_max": math.inf if stroke_max >= NO_LIMIT else stroke_max}
 
 
-def power_flow_weight(f_load, speed):
-    """Share of the forward efficiency in the screw's load torque, float or array alike.
+def motion_direction(lambda_dot, lambda_ddot):
+    """+1, -1 or 0: the direction the nut's motion is going, floats or arrays alike: the sign of
+    its speed, or at rest the sign of its acceleration (the side it leaves rest towards); 0 at
+    rest without acceleration (a dwell: the nut held)."""
+    if lambda_dot.__class__ is float and lambda_ddot.__class__ is float:  # one sample (feedforward): stay lean
+        moving = lambda_dot if lambda_dot != 0.0 else lambda_ddot
+        return 1.0 if moving > 0.0 else -1.0 if moving < 0.0 else 0.0
+    return np.where(np.not_equal(lambda_dot, 0.0), np.sign(lambda_dot), np.sign(lambda_ddot))
 
-    1 where the motor drives the load (``f_load`` [N] and motor ``speed`` [rad/s] of one sign),
-    0 where the load drives the motor, blended as ``(1 + tanh(sign(f_load) speed / w_pf)) / 2``
-    over w_pf = :data:`POWER_FLOW_SPEED`: a hard switch at zero speed would move by a whole step
-    when the step size changes. At rest (speed exactly 0) it is 1: to set the load moving the
-    motor must drive it through the screw, whichever way it goes next (the inverse model's rule:
-    the feedforward and the screening).
-    """
-    if speed.__class__ is float and f_load.__class__ is float:  # one sample (feedforward): stay lean
-        return 1.0 if speed == 0.0 else power_flow_blend(f_load, speed)
-    blend = 0.5 * (1.0 + np.tanh(np.sign(f_load) * speed / POWER_FLOW_SPEED))
-    return np.where(np.equal(speed, 0.0), 1.0, blend)
+
+def efficiency_factor(force, direction, forward, backward):
+    """The screw's load torque over the lossless one, ``force`` [N] moving in ``direction``
+    (:func:`motion_direction`): ``forward`` (1 / eta, the motor drives the load: force and
+    direction of one sign), ``backward`` (eta_low, the load drives the motor), and 1 where
+    nothing moves or no force acts (the nut held: the screw's friction holds it, neither helping
+    nor resisting the motor; :meth:`Drive.holding_band`). The power flow's rule of LossyGear;
+    floats or arrays alike. With ``forward`` >= 1 >= ``backward`` the loss is never negative."""
+    flow = force * direction
+    if flow.__class__ is float:
+        return forward if flow > 0.0 else backward if flow < 0.0 else 1.0
+    return np.where(flow > 0.0, forward, np.where(flow < 0.0, backward, 1.0))
 
 
 OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
@@ -106,10 +122,13 @@ class Energy:
     friction: float = 0.0
     screw: float = 0.0
     mechanical: float = 0.0
+    stop: float = 0.0
+    """[J] the kinetic energy the end stops took from the nut's impacts (inelastic)."""
 
     def balance(self, stored_change: float) -> float:
         """Electrical input minus everything it went to: zero to rounding."""
-        return self.electrical - (self.copper + self.friction + self.screw + self.mechanical + stored_change)
+        return self.electrical - (self.copper + self.friction + self.screw + self.stop + self.mechanical
+                                  + stored_change)
 
 
 def _drive_constants(motor: DCMotor, screw: LeadScrew, gear: Gear) -> tuple[float, float, float, float]:
@@ -131,6 +150,7 @@ class Drive:
     ----------
     motor, screw, gear : the components.
     lambda0 : initial nut position [m] (the nut starts at rest there).
+    stroke_min, stroke_max : the end stops [m] on the rail, lambda within them (default: none).
 
     The step's methods branch only through ``_ops`` (:data:`pupu3_model.scalar_ops.FLOAT_OPS`),
     so that the native FMUs' build runs these very lines on CasADi's symbols
@@ -139,7 +159,12 @@ class Drive:
 
     _ops = FLOAT_OPS
 
-    def __init__(self, motor: DCMotor, screw: LeadScrew, gear: Gear | None = None, lambda0: float = 0.0):
+    def __init__(self, motor: DCMotor, screw: LeadScrew, gear: Gear | None = None, lambda0: float = 0.0,
+                 stroke_min: float = -math.inf, stroke_max: float = math.inf):
+        if not stroke_min < stroke_max or math.isnan(lambda0) or not stroke_min <= lambda0 <= stroke_max:
+            raise DriveError(f"the nut must start within its stops: stroke_min = {stroke_min!r} m <= lambda0 ="
+                             f" {lambda0!r} m <= stroke_max = {stroke_max!r} m, stroke_min < stroke_max")
+        self.stroke_min, self.stroke_max = float(stroke_min), float(stroke_max)
         self.motor = motor
         self.screw = screw
         self.gear = gear or Gear()
@@ -169,8 +194,9 @@ class Drive:
     # ------------------------------------------------------------------ state
     @property
     def position(self) -> float:
-        """Nut position lambda [m]."""
-        return self.lambda0 + self.travel_per_radian * self.angle
+        """Nut position lambda [m], within the stops (an angle a rounding past a stop reads as on it)."""
+        ops = self._ops
+        return ops.fmin(ops.fmax(self.lambda0 + self.travel_per_radian * self.angle, self.stroke_min), self.stroke_max)
 
     @property
     def temperature_winding(self) -> float:
@@ -185,48 +211,53 @@ class Drive:
         """Residual of the energy account since the start [J] (zero to rounding)."""
         return self.energy.balance(self.stored_energy() - self._stored0)
 
-    def _held_load(self, f_load, torque):
-        """The load torque [N m] of a nut at rest against the motor's ``torque``: it balances it
-        while it lies between the back-driving and the forward load torques (the screw's friction
-        holds), else the nearer of the two."""
-        ops = self._ops
+    def holding_band(self, f_load):
+        """(lowest, highest) motor torque [N m] at which the screw holds a nut at rest against
+        ``f_load`` [N] (floats or arrays): min/max(f_load fwd, f_load bwd) -+ T_c, the
+        back-driving edge minus the motor's static friction to the lifting edge plus it
+        (:func:`_drive_constants`' fwd and bwd). A self-locking screw's band (bwd < 0) holds any
+        load without current; a back-drivable one needs at least the lower edge."""
         forward, backward = f_load * self._forward, f_load * self._backward
-        low, high = ops.where(f_load >= 0.0, backward, forward), ops.where(f_load >= 0.0, forward, backward)
-        return ops.fmin(ops.fmax(torque, low), high)
+        friction, ops = self.motor.coulomb_friction, self._ops
+        if ops.symbolic or forward.__class__ is float:
+            return ops.fmin(forward, backward) - friction, ops.fmax(forward, backward) + friction
+        return np.minimum(forward, backward) - friction, np.maximum(forward, backward) + friction
 
-    def _load_factor(self, f_load: float, speed: float) -> float:
-        """Load torque per newton of ``f_load`` at motor ``speed`` (floats or arrays): forward or
-        back-driving, blended by :func:`power_flow_weight`."""
-        weight = power_flow_weight(f_load, speed)
-        return weight * self._forward + (1.0 - weight) * self._backward
+    def _load_factor(self, f_load, direction):
+        """Load torque per newton of ``f_load`` [m] moving in ``direction``
+        (:func:`efficiency_factor` times c): forward, back-driving, or lossless when held."""
+        c = self.travel_per_radian
+        return c * efficiency_factor(f_load, direction, self._forward / c, self._backward / c)
 
     def torque_demand(self, f_load, lambda_dot, lambda_ddot):
         """Motor torque [N m] that moves the nut along a motion against ``f_load`` (inverse model).
 
         ``lambda_dot`` [m/s] and ``lambda_ddot`` [m/s^2] are the nut's; floats or arrays of one
-        shape. The sum of the load through the screw and gear (power-flow blend of
-        :func:`power_flow_weight`), the rotating inertia J w_dot, viscous friction b w and Coulomb
-        friction T_c tanh(w / w_s): the mechanical equation of the module docstring solved for
-        k i. The feedforward and the sizing's screening both use it.
+        shape. The sum of the load through the screw and gear (the power flow's efficiency,
+        :func:`efficiency_factor`), the rotating inertia J w_dot, viscous friction b w and Coulomb
+        friction T_c sign: the forward model's moving equation solved for k i, in the direction
+        the motion is going (:func:`motion_direction`): at zero speed its limit from the side the
+        nut accelerates to, so that it is continuous where a motion starts or ends. Held (no
+        speed, no acceleration), it is the lossless f_load c, which lies in every holding band.
+        The feedforward and the sizing's screening both use it.
         """
         return self.torque_of(*self.torque_terms(f_load, lambda_dot, lambda_ddot))
 
     def torque_terms(self, f_load, lambda_dot, lambda_ddot):
         """The terms of :meth:`torque_demand` that depend on the screw and gear, not the motor:
         (the load torque through screw and gear [N m], the motor's angular acceleration
-        [rad/s^2], its speed w [rad/s], tanh(w / w_s)). Screening computes them once for every
-        motor that may drive that screw."""
+        [rad/s^2], its speed w [rad/s], the direction of the motion). Screening computes them
+        once for every motor that may drive that screw."""
         c = self.travel_per_radian
-        speed = lambda_dot / c
-        coulomb = (math.tanh if speed.__class__ is float else np.tanh)(speed / COULOMB_SPEED)
-        return f_load * self._load_factor(f_load, speed), lambda_ddot / c, speed, coulomb
+        direction = motion_direction(lambda_dot, lambda_ddot)
+        return f_load * self._load_factor(f_load, direction), lambda_ddot / c, lambda_dot / c, direction
 
-    def torque_of(self, load, angular_acceleration, speed, coulomb):
-        """Motor torque k i [N m] from :meth:`torque_terms`: J w_dot + b w + T_c tanh(w / w_s)
-        + the load torque."""
+    def torque_of(self, load, angular_acceleration, speed, direction):
+        """Motor torque k i [N m] from :meth:`torque_terms`: J w_dot + b w + T_c sign + the load
+        torque."""
         motor = self.motor
         return (load + self.inertia * angular_acceleration + motor.viscous_friction * speed
-                + motor.coulomb_friction * coulomb)
+                + motor.coulomb_friction * direction)
 
     def voltage_demand(self, f_load, lambda_dot, lambda_ddot):
         """Terminal voltage [V] that makes the motor give :meth:`torque_demand` at the nut's speed:
@@ -322,63 +353,43 @@ class Drive:
 
     def _pieces(self, u, f_load, flow, load_mass, resistance, h, pieces):
         """The step from the present state as ``pieces`` sub-steps of h / pieces: the end (current,
-        speed) and the summed integrals (floats only: the native build loops in its C)."""
-        state, totals = (self.current, self.speed), (0.0,) * 6
+        speed, angle) and the summed integrals (floats only: the native build loops in its C)."""
+        state, totals = (self.current, self.speed, self.angle), (0.0,) * 7
         for _ in range(pieces):
-            state, part = self._piece(u, f_load, flow, load_mass, resistance, state, h / pieces)
+            state, part, _ = self._piece(u, f_load, flow, load_mass, resistance, state, h / pieces)
             totals = tuple(x + y for x, y in zip(totals, part, strict=True))
         return state, totals
 
     def _step_start(self, u, f_load, h, load_mass):
-        """The step as one piece, and into how many sub-steps it must be cut (0: none).
-
-        The speed-dependent torques (the screw's power-flow blend, Coulomb friction) change within
-        a fraction of a millisecond near zero speed: held over the step they make the speed
-        chatter. Linearized about a speed, their slopes (never negative: both resist faster
-        motion) join the viscous damping inside the exact step, stable at any step. A step that
-        stays clear of the band where they change is one piece linearized at its start; any other
-        runs as :meth:`_piece` sub-steps, at least two and none longer than
-        :meth:`_band_substep`, so that their error shrinks with the step. Returns (the winding's
-        resistance [Ohm], the nut force the power flow follows [N], the end (current, speed) of the
-        one piece, its integrals, the number of sub-steps).
-        """
-        ops, speed = self._ops, self.speed
+        """The step as one piece (:meth:`_piece`), and into how many sub-steps it must be cut
+        (0: none). One piece resolves up to three changes of mode exactly (leaving rest, stopping,
+        leaving rest again); a step with more, which only a long step near rest can have, runs as
+        sub-steps of at most :data:`_SUBSTEP`, each resolving as many. Returns (the winding's
+        resistance [Ohm], the nut force the power flow follows [N], the end (current, speed,
+        angle), the integrals, the number of sub-steps)."""
+        ops = self._ops
         resistance, flow = self._step_terms(f_load, load_mass)
-        state, totals = self._linearized(u, f_load, flow, load_mass, resistance, (self.current, speed), h, speed)
-        w1 = state[1]
-        far = ops.all_of(speed * w1 > 0.0, ops.fmin(ops.fabs(speed), ops.fabs(w1)) > 5.0 * POWER_FLOW_SPEED)
+        state, totals, unresolved = self._piece(u, f_load, flow, load_mass, resistance,
+                                                (self.current, self.speed, self.angle), h)
         # h a rounding above a multiple of _SUBSTEP (a host stepping by differences of its time
         # points) takes as many pieces as the multiple: the same numbers whoever computed h
-        pieces = ops.where(far, 0, ops.fmin(ops.fmax(ops.ceil(h / self._band_substep(f_load, load_mass) - 1e-9), 2),
-                                            _MAX_SUBSTEPS))
+        pieces = ops.where(unresolved, ops.fmin(ops.fmax(ops.ceil(h / _SUBSTEP - 1e-9), 2), _MAX_SUBSTEPS), 0)
         return resistance, flow, state, totals, pieces
-
-    def _band_substep(self, f_load, load_mass):
-        """[s] the longest sub-step near zero speed: _SUBSTEP, or half the time in which the
-        speed-dependent torques' steepest slope (at rest: T_c / w_s + |f_load (c_fwd - c_back)| /
-        (2 w_pf), plus viscous friction) damps the rotating inertia with the carried mass, if
-        shorter (a drive light against its load)."""
-        ops, motor = self._ops, self.motor
-        steepest = (motor.coulomb_friction / COULOMB_SPEED + motor.viscous_friction
-                    + ops.fabs(f_load * (self._forward - self._backward)) / (2.0 * POWER_FLOW_SPEED))
-        carried = ops.fmax(0.0, 0.5 * (self._forward + self._backward)) * load_mass * self.travel_per_radian
-        inertia = self.inertia + carried
-        return ops.fmin(_SUBSTEP, 0.5 * inertia / ops.fmax(steepest, 1e-12))
 
     def _step_terms(self, f_load, load_mass):
         """What every piece of a step holds: the winding's resistance [Ohm] at its temperature, and
         the nut force [N] whose sign with the speed sets the power flow (the last step's
-        acceleration of the carried mass included)."""
+        acceleration of the carried mass included while the nut moves)."""
         motor = self.motor
         resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
                                          * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
-        return resistance, f_load + load_mass * self.nut_acceleration
+        return resistance, self._ops.where(self.speed != 0.0, f_load + load_mass * self.nut_acceleration, f_load)
 
     def _step_end(self, u, f_load, h, load_mass, resistance, state, totals) -> None:
-        """Take the step's end (current, speed) and its integrals: the angle, the energies, the
-        nut's mean acceleration and force, and the winding's temperature."""
-        i1, w1 = state
-        int_i, int_w, int_ii, friction, screw_loss, mechanical = totals
+        """Take the step's end (current, speed, angle) and its integrals: the energies, the nut's
+        mean acceleration and force, and the winding's temperature."""
+        i1, w1, angle = state
+        int_i, _, int_ii, friction, screw_loss, mechanical, stop = totals
         e = self.energy
         copper = resistance * int_ii
         e.electrical += u * int_i
@@ -386,99 +397,213 @@ class Drive:
         e.friction += friction
         e.mechanical += mechanical
         e.screw += screw_loss
+        e.stop += stop
 
         self.nut_acceleration = self.travel_per_radian * (w1 - self.speed) / h
-        self.current, self.speed = i1, w1
-        self.angle += int_w
+        self.current, self.speed, self.angle = i1, w1, angle
         self.voltage = u
         self.force = f_load + load_mass * self.nut_acceleration
         if self._thermal is not None:
             self._thermal_step(copper / h, h)
 
     def _piece(self, u, f_load, flow, load_mass, resistance, state, h):
-        """One sub-step of h [s] from ``state`` (current, speed): held by the screw, or moving.
+        """One (sub-)step of h [s] from ``state`` (current, speed, angle), through its modes.
 
-        At rest, with a settled current whose torque k i lies between the two load torques of the
-        module docstring (:meth:`_held_load`), the screw's friction holds the nut: nothing moves
-        (``_held_piece``; a self-locking screw so holds any load without current). Otherwise the
-        speed-dependent torques are linearized at the start speed, and again at the mean of the
-        start and the end speed so found (the exponential midpoint rule, second order in h: near
-        zero speed their slopes change within a millisecond); at rest the screw's torque so
-        linearized is the limit of its power-flow blend, half forward and half back-driving, into
-        which a slipping nut moves.
-        """
-        return self._ops.branch(self._holds(u, f_load, resistance, state), self._held_piece, self._moving_piece,
-                                u, f_load, flow, load_mass, resistance, state, h)
-
-    def _holds(self, u, f_load, resistance, state):
-        """Whether the screw holds the nut at rest over the sub-step: the rotor still, the current
-        settled (it would not change with the rotor still) and its torque within the holding
-        band. A changing torque sets the nut moving through the power-flow blend, as the
-        continuous model (its friction regularized) has it."""
-        ops, k = self._ops, self.motor.torque_constant
-        current, speed = state
-        torque = k * current
-        return ops.all_of(speed == 0.0, current - u / resistance == 0.0,
-                          self._held_load(f_load, torque) == torque)
-
-    def _held_piece(self, u, f_load, flow, load_mass, resistance, state, h):
-        current = state[0]  # settled: nothing moves, no friction, no work
-        return (current, 0.0 * current), (current * h, 0.0, current * current * h, 0.0, 0.0, 0.0)
-
-    def _moving_piece(self, u, f_load, flow, load_mass, resistance, state, h):
-        (_, w1), _ = self._linearized(u, f_load, flow, load_mass, resistance, state, h, state[1])
-        return self._linearized(u, f_load, flow, load_mass, resistance, state, h, 0.5 * (state[1] + w1))
-
-    def _linear_terms(self, f_load, flow, load_mass, resistance, about):
-        """The step's linear system with the speed-dependent torques linearized at motor speed
-        ``about`` [rad/s]: the matrix (a, b, c, d) of d(i, w)/dt, the torque T0 - g w0 that the
-        drive vector holds, and (load torque, its factor per newton, its slope, Coulomb torque, its
-        slope, the inertia with the carried mass) for the energies."""
-        ops, motor = self._ops, self.motor
-        t_load, factor, load_slope = self._moving_terms(f_load, flow, about)
-        spread = ops.tanh(about / COULOMB_SPEED)
-        coulomb_slope = motor.coulomb_friction / COULOMB_SPEED * (1.0 - spread * spread)  # sech^2 without overflow
-        t_coulomb = motor.coulomb_friction * spread
-        inertia = self.inertia + factor * load_mass * self.travel_per_radian  # J + the carried mass through the screw
-        slope = coulomb_slope + load_slope
-        k, inductance = motor.torque_constant, motor.inductance
-        matrix = (-resistance / inductance, -k / inductance, k / inertia, -(motor.viscous_friction + slope) / inertia)
-        return matrix, t_load + t_coulomb - slope * about, (t_load, factor, load_slope, t_coulomb, coulomb_slope,
-                                                              inertia)
-
-    def _linearized(self, u, f_load, flow, load_mass, resistance, state, h, about):
-        """One exact step of the linear part with the speed-dependent torques linearized at the
-        motor speed ``about``; returns the end (current, speed) and the step's integrals and
-        energies: int i, int w, int i^2, friction, screw loss, mechanical work."""
-        ops, motor = self._ops, self.motor
-        travel = self.travel_per_radian
-        current, speed = state
-        (a, b, c, d), held, (t_load, factor, load_slope, t_coulomb, coulomb_slope, inertia) = self._linear_terms(
-            f_load, flow, load_mass, resistance, about)
-        phi = expm2(a, b, c, d, h, ops)
-        (i1, w1), equilibrium, y0, y1 = step_affine(a, b, c, d, phi, (current, speed),
-                                                    (u / motor.inductance, -held / inertia))
-        (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, h, equilibrium, y0, y1)
-        carried = load_mass * travel * travel * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to it
-        mechanical = f_load * travel * int_w + carried
-        # each linearized torque T0 + g (w - w0) does (T0 - g w0) int(w) + g int(w^2) of work
-        friction = (motor.viscous_friction * int_ww + (t_coulomb - coulomb_slope * about) * int_w
-                    + coulomb_slope * int_ww)
-        screw_loss = ((t_load - load_slope * about) * int_w + load_slope * int_ww + factor / travel * carried
-                      - mechanical)
-        return (i1, w1), (int_i, int_w, int_ii, friction, screw_loss, mechanical)
-
-    def _moving_terms(self, f_load, flow, speed):
-        """(load torque [N m], its factor per newton, its slope in the speed [N m s/rad]) at motor
-        ``speed``: :meth:`_load_factor` written out, this is the per-step path; at rest the
-        blend's limit, half and half (a nut set moving leaves rest through the blend)."""
+        Held at rest while the torque lies in the band (:meth:`_rest`), then moving until the
+        speed reaches zero or the nut a stop (:meth:`_moving`), held again, moving again, and held
+        for the rest of the piece. Returns (the end state, the integrals (int i, int w, int i^2,
+        friction, screw loss, mechanical work, stop loss), whether the last hold would have ended
+        before the piece did: then the step is cut into sub-steps)."""
         ops = self._ops
-        weight = power_flow_blend(flow, speed, ops)
-        sigma = ops.where(flow > 0.0, 1.0, -1.0)
-        factor = weight * self._forward + (1.0 - weight) * self._backward
-        slope = ops.fmax(0.0, f_load * (self._forward - self._backward) * 2.0 * weight * (1.0 - weight)
-                         * sigma / POWER_FLOW_SPEED)  # d/dw of f_load (w fwd + (1 - w) back)
-        return f_load * factor, factor, slope
+        current, speed, angle = state
+        if not ops.symbolic and speed != 0.0:  # floats: a nut moving through the piece needs no more
+            moved = self._move(u, f_load, flow, load_mass, resistance, state, 1.0 if speed > 0.0 else -1.0, h)
+            if moved[0][1] != 0.0:  # what the general path below gives, to the bit
+                return moved[0], moved[1], moved[3]
+        left = h
+        totals = (0.0 * current,) * 7
+        unsure = []
+        for _ in range(2):  # unrolled where traced
+            held, current, direction, part = self._rest(u, f_load, resistance, current, speed, angle, left)
+            totals, left = tuple(x + y for x, y in zip(totals, part, strict=True)), left - held
+            (current, speed, angle), part, elapsed, doubt = self._moving(u, f_load, flow, load_mass, resistance,
+                                                                          (current, speed, angle), direction, left)
+            totals, left = tuple(x + y for x, y in zip(totals, part, strict=True)), left - elapsed
+            unsure.append(doubt)
+        held, end_current, direction, part = self._rest(u, f_load, resistance, current, speed, angle, left)
+        # a nut still moving has used the whole piece (left is 0); one held may leave rest a third time
+        unresolved = ops.any_of(ops.all_of(direction != 0.0, held < left), *unsure)
+        end_current, part = ops.branch(unresolved, self._hold_to_end, _as_held, u, resistance, current, left,
+                                       end_current, part)
+        totals = tuple(x + y for x, y in zip(totals, part, strict=True))
+        return (end_current, speed, angle), totals, unresolved
+
+    def _hold_to_end(self, u, resistance, current, left, end_current, part):
+        """A hold of the whole ``left`` [s] from ``current``: (the end current, its integrals)."""
+        int_i, int_ii = self._rest_integrals(u, resistance, current, left)
+        return self._rest_current(u, resistance, current, left), (int_i, part[1], int_ii, *part[3:])
+
+    # -- at rest
+    def _rest_current(self, u, resistance, current, duration):
+        """[A] the current after ``duration`` [s] with the rotor still: the electrical equation
+        alone, L di/dt = u - R i."""
+        settled = u / resistance
+        return settled + (current - settled) * self._ops.exp(-duration * resistance / self.motor.inductance)
+
+    def _rest_integrals(self, u, resistance, current, duration):
+        """(int i, int i^2) over ``duration`` [s] with the rotor still (closed form)."""
+        settled, tau = u / resistance, self.motor.inductance / resistance
+        decay = self._ops.exp(-duration / tau)
+        excess = current - settled
+        return (settled * duration + excess * tau * (1.0 - decay),
+                settled * settled * duration + 2.0 * settled * excess * tau * (1.0 - decay)
+                + excess * excess * 0.5 * tau * (1.0 - decay * decay))
+
+    def _stop_angles(self):
+        """[rad] the motor angles at which the nut reaches ``stroke_min`` and ``stroke_max``."""
+        c = self.travel_per_radian
+        return (self.stroke_min - self.lambda0) / c, (self.stroke_max - self.lambda0) / c
+
+    def _band_at(self, f_load, angle):
+        """The holding band (:meth:`holding_band`) of a nut at rest at ``angle`` [rad], open
+        towards an end stop it rests against (the stop holds any push into it)."""
+        ops = self._ops
+        low, high = self.holding_band(f_load)
+        lowest, highest = self._stop_angles()  # the very numbers a stop event sets the angle to
+        return ops.where(angle <= lowest, -math.inf, low), ops.where(angle >= highest, math.inf, high)
+
+    def _rest(self, u, f_load, resistance, current, speed, angle, duration):
+        """The hold at the start of a stretch of ``duration`` [s]: how long the nut stays at rest
+        (0 if it moves), the current then [A], the direction it moves in then (0: held
+        throughout) and the hold's integrals (:meth:`_held`; a nut that moves is not held)."""
+        return self._ops.branch(speed == 0.0, self._held, self._not_held, u, f_load, resistance, current, speed, angle,
+                                duration)
+
+    def _not_held(self, u, f_load, resistance, current, speed, angle, duration):
+        zero = 0.0 * current
+        return zero, current, self._ops.where(speed > 0.0, 1.0, -1.0), (zero,) * 7
+
+    def _held(self, u, f_load, resistance, current, speed, angle, duration):
+        """:meth:`_rest` of a nut at rest. While held, k i(t) is monotone (L di/dt = u - R i): it
+        leaves the band at most once, at t = (L / R) ln((i0 - u/R) / (i_edge - u/R))."""
+        ops, k = self._ops, self.motor.torque_constant
+        low, high = self._band_at(f_load, angle)
+        settled = u / resistance
+        up_now, down_now = k * current > high, k * current < low
+        up_later, down_later = k * settled > high, k * settled < low
+        edge = ops.where(up_later, high, ops.where(down_later, low, k * settled + 1.0)) / k  # beside settled
+        ratio = (current - settled) / (edge - settled)
+        exit_time = self.motor.inductance / resistance * ops.log(ops.fmax(ratio, 1.0))
+        leaves = ops.all_of(ops.any_of(up_later, down_later), exit_time < duration)
+        now = ops.any_of(up_now, down_now)
+        held = ops.where(now, 0.0, ops.where(leaves, exit_time, duration))
+        direction = ops.where(up_now, 1.0, ops.where(down_now, -1.0, ops.where(leaves, ops.where(up_later, 1.0, -1.0),
+                                                                                 0.0)))
+        end_current = ops.where(ops.all_of(leaves, ops.negate(now)), edge,
+                                self._rest_current(u, resistance, current, held))
+        int_i, int_ii = self._rest_integrals(u, resistance, current, held)
+        zero = 0.0 * int_i
+        return held, end_current, direction, (int_i, zero, int_ii, zero, zero, zero, zero)
+
+    # -- moving
+    def _moving_system(self, u, f_load, factor, load_mass, resistance, direction):
+        """The linear system of the moving mode in ``direction`` with the load torque ``factor``
+        per newton [m]: the matrix (a, b, c, d) of d(i, w)/dt, its drive vector, and the inertia
+        with the carried mass [kg m^2] (J where that would not be positive: the mode is then
+        refused, :meth:`_mode_step`)."""
+        ops, motor = self._ops, self.motor
+        inertia = self.inertia + factor * load_mass * self.travel_per_radian  # J + the carried mass through the screw
+        safe = ops.where(inertia > 0.0, inertia, self.inertia)
+        k, inductance = motor.torque_constant, motor.inductance
+        matrix = (-resistance / inductance, -k / inductance, k / safe, -motor.viscous_friction / safe)
+        drive = (u / inductance, -(f_load * factor + motor.coulomb_friction * direction) / safe)
+        return matrix, drive, inertia
+
+    def _moving(self, u, f_load, flow, load_mass, resistance, state, direction, duration):
+        """Moving in ``direction`` for ``duration`` [s] from ``state`` (current, speed, angle), or
+        until the speed reaches zero or the nut a stop: returns the end state (speed exactly 0 at
+        such an event), the integrals and the time elapsed. Nothing moves in direction 0."""
+        ops = self._ops
+        duration = ops.where(direction == 0.0, 0.0, duration)
+        return ops.branch(duration > 0.0, self._move, _no_move, u, f_load, flow, load_mass, resistance, state,
+                          direction, duration)
+
+    def _move(self, u, f_load, flow, load_mass, resistance, state, direction, duration):
+        """:meth:`_moving` of a stretch that moves: in the power flow's mode, the motor driving the
+        load (the forward factor) or the load the motor (the backward one), as ``flow`` (the nut
+        force with the last step's acceleration of the carried mass) predicts; where the
+        stretch's work on the nut's load, f_load dlambda plus the carried mass's kinetic energy,
+        then comes out of the other sign (the carried mass's inertia reversing the force within
+        the stretch), the stretch is lossless instead. So the screw's loss, (factor / c - 1) x
+        that work, is never negative."""
+        ops = self._ops
+        predicted = ops.where(flow * direction > 0.0, self._forward, self._backward)
+        first = self._stretch(u, f_load, predicted, load_mass, resistance, state, direction, duration)
+        return ops.branch(first[4], _stretch_result, self._lossless_stretch, first, u, f_load, load_mass, resistance,
+                          state, direction, duration)
+
+    def _lossless_stretch(self, first, u, f_load, load_mass, resistance, state, direction, duration):
+        return _stretch_result(self._stretch(u, f_load, self.travel_per_radian + 0.0 * first[2], load_mass,
+                                             resistance, state, direction, duration))
+
+    def _stretch(self, u, f_load, factor, load_mass, resistance, state, direction, duration):
+        """A moving stretch with the load torque ``factor`` per newton [m]: (the end state, the
+        integrals, the time elapsed, whether the step must be cut smaller, whether ``factor`` is
+        the power flow's: see :meth:`_move`)."""
+        ops, c = self._ops, self.travel_per_radian
+        current, speed, angle = state
+        start = (current, speed)
+        matrix, drive, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
+        whole = _exact(matrix, drive, start, duration, ops)
+        (_, w1), _ = whole
+        # the speed's first zero (e = direction x speed falling to 0): e has at most one extremum
+        # before the step's end (two exponentials; an oscillating mode's next one is flagged), so
+        # the zero lies in [0, first extremum] if e falls from the start, else in [extremum, end]
+        extremum, half_period = _first_extremum(matrix, drive, start, ops)
+        early = ops.fmin(extremum, duration)
+        (_, w_early), _ = ops.branch(early < duration, _exact, _as_computed, matrix, drive, start, early, ops, whole)
+        falling = ops.all_of(speed != 0.0, direction * (matrix[2] * current + matrix[3] * speed + drive[1]) < 0.0)
+        low = ops.where(falling, 0.0 * early, early)
+        high = ops.where(falling, early, duration)
+        e_low, e_high = direction * ops.where(falling, speed, w_early), direction * ops.where(falling, w_early, w1)
+        turns = ops.all_of(e_high <= 0.0, high > low, e_low > 0.0)
+        # an oscillating mode's second extremum within the stretch, or a zero the bracket missed
+        # (an extremum too close to the start to tell from rounding): the step is cut smaller
+        unsure = ops.any_of(ops.all_of(half_period < duration, extremum + half_period < duration),
+                            ops.all_of(direction * w1 <= 0.0, ops.negate(turns)))
+        turned = ops.branch(turns, _speed_zero, _no_root, matrix, drive, start, direction, low, high, e_low, e_high,
+                            ops)
+        turned = ops.where(turns, turned, duration)  # no zero: the whole stretch
+        (_, _), (_, int_w_turn, _, _) = ops.branch(turns, _exact, _as_computed, matrix, drive, start, turned, ops,
+                                                    whole)
+        # the stop, reached while the nut still moves along direction (its angle monotone there)
+        lowest, highest = self._stop_angles()
+        stop_angle = ops.where(direction > 0.0, highest, lowest)
+        to_stop = direction * (stop_angle - angle)  # [rad] before the stop, >= 0
+        at_stop = direction * int_w_turn >= to_stop
+        elapsed = ops.branch(at_stop, _stop_reached, _no_root, matrix, drive, start, direction, 0.0 * turned, turned,
+                             to_stop, to_stop - direction * int_w_turn, ops)
+        event = ops.any_of(at_stop, turns)
+        elapsed = ops.where(at_stop, elapsed, turned)
+        (i1, w1), (int_i, int_w, int_ii, int_ww) = ops.branch(event, _exact, _as_computed, matrix, drive, start,
+                                                              elapsed, ops, whole)
+        motor = self.motor
+        carried = load_mass * c * c * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to the carried mass
+        mechanical = f_load * c * int_w + carried
+        friction = motor.viscous_friction * int_ww + motor.coulomb_friction * direction * int_w
+        screw_loss = f_load * factor * int_w + factor / c * carried - mechanical
+        # at an event the nut stops: what kinetic energy the rotor and the carried mass still have
+        # goes into the stop (or, at a speed's zero crossing, the rounding left of it into friction)
+        rotor, mass = 0.5 * self.inertia * w1 * w1, 0.5 * load_mass * c * c * w1 * w1
+        stop = ops.where(ops.all_of(event, at_stop), rotor + mass, 0.0 * rotor)
+        friction = friction + ops.where(ops.all_of(event, ops.negate(at_stop)), rotor + mass, 0.0)
+        mechanical = mechanical - ops.where(event, mass, 0.0)
+        stopped = ops.all_of(event, at_stop)  # on the stop exactly, not a rounding before or past it
+        work = f_load * c * int_w + carried
+        flows = ops.any_of(factor == c, ops.all_of(factor > c, work >= 0.0), ops.all_of(factor < c, work <= 0.0))
+        return ((i1, ops.where(event, 0.0, w1), ops.where(stopped, stop_angle, angle + int_w)),
+                (int_i, int_w, int_ii, friction, screw_loss, mechanical, stop), elapsed, unsure,
+                ops.all_of(inertia > 0.0, flows))
 
     # ------------------------------------------------------------------ coupling
     def coupling_prediction(self, u, f_load, load_mass: float, h):
@@ -487,9 +612,9 @@ class Drive:
         [m/s^2], and its derivatives per volt of ``u`` [m/s^2/V] and per newton of ``f_load``
         [m/s^2/N] (the drive's interface Jacobian). Changes nothing.
 
-        The acceleration is that of :meth:`step` itself. The derivatives are those of one exact
-        step linearized at the mean of the start and end speeds, the speed-dependent slopes held:
-        exact for the linear part, which carries the inputs.
+        The acceleration is that of :meth:`step` itself. The derivatives are those of the mode
+        the step ends in, over the whole step: exact where the step stays in one mode; 0 for a
+        nut the screw holds (a small change of the inputs keeps it held).
         """
         resistance, flow, state, _, pieces = self._step_start(u, f_load, h, load_mass)
         if pieces:
@@ -497,19 +622,21 @@ class Drive:
         return self._coupling_terms(u, f_load, load_mass, h, state)
 
     def _coupling_terms(self, u, f_load, load_mass, h, end):
-        """:meth:`coupling_prediction` from the step's end (current, speed) ``end``."""
+        """:meth:`coupling_prediction` from the step's end (current, speed, angle) ``end``."""
         ops, travel, speed = self._ops, self.travel_per_radian, self.speed
         resistance, flow = self._step_terms(f_load, load_mass)
         w1 = end[1]
-        (a, b, c, d), _, terms = self._linear_terms(f_load, flow, load_mass, resistance, 0.5 * (speed + w1))
+        direction = ops.where(w1 > 0.0, 1.0, ops.where(w1 < 0.0, -1.0, 0.0))
+        factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
+        (a, b, c, d), _, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
         phi = expm2(a, b, c, d, h, ops)
         # the end state of x' = A x + g with g held is phi x0 + (phi - I) A^-1 g: linear in g,
         # which takes u / L in its current row and -factor f_load / inertia in its speed row
         per_volt = solve2(a, b, c, d, 1.0 / self.motor.inductance, 0.0)
-        per_newton = solve2(a, b, c, d, 0.0, -terms[1] / terms[5])
-        d_volt = phi[2] * per_volt[0] + phi[3] * per_volt[1] - per_volt[1]
-        d_newton = phi[2] * per_newton[0] + phi[3] * per_newton[1] - per_newton[1]
-        return travel * (w1 - speed) / h, travel * d_volt / h, travel * d_newton / h
+        per_newton = solve2(a, b, c, d, 0.0, -factor / inertia)
+        moving = ops.where(direction == 0.0, 0.0, travel / h)
+        return (travel * (w1 - speed) / h, moving * (phi[2] * per_volt[0] + phi[3] * per_volt[1] - per_volt[1]),
+                moving * (phi[2] * per_newton[0] + phi[3] * per_newton[1] - per_newton[1]))
 
     def _thermal_step(self, power: float, h: float) -> None:
         if self._ops.symbolic or self._thermal_h != h:  # floats: exp(A h) once per step size
@@ -581,3 +708,104 @@ class DriveColumns:
         self.motor = SimpleNamespace(**{
             name: np.repeat(np.array([getattr(m, name) for m in motors], dtype=float), columns_each)
             for name in ("viscous_friction", "coulomb_friction", "resistance", "torque_constant")})
+
+
+
+def _as_held(u, resistance, current, left, end_current, part):
+    return end_current, part
+
+
+def _no_move(u, f_load, flow, load_mass, resistance, state, direction, duration):
+    zero = 0.0 * state[0]
+    return state, (zero,) * 7, zero, zero != zero
+
+
+def _exact(matrix, drive, start, duration, ops, _=None):
+    """The exact step of d(i, w)/dt = A (i, w) + drive over ``duration`` [s] from ``start``: the
+    end (i, w) and (int i, int w, int i^2, int w^2)."""
+    a, b, c, d = matrix
+    phi = expm2(a, b, c, d, duration, ops)
+    end, equilibrium, y0, y1 = step_affine(a, b, c, d, phi, start, drive)
+    (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, duration, equilibrium, y0, y1)
+    return end, (int_i, int_w, int_ii, int_ww)
+
+
+def _stretch_result(stretch, *_):
+    """A stretch's (end state, integrals, time elapsed, whether to cut the step)."""
+    return stretch[:4]
+
+
+def _as_computed(matrix, drive, start, duration, ops, computed):
+    return computed
+
+
+def _no_root(matrix, drive, start, direction, low, high, e_low, e_high, ops):
+    return high
+
+
+def _speed_zero(matrix, drive, start, direction, low, high, e_low, e_high, ops):
+    """[s] where direction x speed, e_low > 0 at ``low`` and e_high <= 0 at ``high``, reaches 0."""
+    return _root(matrix, drive, start, direction, low, high, e_low, e_high, False, 0.0, ops)
+
+
+def _stop_reached(matrix, drive, start, direction, low, high, e_low, e_high, ops):
+    """[s] where the angle turned along direction reaches the stop (e = the way left)."""
+    return _root(matrix, drive, start, direction, low, high, e_low, e_high, True, e_low, ops)
+
+
+def _root(matrix, drive, start, direction, low, high, e_low, e_high, on_angle, to_stop, ops):
+    """The zero of the event function e (> 0 at ``low``, <= 0 at ``high``) of the moving mode's
+    exact solution: direction x speed, or the way left to the stop, ``to_stop`` less the angle
+    turned along direction (``on_angle``). Newton's iteration from the secant's guess, kept
+    inside the bracket (bisection where a Newton step would leave it), to rounding."""
+    a, b, c, d = matrix
+    equilibrium = solve2(a, b, c, d, -drive[0], -drive[1])
+    y0 = (start[0] - equilibrium[0], start[1] - equilibrium[1])
+    t = low + (high - low) * e_low / ops.fmax(e_low - e_high, 1e-300)
+    for _ in range(_EVENT_ITERATIONS):
+        phi = expm2(a, b, c, d, t, ops)
+        y = (phi[0] * y0[0] + phi[1] * y0[1], phi[2] * y0[0] + phi[3] * y0[1])
+        current, speed = y[0] + equilibrium[0], y[1] + equilibrium[1]
+        turned = solve2(a, b, c, d, y[0] - y0[0], y[1] - y0[1])[1] + t * equilibrium[1]
+        value = ops.where(on_angle, to_stop - direction * turned, direction * speed)
+        slope = ops.where(on_angle, -direction * speed, direction * (c * current + d * speed + drive[1]))
+        low, high = ops.where(value > 0.0, t, low), ops.where(value > 0.0, high, t)
+        newton = t - value / ops.where(slope == 0.0, 1e-300, slope)
+        t = ops.where(ops.all_of(newton > low, newton < high), newton, 0.5 * (low + high))
+    return high  # e <= 0 there: the event has happened
+
+
+_NO_EXTREMUM = 1e300  # [s] "never", for the first extremum of a speed that has none ahead
+
+
+def _first_extremum(matrix, drive, start, ops):
+    """([s] the first time t > 0 at which the moving mode's speed has an extremum (dw/dt = 0),
+    or :data:`_NO_EXTREMUM`; [s] half the period of an oscillating mode, between its extrema, or
+    :data:`_NO_EXTREMUM`). With exp(A t) = k0 I + k1 A (Sylvester, as :func:`expm2`), dw/dt(t)
+    = k0 z_w + k1 (c z_i + d z_w), z = dx/dt(0): one root for real eigenvalues, a row of them
+    pi / omega apart for complex ones."""
+    a, b, c, d = matrix
+    z_i = a * start[0] + b * start[1] + drive[0]
+    z_w = c * start[0] + d * start[1] + drive[1]
+    p, half = 0.5 * (a + d), 0.5 * (a - d)
+    disc = half * half + b * c
+    scale = ops.fabs(a) + ops.fabs(b) + ops.fabs(c) + ops.fabs(d)
+    return ops.branch(disc > 1e-12 * scale * scale, _real_extremum, _oscillating_extremum, c, d, p, disc, z_i, z_w,
+                      ops)
+
+
+def _real_extremum(c, d, p, disc, z_i, z_w, ops):
+    q = ops.sqrt(disc)
+    forward, backward = c * z_i + (d - p + q) * z_w, c * z_i + (d - p - q) * z_w  # e1 P = e2 Q, P and Q
+    ratio = backward / ops.where(forward == 0.0, 1e-300, forward)
+    time = ops.log(ops.fmax(ratio, 1.0)) / (2.0 * q)
+    # a ratio a rounding above 1 is the start itself (dw/dt = 0 there: a nut leaving rest)
+    return ops.where(ops.all_of(forward != 0.0, ratio > 1.0 + 1e-9), time, _NO_EXTREMUM), _NO_EXTREMUM + 0.0 * time
+
+
+def _oscillating_extremum(c, d, p, disc, z_i, z_w, ops):
+    omega = ops.sqrt(ops.fmax(-disc, 1e-300))
+    # z_w cos(omega t) + (c z_i + (d - p) z_w) / omega sin(omega t) = 0: the first t > 0
+    phase = ops.atan2(-z_w, (c * z_i + (d - p) * z_w) / omega)
+    phase = ops.where(phase <= 0.0, phase + math.pi, phase)
+    return phase / omega, math.pi / omega

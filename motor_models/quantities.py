@@ -7,6 +7,9 @@ the table's.
 
 from __future__ import annotations
 
+import math
+
+from pupu3_model.parameters import NO_LIMIT
 from pupu3_model.quantities import names_with_prefix
 
 MOTOR_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("motor.") for name in names_with_prefix("motor."))
@@ -24,10 +27,11 @@ DEFAULT_COUPLING_STEP = 1e-3
 """[s] the step the drive FMU's coupling outputs look ahead by, unless its parameter says otherwise."""
 
 
-def drive_parameters(motor, screw, gear, lambda0: float, coupling_step: float = DEFAULT_COUPLING_STEP
-                     ) -> dict[str, float]:
+def drive_parameters(motor, screw, gear, lambda0: float, coupling_step: float = DEFAULT_COUPLING_STEP,
+                     stroke_min: float = -math.inf, stroke_max: float = math.inf) -> dict[str, float]:
     """The LeadScrewDrive FMU's parameter values for these components, by name (unknown as 0):
-    the components' figures, ``lambda0`` [m] and ``coupling_step`` [s]."""
+    the components' figures, ``lambda0`` [m], ``coupling_step`` [s] and the end stops
+    ``stroke_min``, ``stroke_max`` [m] (no stop as -+1e6, the FMUs' "no limit")."""
     values = {}
     for prefix, source, names in (("motor", motor, MOTOR_PARAMETERS), ("screw", screw, SCREW_PARAMETERS),
                                   ("gear", gear, GEAR_PARAMETERS)):
@@ -36,4 +40,6 @@ def drive_parameters(motor, screw, gear, lambda0: float, coupling_step: float = 
             values[f"{prefix}.{name}"] = 0.0 if value is None else float(value)
     values["lambda0"] = float(lambda0)
     values["coupling_step"] = float(coupling_step)
+    values["stroke_min"] = max(float(stroke_min), -NO_LIMIT)
+    values["stroke_max"] = min(float(stroke_max), NO_LIMIT)
     return values

@@ -26,8 +26,8 @@ def _branch(condition, if_true, if_false, *args):
 
 
 FLOAT_OPS = SimpleNamespace(
-    sqrt=math.sqrt, sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, tanh=math.tanh, exp=math.exp,
-    ceil=math.ceil, fabs=abs, fmin=min, fmax=max,
+    sqrt=math.sqrt, sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, atan2=math.atan2, tanh=math.tanh,
+    exp=math.exp, log=math.log, ceil=math.ceil, fabs=abs, fmin=min, fmax=max,
     all_of=lambda *conditions: all(conditions), any_of=lambda *conditions: any(conditions),
     negate=lambda condition: not condition, where=_where, branch=_branch, symbolic=False)
 """The operations on plain floats."""

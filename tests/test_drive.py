@@ -276,47 +276,48 @@ def test_the_loop_is_designed_on_the_mass_the_nut_carries(screw):
     assert loop_margins(carrying, drive, mass).phase_margin_deg == pytest.approx(phase, abs=1e-6)
 
 
-@pytest.mark.parametrize("h", [1e-3, 2e-3, 1e-2])
-def test_no_chatter_near_zero_speed_at_any_step(h):
-    """A self-locking Tr12x3 at 60 N under the constant voltage that holds 0.5 rad/s: the exact
-    solution (solve_ivp, Radau, of the same ODE) settles there without turning back; so must
-    the drive's step, at 1, 2 and 10 ms (held speed-dependent torques made it swing between
-    -9 and 32 rad/s at 10 ms)."""
+@pytest.mark.parametrize("h", [1e-4, 1e-3, 2e-3, 1e-2])
+def test_a_start_from_rest_is_exact_at_any_step(h):
+    """A self-locking Tr12x3 at 60 N under the constant voltage that holds 0.5 rad/s: the nut
+    stays put while the current rises to the holding band's upper edge, which it reaches at
+    t_e = (L / R) ln(i_ss / (i_ss - T_high / k)), then moves with the friction and the forward
+    efficiency: a linear ODE, solved here by solve_ivp (Radau) from t_e. The drive's step locates
+    the breakaway and solves the moving mode exactly: the same speed at every step size, without
+    turning back (held speed-dependent torques once made it swing between -9 and 32 rad/s)."""
     from scipy.integrate import solve_ivp
-
-    from motor_models.drive import COULOMB_SPEED, POWER_FLOW_SPEED
 
     motor = load_motor("RE30-48V", copper_temperature_coefficient=0.0)
     screw = load_screw("Tr12x3")
     force, target = 60.0, 0.5
     drive = Drive(motor, screw)
     c = drive.travel_per_radian
-    forward, backward = c / screw.efficiency, c * screw.lowering_efficiency  # the model: lowering is driven
-
-    def torque(w):
-        weight = 0.5 * (1.0 + math.tanh(w / POWER_FLOW_SPEED))
-        return (force * (weight * forward + (1.0 - weight) * backward) + motor.viscous_friction * w
-                + motor.coulomb_friction * math.tanh(w / COULOMB_SPEED))
-
-    u = motor.resistance * torque(target) / motor.torque_constant + motor.torque_constant * target
+    forward = c / screw.efficiency
+    k, resistance, inductance = motor.torque_constant, motor.resistance, motor.inductance
+    moving_torque = force * forward + motor.coulomb_friction  # lifting: the motor drives the load
+    u = resistance * (moving_torque + motor.viscous_friction * target) / k + k * target
+    settled = u / resistance
+    breakaway = inductance / resistance * math.log(settled / (settled - moving_torque / k))
 
     def rhs(_t, y):
         i, w = y
-        return [(u - motor.resistance * i - motor.torque_constant * w) / motor.inductance,
-                (motor.torque_constant * i - torque(w)) / drive.inertia]
+        return [(u - resistance * i - k * w) / inductance,
+                (k * i - motor.viscous_friction * w - moving_torque) / drive.inertia]
 
-    exact = solve_ivp(rhs, (0.0, 0.3), [0.0, 0.0], method="Radau", rtol=1e-10, atol=1e-12, dense_output=True)
-    speeds = []
+    exact = solve_ivp(rhs, (breakaway, 0.3), [moving_torque / k, 0.0], method="Radau", rtol=1e-11, atol=1e-13,
+                      dense_output=True)
+    speeds, currents = [], []
     for _ in range(round(0.3 / h)):
         drive.step(u, force, h)
         speeds.append(drive.speed)
-    speeds = np.array(speeds)
+        currents.append(drive.current)
     times = h * np.arange(1, len(speeds) + 1)
-    reference = exact.sol(times)[1]
-    late = times >= 0.05
-    assert np.all(reference[late] > 0.0) and np.all(speeds[late] > 0.0)  # neither turns back
-    np.testing.assert_allclose(speeds[late], reference[late], rtol=0, atol=0.02 * target)
-    assert speeds[-1] == pytest.approx(target, rel=1e-3)
+    moving = times > breakaway
+    held_current = settled * (1.0 - np.exp(-times[~moving] * resistance / inductance))
+    np.testing.assert_allclose(np.array(currents)[~moving], held_current, rtol=1e-9, atol=0)
+    assert np.all(np.array(speeds)[~moving] == 0.0)
+    np.testing.assert_allclose(np.array(speeds)[moving], exact.sol(times[moving])[1], rtol=0, atol=1e-6 * target)
+    assert np.all(np.array(speeds)[moving] > 0.0)  # never turns back
+    assert speeds[-1] == pytest.approx(target, rel=1e-6)
 
 
 def test_lowering_on_a_self_locking_screw_costs_its_friction_torque():
@@ -355,80 +356,41 @@ def test_a_step_a_rounding_longer_gives_the_same_motion():
     assert longest < 1e-9 * max(1.0, abs(exact.speed))
 
 
-def _from_rest_against_solve_ivp(motor, screw, force, u, steps):
-    """Max |current - exact| [A] over 20 ms from rest under constant ``u`` and ``force``, for each
-    step size: the exact solution of the same ODE (its friction and power-flow blend
-    regularized, tanh), by LSODA with steps far below the band's time constant (Radau, left to
-    choose its first step, sticks at the blend's kink at rest)."""
-    from scipy.integrate import solve_ivp
-
-    from motor_models.drive import COULOMB_SPEED, POWER_FLOW_SPEED
-
-    drive = Drive(motor, screw)
-    c = drive.travel_per_radian
-    forward, backward = c / screw.efficiency, c * screw.lowering_efficiency
-    sign = math.copysign(1.0, force)
-
-    def rhs(_t, y):
-        i, w = y
-        weight = 0.5 * (1.0 + math.tanh(sign * w / POWER_FLOW_SPEED))
-        torque = (force * (weight * forward + (1.0 - weight) * backward) + motor.viscous_friction * w
-                  + motor.coulomb_friction * math.tanh(w / COULOMB_SPEED))
-        return [(u - motor.resistance * i - motor.torque_constant * w) / motor.inductance,
-                (motor.torque_constant * i - torque) / drive.inertia]
-
-    exact = solve_ivp(rhs, (0.0, 0.02), [0.0, 0.0], method="LSODA", rtol=1e-11, atol=1e-13, max_step=2e-6,
-                      dense_output=True)
-    gaps = []
-    for h in steps:
-        drive, currents = Drive(motor, screw), []
-        for _ in range(round(0.02 / h)):
-            drive.step(u, force, h)
-            currents.append(drive.current)
-        gaps.append(np.abs(np.array(currents) - exact.sol(h * np.arange(1, len(currents) + 1))[0]).max())
-    return gaps
-
-
-def test_a_start_from_rest_converges_to_the_exact_solution_at_second_order():
-    """A ball screw back-driven from rest by 15 N while the current rises (0.3 V): the speed
-    falls through the friction band and turns. The sub-steps' midpoint rule makes the error
-    fall fourfold per halved step (measured 2.9e-5, 6.1e-6, 1.4e-6 A of 0.136 A); the former
-    first-order sub-steps and static start were 1.2e-3 A off at any step."""
-    motor = load_motor("RE30-48V", copper_temperature_coefficient=0.0)
-    gaps = _from_rest_against_solve_ivp(motor, load_screw("R12-05"), 15.0, 0.3, (1e-3, 5e-4, 2.5e-4))
-    assert gaps[0] < 1e-4
-    assert gaps[1] < 0.3 * gaps[0] and gaps[2] < 0.3 * gaps[1]
-
-
 def test_the_interface_jacobian_is_the_next_step_and_its_derivatives():
     """``coupling_prediction`` gives the next step's mean nut acceleration exactly, and
     derivatives by u and f_load that central differences of the step itself confirm: to 1e-6
-    clear of the friction band, within 15 % inside it, where the step's sub-steps re-linearize
-    the speed-dependent torques that the derivatives hold (measured up to 13 % at 2 ms while the
-    nut slows through the band, 2 % at 1 ms from rest): a coupling's first-order term."""
+    while the nut moves through the step in one mode (the mode is linear), 0 while the screw
+    holds it (a small change keeps it held); the steps that change mode are not differentiable
+    and are only checked for the exact acceleration."""
     import copy
 
     drive = Drive(load_motor("RE30-48V"), load_screw("R12-05"))
-    inputs = [(1.0, 15.0)] * 3 + [(5.0, 20.0)] * 300 + [(0.5, 20.0)] * 20
-    checked = 0
+    inputs = [(0.6, 15.0)] * 3 + [(5.0, 20.0)] * 300 + [(0.5, 20.0)] * 20
+    checked = {"held": 0, "moving": 0}
     for k, (u, f_load) in enumerate(inputs):
         drive.step(u, f_load, 1e-3, 2.0)
         if k not in (0, 2, 150, 302, 310, 322):
             continue
         for h in (5e-4, 1e-3, 2e-3):
-            def acceleration(volts, newtons, h=h):
-                after = copy.deepcopy(drive)
-                after.step(volts, newtons, h, 2.0)
-                return after.nut_acceleration
+            def after(volts, newtons, h=h):
+                stepped = copy.deepcopy(drive)
+                stepped.step(volts, newtons, h, 2.0)
+                return stepped
 
             next_acc, per_volt, per_newton = drive.coupling_prediction(u, f_load, 2.0, h)
-            assert next_acc == acceleration(u, f_load)
-            band = abs(drive.speed) < 10.0
-            tolerance = 0.15 if band else 1e-6
-            assert per_volt == pytest.approx((acceleration(u + 1e-3, f_load) - acceleration(u - 1e-3, f_load)) / 2e-3,
-                                             rel=tolerance)
-            assert per_newton == pytest.approx(
-                (acceleration(u, f_load + 1e-2) - acceleration(u, f_load - 1e-2)) / 2e-2, rel=tolerance)
-            assert per_newton < 0.0 < per_volt
-            checked += band
-    assert checked >= 6  # both regimes were seen
+            plain = after(u, f_load)
+            assert next_acc == plain.nut_acceleration
+            ends = [after(u + du, f_load + df) for du, df in ((1e-3, 0), (-1e-3, 0), (0, 1e-2), (0, -1e-2))]
+            held = drive.speed == 0.0 and all(e.speed == 0.0 for e in [plain, *ends])
+            one_mode = drive.speed * plain.speed > 0.0 and all(drive.speed * e.speed > 0.0 for e in ends)
+            d_volt = (ends[0].nut_acceleration - ends[1].nut_acceleration) / 2e-3
+            d_newton = (ends[2].nut_acceleration - ends[3].nut_acceleration) / 2e-2
+            if held:
+                assert per_volt == per_newton == d_volt == d_newton == 0.0
+                checked["held"] += 1
+            elif one_mode:
+                assert per_volt == pytest.approx(d_volt, rel=1e-6)
+                assert per_newton == pytest.approx(d_newton, rel=1e-6)
+                assert per_newton < 0.0 < per_volt
+                checked["moving"] += 1
+    assert checked["held"] >= 3 and checked["moving"] >= 6  # both regimes were seen

@@ -38,8 +38,8 @@ def _symbolic_branch(condition, if_true, if_false, *args):
 
 
 SYMBOLIC_OPS = SimpleNamespace(
-    sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, tan=ca.tan, atan=ca.atan, tanh=ca.tanh, exp=ca.exp, ceil=ca.ceil,
-    fabs=ca.fabs, fmin=ca.fmin, fmax=ca.fmax,
+    sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, tan=ca.tan, atan=ca.atan, atan2=ca.atan2, tanh=ca.tanh, exp=ca.exp,
+    ceil=ca.ceil, log=ca.log, fabs=ca.fabs, fmin=ca.fmin, fmax=ca.fmax,
     all_of=lambda *conditions: reduce(ca.logic_and, conditions),
     any_of=lambda *conditions: reduce(ca.logic_or, conditions), negate=ca.logic_not,
     where=ca.if_else, branch=_symbolic_branch, symbolic=True)
@@ -341,7 +341,7 @@ def lead_screw_drive() -> TracedModel:
     names = tuple(parameter_values(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0))
     p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(DRIVE_INPUTS)), ca.SX.sym("x", len(DRIVE_STATE))
     h, hp = ca.SX.sym("h"), ca.SX.sym("h_piece")
-    s_in, t_in = ca.SX.sym("s", 2), ca.SX.sym("T", 6)
+    s_in, t_in = ca.SX.sym("s", 3), ca.SX.sym("T", 7)
     values = dict(zip(names, ca.vertsplit(p), strict=True))
     voltage, f_load, load_mass = ca.vertsplit(u)
 
@@ -358,6 +358,7 @@ def lead_screw_drive() -> TracedModel:
         drive.travel_per_radian, drive.inertia, drive._forward, drive._backward = _drive_constants(motor, screw, gear)
         drive._thermal, drive._thermal_h = thermal_matrix(motor), None
         drive.lambda0, drive.energy = values["lambda0"], Energy()
+        drive.stroke_min, drive.stroke_max = values["stroke_min"], values["stroke_max"]
         for name, value in zip(DRIVE_STATE, ca.vertsplit(state), strict=True):
             setattr(drive, name, value)
         return drive
@@ -396,7 +397,7 @@ def lead_screw_drive() -> TracedModel:
 
     piece_drive = drive_at(x)
     resistance, flow = piece_drive._step_terms(f_load, load_mass)
-    state, part = piece_drive._piece(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
+    state, part, _ = piece_drive._piece(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
     piece = ca.Function("piece", [p, u, x, s_in, hp], [ca.vertcat(*state), ca.vertcat(*part)])
 
     end_drive = drive_at(x)
@@ -425,7 +426,11 @@ def lead_screw_drive() -> TracedModel:
 
     start = ca.Function("start", [p], [ca.SX.zeros(len(DRIVE_STATE))])  # Drive.reset: at rest, at ambient
     coupling_step = values["coupling_step"]
+    lowest, highest, initial = values["stroke_min"], values["stroke_max"], values["lambda0"]
     parameter_checks = (*_component_checks(values), Check(
+        ca.logic_and(lowest < highest, ca.logic_and(lowest <= initial, initial <= highest)),
+        "invalid parameters: DriveError: the nut must start within its stops: stroke_min = %.15g m <= lambda0 ="
+        " %.15g m <= stroke_max = %.15g m, stroke_min < stroke_max", (lowest, initial, highest), ERROR), Check(
         ca.logic_and(coupling_step > 0.0, coupling_step <= MAX_STEP),
         f"invalid parameters: ParameterError: coupling_step must lie in (0, {MAX_STEP:g}] s, got %.15g",
         (coupling_step,), ERROR))
@@ -434,7 +439,7 @@ def lead_screw_drive() -> TracedModel:
         evaluate=evaluate,
         validate=_check_function("validate", [p], parameter_checks, []), start=start, checks=(),
         parameter_checks=parameter_checks, stepped=True, input_checks=tuple(input_checks), step_checks=step_checks,
-        inputs=inputs, step_start=step_start, piece=piece, step_end=step_end, piece_size=2, coupling=coupling,
+        inputs=inputs, step_start=step_start, piece=piece, step_end=step_end, piece_size=3, coupling=coupling,
         coupling_step_index=names.index("coupling_step"))
 
 

@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 
-from motor_models.drive import DriveColumns
+from motor_models.drive import DriveColumns, motion_direction
 from pupu3_model import LEGS, InverseDynamics, RobotParameters
 
 from .figures import (
@@ -50,8 +50,9 @@ _BATCH = 256
 
 def screening_forces(forces: InverseDynamics, spacing: float = SCREENING_SPACING) -> InverseDynamics:
     """``forces`` on a coarser grid for screening: every k-th sample (k dt about ``spacing``), the
-    last one, and every sample where a leg's |f10|, |lambda_dot| or |lambda_ddot| peaks, so that
-    the peak figures are the full grid's; RMS, energy, life and heat integrate the coarser grid."""
+    last one, every sample where a leg's |f10|, |lambda_dot| or |lambda_ddot| peaks, so that
+    the peak figures are the full grid's, and the samples on both sides of a change of a leg's
+    direction of motion; RMS, energy, life and heat integrate the coarser grid."""
     time = forces.trajectory.time
     step = float(np.min(np.diff(time))) if time.size > 1 else spacing
     stride = max(1, int(spacing / step + 1e-9))
@@ -60,6 +61,12 @@ def screening_forces(forces: InverseDynamics, spacing: float = SCREENING_SPACING
     keep = [np.arange(0, time.size, stride), [time.size - 1]]
     for array in (forces.f10, forces.lambda_dot, forces.lambda_ddot):
         keep.append(np.argmax(np.abs(array), axis=0))
+    # where a leg's motion changes direction, or stops or starts, the inverse model's torque
+    # steps (the friction's sign, the screw's power flow): both sides, so the step is not smeared
+    # over the coarse spacing
+    turns = np.flatnonzero(np.any(np.diff(motion_direction(forces.lambda_dot, forces.lambda_ddot), axis=0) != 0,
+                                  axis=1))
+    keep += [turns, turns + 1]
     index = np.unique(np.concatenate(keep))
     motion = forces.trajectory
     coarse = type(motion)(motion.time[index], motion.position[index], motion.velocity[index],
