@@ -298,6 +298,8 @@ def run_cosim(args: argparse.Namespace) -> None:
              else f"not measured (the motion ends before {summary.settling_time * 1e3:g} ms)")
     print(f"wrote {args.out}/timeseries.csv, summary.json and plots: worst tracking error after"
           f" {summary.settling_time * 1e3:g} ms {error}, peak current {summary.worst('peak_current'):.3f} A")
+    for contact in summary.end_stops:  # simulated, not refused: said where a user looks
+        print(f"pupu3: warning: {contact.describe()}", file=sys.stderr)
 
 
 def run_size(args: argparse.Namespace) -> int:

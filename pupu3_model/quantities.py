@@ -187,6 +187,15 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("feedforward", "", "whether the controller adds the drive's inverse-model voltage"),
         ("current_limit", "A", "current limit of the controller (null: none)"),
         ("legs", "", "figures per leg, by leg name"),
+        ("end_stops", "", "every contact of a nut with an end stop of its rail (stroke_min, stroke_max): the nut"
+         " is stopped there inelastically and the run goes on; empty when none was reached"),
+        ("leg", "", "the leg whose nut touched the stop (A, B or C)"),
+        ("stop", "", "which stop: stroke_min or stroke_max"),
+        ("time_contact", "s", "when the nut reached the stop"),
+        ("duration_contact", "s", "how long it stayed against the stop"),
+        ("force_contact_peak", "N", "largest force the stop took while the nut rested against it: |f10 - the screw's"
+         " push k i eta eta_gear / c|"),
+        ("speed_impact", "m/s", "the nut's speed along its rail when it reached the stop"),
     ],
     "Sizing (DIR/summary.json and candidates.csv of pupu3 size)": [
         ("candidate", "", "a motor, screw and gear driving all three legs, as one label"),
@@ -196,6 +205,8 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("worst", "", "per figure, the largest value over the three legs"),
         ("checks", "", "the sizing checks"),
         ("check", "", "name of a sizing check"),
+        ("end_stop_contacts", "1", "how many times a co-simulated nut reached an end stop of its rail (the check"
+         " passes at 0; its contacts are listed under end_stops)"),
         ("quantity", "", "name of the quantity a check judges"),
         ("value", "", "a check's worst-leg value, in the check's unit"),
         ("limit", "", "a check's limit, in the check's unit"),

@@ -11,7 +11,6 @@ import pytest
 from browser import render_in_chromium
 
 from motor_models import Drive, load_catalog, load_motor, load_screw, screw_ids
-from motor_models.drive import POWER_FLOW_SPEED
 from motor_models.thermal import periodic_winding_temperature, winding_temperature_history
 from pupu3.cosim.master import CosimConfig, run_cosimulation
 from pupu3.io import write_csv
@@ -59,15 +58,16 @@ def test_figures_equal_independent_computations_from_the_timeseries_file(cosims,
         assert figures.rms_torque == pytest.approx(math.sqrt(squared / (t[-1] - t[0] + dwell)), rel=1e-9)
         assert figures.peak_current == pytest.approx(np.max(np.abs(column[f"current_{leg}"])), rel=1e-12)
         assert figures.peak_voltage == pytest.approx(np.max(np.abs(column[f"u_{leg}"])), rel=1e-12)
-        # screw torque from f10, the lead and the efficiency of the power flow's direction, wherever the
-        # motor turns clearly faster than the band over which the drive blends the two directions
+        # screw torque from f10, the lead and the efficiency of the power flow's direction wherever the
+        # motor turns, the lossless F lead / 2 pi where the screw holds the nut
         speed = column[f"speed_{leg}"]
-        moving = np.abs(speed) > 5 * POWER_FLOW_SPEED
+        moving = speed != 0.0
         driving = f10 * speed > 0
         expected = np.where(driving, f10 * screw.lead / (2 * math.pi * screw.efficiency),
-                            f10 * screw.lead * screw.back_efficiency / (2 * math.pi))
+                            np.where(moving, f10 * screw.lead * screw.back_efficiency / (2 * math.pi),
+                                     f10 * screw.lead / (2 * math.pi)))
         at_screw = screw_torque(candidate.screw, f10, speed)
-        np.testing.assert_allclose(at_screw[moving], expected[moving], rtol=1e-3)
+        np.testing.assert_allclose(at_screw, expected, rtol=1e-12)
         assert moving.mean() > 0.3  # a good part of the move is compared (leg B turns back slowly)
         # the peak lies between the peak of the moving samples and the forward formula's bound
         forward_bound = np.max(np.abs(f10)) * screw.lead / (2 * math.pi * screw.efficiency)

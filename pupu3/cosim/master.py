@@ -30,10 +30,11 @@ packages stepped directly (no FMI). They give the same numbers.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import warnings
 from dataclasses import dataclass, field
-from math import isfinite
+from math import inf, isfinite
 from pathlib import Path
 
 import numpy as np
@@ -49,8 +50,10 @@ from pupu3_model import (
     OUTPUT_COLUMNS,
     InverseDynamicsModel,
     RobotParameters,
+    SingularityError,
     Trajectory,
     TrajectoryError,
+    WorkspaceError,
 )
 from pupu3_model.errors import DriveError
 from pupu3_model.mechanics import (
@@ -63,7 +66,7 @@ from pupu3_model.mechanics import (
 )
 from pupu3_model.trajectories import time_grid
 
-from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, summarize
+from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, stop_contacts, summarize
 from .voltages import VoltageSchedule
 
 LOADS = ("coupled", "reference")
@@ -219,8 +222,8 @@ class _PythonDrive:
     """A drive stepped in Python; in the coupled mode ``outputs`` ends with its interface
     Jacobian (COUPLING_OUTPUTS), as the FMU's do."""
 
-    def __init__(self, motor, screw, gear, lambda0, load_mass: float, coupled: bool, h: float):
-        self.drive = Drive(motor, screw, gear, lambda0)
+    def __init__(self, motor, screw, gear, lambda0, load_mass: float, coupled: bool, h: float, stops=(-inf, inf)):
+        self.drive = Drive(motor, screw, gear, lambda0, *stops)
         self._h = h
         self._prediction = self.drive.coupling_prediction(0.0, 0.0, load_mass, h) if coupled else ()
 
@@ -241,10 +244,10 @@ class _FmuDrive:
     """A drive FMU; in the coupled mode ``outputs`` reads its interface Jacobian in the same call."""
 
     def __init__(self, path: Path, motor, screw, gear, lambda0, name: str, load_mass: float, coupled: bool,
-                 h: float):
+                 h: float, stops=(-inf, inf)):
         from pupu3.fmi import Slave
 
-        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0, h))
+        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0, h, *stops))
         self.slave.initialize(0.0, {"load_mass": load_mass})
         self._set = self.slave.real_setter(DRIVE_INPUTS)
         self._step = self.slave.stepper()
@@ -312,7 +315,9 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                     fmu = "python"
     models = {"native": "native FMUs", "python": "pythonfmu FMUs"}[fmu] if backend == "fmu" else "Python, without FMI"
 
-    believed = config.controller_params or params
+    # the controller's robot has no end stops: a reference that runs into one is simulated, the
+    # plant's stops stopping its nut, and flagged (summary.end_stops), not refused
+    believed = dataclasses.replace(config.controller_params or params, stroke_min=-inf, stroke_max=inf)
     coupled = config.load == "coupled"
     first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
     lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
@@ -320,8 +325,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     # the plant the controller believes in: with the robot in the loop, each drive carries its
     # diagonal mass of M; designed at the start pose, checked at the middle and end poses
     poses = (0, len(times) // 2, len(times) - 1)
-    masses = [_believed_masses(believed, inputs[k], float(times[k])) if coupled else (0.0,) * 3
-              for k in poses]
+    masses = [_design_masses(believed, inputs, times, k) if coupled else (0.0,) * 3 for k in poses]
     design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
                         load_mass=float(np.mean(masses[0])))
 
@@ -341,6 +345,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     carried = (0.0, 0.0, 0.0)
     if coupled:  # any split of M is exact; this one leaves little to exchange within a step (carried_masses)
         carried = carried_masses(ActuatorSpaceModel(params).state(lambda0, (0.0, 0.0, 0.0)).mass_matrix)
+    stops = (params.stroke_min, params.stroke_max)  # the rails' end stops stop the nuts (Drive)
     components = []
     try:
         plant = _ReferenceLoad()
@@ -357,14 +362,14 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
             drives = []
             for j, leg in enumerate(LEGS):
                 drives.append(_FmuDrive(drive_path, config.motor, config.screw, config.gear, lambda0[j],
-                                        f"drive_{leg}", carried[j], coupled, h))
+                                        f"drive_{leg}", carried[j], coupled, h, stops))
                 components.append(drives[-1])
         else:
             if coupled:
                 plant = _PythonMechanics(params, tuple(motion.position[0]), carried)
             reference = _PythonInverseDynamics(believed)
-            drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j], carried[j], coupled, h)
-                      for j in range(3)]
+            drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j], carried[j], coupled, h,
+                                   stops) for j in range(3)]
         table = _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress)
     finally:
         for component in reversed(components):
@@ -379,8 +384,24 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         dt=config.dt, settling_time=SETTLING_TIME,
         controller=None if config.voltages is not None else ControllerSummary.of(
             design, config.feedforward, config.current_limit, *pose_margins),
-        legs=summarize(columns, config.motor.supply_voltage))
+        legs=summarize(columns, config.motor.supply_voltage),
+        end_stops=stop_contacts(columns, design_drive, *stops))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
+
+
+def _design_masses(params: RobotParameters, inputs, times, k: int) -> tuple[float, float, float]:
+    """:func:`_believed_masses` at sample ``k`` of the reference. A pose the reference refuses
+    there (a U-joint bent past max_joint_angle, out of the workspace) is refused at the first
+    sample up to ``k`` that the reference refuses, not at ``k``: the design looks at a few poses
+    only, the message names where the motion first goes wrong."""
+    try:
+        return _believed_masses(params, inputs[k], float(times[k]))
+    except (WorkspaceError, SingularityError):
+        model = InverseDynamicsModel(params)
+        rest = (0.0, 0.0, 0.0)
+        for i in range(k):  # every pose before k, at rest as at k: raises at the first refused
+            model.evaluate_tuple(inputs[i][0:3], rest, rest, float(times[i]))
+        raise
 
 
 def _believed_masses(params: RobotParameters, sample, time: float) -> tuple[float, float, float]:

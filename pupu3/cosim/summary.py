@@ -122,6 +122,52 @@ class PoseMargins:
 
 
 @dataclass(frozen=True)
+class StopContact:
+    """One contact of a leg's nut with an end stop (``docs/drives.md``, "End stops")."""
+
+    leg: str
+    stop: str
+    time_contact: float
+    duration_contact: float
+    speed_impact: float
+    force_contact_peak: float
+
+    def describe(self) -> str:
+        """One line for a person: which leg, which stop, when, how hard."""
+        return (f"leg {self.leg}'s nut hit {self.stop} at t = {self.time_contact:.6g} s at"
+                f" {self.speed_impact * 1e3:.3g} mm/s and stayed {self.duration_contact:.3g} s, taking up to"
+                f" {self.force_contact_peak:.4g} N")
+
+
+def stop_contacts(columns: Mapping[str, np.ndarray], drive, stroke_min: float, stroke_max: float
+                  ) -> tuple[StopContact, ...]:
+    """The end-stop contacts of a run, from its time series: each stretch of samples at which a
+    nut stands on ``stroke_min`` or ``stroke_max`` [m] (the drive places it there exactly). The
+    stop's force is f10 less what the screw pushes with, k i / fwd (``drive``'s forward load
+    factor: the least force a torque pushing into the stop delivers), and only where the stop
+    pushes back (a nut the screw's friction holds on its own takes nothing from the stop)."""
+    t = np.asarray(columns["t"])
+    contacts = []
+    for leg in LEGS:
+        lam, f10 = np.asarray(columns[f"lambda_{leg}"]), np.asarray(columns[f"f10_{leg}"])
+        push = np.asarray(columns[f"torque_{leg}"]) / drive._forward
+        speed = drive.travel_per_radian * np.asarray(columns[f"speed_{leg}"])  # [m/s] the nut's
+        for name, position, side in (("stroke_min", stroke_min, 1.0), ("stroke_max", stroke_max, -1.0)):
+            if not math.isfinite(position):
+                continue
+            touching = np.abs(lam - position) <= 1e-12 * max(1.0, abs(position))
+            edges = np.flatnonzero(np.diff(np.concatenate(([0], touching.astype(np.int8), [0]))))
+            for first, after in zip(edges[::2], edges[1::2], strict=True):
+                force = np.maximum(0.0, side * (f10[first:after] - push[first:after]))
+                before = max(first - 1, 0)  # the last sample before the impact
+                contacts.append(StopContact(
+                    leg=leg, stop=name, time_contact=float(t[first]),
+                    duration_contact=float(t[min(after, len(t) - 1)] - t[first]),
+                    speed_impact=float(abs(speed[before])), force_contact_peak=float(force.max())))
+    return tuple(sorted(contacts, key=lambda c: c.time_contact))
+
+
+@dataclass(frozen=True)
 class CosimSummary:
     """What ``pupu3 cosim`` writes to ``summary.json``: the run's setting and each leg's figures."""
 
@@ -134,6 +180,7 @@ class CosimSummary:
     settling_time: float
     controller: ControllerSummary | None  # None: driven open loop by given voltages
     legs: Mapping[str, LegSummary]
+    end_stops: tuple[StopContact, ...] = ()
 
     def worst(self, figure: str) -> float | None:
         """The largest of ``figure`` over the legs (None when a leg has none)."""

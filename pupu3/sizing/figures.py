@@ -23,13 +23,13 @@ import numpy as np
 
 from motor_models import Amplifier, DCMotor, Gear, Gearhead, LeadScrew
 from motor_models.components import bus_voltage_after, largest_braking_energy, longest_stretch_above
-from motor_models.drive import power_flow_weight
+from motor_models.drive import Drive, efficiency_factor
 from motor_models.sampled import held_sum
 from motor_models.screw import l10_life_hours, mean_cubic_load, sliding_speed
 from motor_models.thermal import periodic_winding_temperatures
 from pupu3_model import LEGS, RobotParameters
 
-from ..cosim.summary import cycle_rms, held_power, max_settled
+from ..cosim.summary import StopContact, cycle_rms, held_power, max_settled, stop_contacts
 
 LIFE_CAP = 1e9
 """[h] a screw life or safety factor beyond this is reported as this: the screw hardly turns or
@@ -279,6 +279,7 @@ class Sizing:
     checks: tuple[Check, ...]
     holding: str  # how the screw holds the end pose
     bus: BusFigures | None = None
+    end_stops: tuple[StopContact, ...] = ()  # a co-simulation's contacts with the rails' end stops
     passed: bool = field(init=False)
 
     def __post_init__(self) -> None:
@@ -294,7 +295,8 @@ class Sizing:
 
     def to_json(self) -> dict:
         return {**self.candidate.to_json(), "source": self.source, "passed": self.passed, "holding": self.holding,
-                "legs": dict(self.legs), "worst": self.worst, "bus": self.bus, "checks": list(self.checks)}
+                "legs": dict(self.legs), "worst": self.worst, "bus": self.bus, "checks": list(self.checks),
+                "end_stops": list(self.end_stops)}
 
 
 def moved_mass(params: RobotParameters) -> float:
@@ -320,10 +322,11 @@ def holding_torque(candidate: Candidate, f_load: float) -> float:
 def screw_torque(screw: LeadScrew | ActuatorColumns, f_load: np.ndarray, motor_speed: np.ndarray) -> np.ndarray:
     """Torque at the screw shaft the load asks for [N m]: F lead / (2 pi eta) where the motor
     drives the load, F lead eta_low / (2 pi) where the load moves with its force (eta_low the
-    screw's lowering efficiency: negative for a self-locking screw), blended as the drive does
-    (:func:`motor_models.drive.power_flow_weight`). ``screw`` a screw, or columns of them."""
-    weight = power_flow_weight(f_load, motor_speed)
-    return f_load * screw.lead / (2 * math.pi) * (weight / screw.efficiency + (1 - weight) * screw.lowering_efficiency)
+    screw's lowering efficiency: negative for a self-locking screw), F lead / (2 pi) where the
+    nut is held: the power flow's rule of the drive (:func:`motor_models.drive.efficiency_factor`).
+    ``screw`` a screw, or columns of them."""
+    factor = efficiency_factor(f_load, np.sign(motor_speed), 1.0 / screw.efficiency, screw.lowering_efficiency)
+    return f_load * screw.lead / (2 * math.pi) * factor
 
 
 @dataclass(frozen=True)
@@ -599,4 +602,12 @@ def size_from_cosimulation(candidate: Candidate, params: RobotParameters, column
     legs = leg_figures(candidate, t, stack("torque"), stack("current"), stack("speed"), stack("u"), stack("f10"),
                        stack("power_electrical"), stack("power_mechanical"), thresholds, error=stack("error"))
     bus = bus_figures(candidate, t, stack("power_electrical"), thresholds, float(t[-1] - t[0]) + thresholds.dwell)
-    return sizing_of(candidate, params, "co-simulation", legs, thresholds, 0.0, bus)
+    sized = sizing_of(candidate, params, "co-simulation", legs, thresholds, 0.0, bus)
+    if not (math.isfinite(params.stroke_min) or math.isfinite(params.stroke_max)):
+        return sized
+    contacts = stop_contacts(columns, Drive(candidate.motor, candidate.screw, candidate.gear), params.stroke_min,
+                             params.stroke_max)
+    # a drive that runs its nut into a stop does not do the job, whatever its other margins
+    reached = Check("end stops not reached" if not contacts else f"end stops: {contacts[0].describe()}",
+                    "end_stop_contacts", float(len(contacts)), 0.0, "1")
+    return dataclasses.replace(sized, checks=(*sized.checks, reached), end_stops=contacts)
