@@ -361,19 +361,18 @@ class Drive:
         return state, totals
 
     def _step_start(self, u, f_load, h, load_mass):
-        """The step as one piece (:meth:`_piece`), and into how many sub-steps it must be cut
-        (0: none). One piece resolves up to three changes of mode exactly (leaving rest, stopping,
-        leaving rest again); a step with more, which only a long step near rest can have, runs as
-        sub-steps of at most :data:`_SUBSTEP`, each resolving as many. Returns (the winding's
-        resistance [Ohm], the nut force the power flow follows [N], the end (current, speed,
-        angle), the integrals, the number of sub-steps)."""
+        """The step as one stretch in one mode (:meth:`_quick`), and into how many sub-steps it
+        must be cut instead (0: none): a step in which the mode changes runs as :meth:`_piece`
+        sub-steps of at most :data:`_SUBSTEP`, each locating up to three changes of mode exactly
+        (leaving rest, stopping, leaving rest again). Returns (the winding's resistance [Ohm],
+        the nut force the power flow follows [N], the end (current, speed, angle), the
+        integrals, the number of sub-steps)."""
         ops = self._ops
         resistance, flow = self._step_terms(f_load, load_mass)
-        state, totals, unresolved = self._piece(u, f_load, flow, load_mass, resistance,
-                                                (self.current, self.speed, self.angle), h)
+        state, totals, one = self._quick(u, f_load, flow, load_mass, resistance, h)
         # h a rounding above a multiple of _SUBSTEP (a host stepping by differences of its time
         # points) takes as many pieces as the multiple: the same numbers whoever computed h
-        pieces = ops.where(unresolved, ops.fmin(ops.fmax(ops.ceil(h / _SUBSTEP - 1e-9), 2), _MAX_SUBSTEPS), 0)
+        pieces = ops.where(one, 0, ops.fmin(ops.fmax(ops.ceil(h / _SUBSTEP - 1e-9), 1), _MAX_SUBSTEPS))
         return resistance, flow, state, totals, pieces
 
     def _step_terms(self, f_load, load_mass):
@@ -416,10 +415,6 @@ class Drive:
         before the piece did: then the step is cut into sub-steps)."""
         ops = self._ops
         current, speed, angle = state
-        if not ops.symbolic and speed != 0.0:  # floats: a nut moving through the piece needs no more
-            moved = self._move(u, f_load, flow, load_mass, resistance, state, 1.0 if speed > 0.0 else -1.0, h)
-            if moved[0][1] != 0.0:  # what the general path below gives, to the bit
-                return moved[0], moved[1], moved[3]
         left = h
         totals = (0.0 * current,) * 7
         unsure = []
@@ -550,60 +545,86 @@ class Drive:
         """A moving stretch with the load torque ``factor`` per newton [m]: (the end state, the
         integrals, the time elapsed, whether the step must be cut smaller, whether ``factor`` is
         the power flow's: see :meth:`_move`)."""
-        ops, c = self._ops, self.travel_per_radian
+        ops = self._ops
         current, speed, angle = state
         start = (current, speed)
         matrix, drive, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
         whole = _exact(matrix, drive, start, duration, ops)
-        (_, w1), _ = whole
-        # the speed's first zero (e = direction x speed falling to 0): e has at most one extremum
-        # before the step's end (two exponentials; an oscillating mode's next one is flagged), so
-        # the zero lies in [0, first extremum] if e falls from the start, else in [extremum, end]
-        extremum, half_period = _first_extremum(matrix, drive, start, ops)
-        early = ops.fmin(extremum, duration)
-        (_, w_early), _ = ops.branch(early < duration, _exact, _as_computed, matrix, drive, start, early, ops, whole)
-        falling = ops.all_of(speed != 0.0, direction * (matrix[2] * current + matrix[3] * speed + drive[1]) < 0.0)
-        low = ops.where(falling, 0.0 * early, early)
-        high = ops.where(falling, early, duration)
-        e_low, e_high = direction * ops.where(falling, speed, w_early), direction * ops.where(falling, w_early, w1)
-        turns = ops.all_of(e_high <= 0.0, high > low, e_low > 0.0)
-        # an oscillating mode's second extremum within the stretch, or a zero the bracket missed
-        # (an extremum too close to the start to tell from rounding): the step is cut smaller
-        unsure = ops.any_of(ops.all_of(half_period < duration, extremum + half_period < duration),
-                            ops.all_of(direction * w1 <= 0.0, ops.negate(turns)))
-        turned = ops.branch(turns, _speed_zero, _no_root, matrix, drive, start, direction, low, high, e_low, e_high,
-                            ops)
+        turns, unsure, bracket = _turning(matrix, drive, start, direction, duration, whole, ops)
+        turned = ops.branch(turns, _speed_zero, _no_root, matrix, drive, start, direction, *bracket, ops)
         turned = ops.where(turns, turned, duration)  # no zero: the whole stretch
         (_, _), (_, int_w_turn, _, _) = ops.branch(turns, _exact, _as_computed, matrix, drive, start, turned, ops,
                                                     whole)
         # the stop, reached while the nut still moves along direction (its angle monotone there)
-        lowest, highest = self._stop_angles()
-        stop_angle = ops.where(direction > 0.0, highest, lowest)
-        to_stop = direction * (stop_angle - angle)  # [rad] before the stop, >= 0
+        stop_angle, to_stop = self._stop_ahead(angle, direction)
         at_stop = direction * int_w_turn >= to_stop
         elapsed = ops.branch(at_stop, _stop_reached, _no_root, matrix, drive, start, direction, 0.0 * turned, turned,
                              to_stop, to_stop - direction * int_w_turn, ops)
         event = ops.any_of(at_stop, turns)
         elapsed = ops.where(at_stop, elapsed, turned)
-        (i1, w1), (int_i, int_w, int_ii, int_ww) = ops.branch(event, _exact, _as_computed, matrix, drive, start,
-                                                              elapsed, ops, whole)
-        motor = self.motor
+        end = ops.branch(event, _exact, _as_computed, matrix, drive, start, elapsed, ops, whole)
+        state, totals, flows = self._stretch_end(f_load, factor, load_mass, state, direction, end, event, at_stop,
+                                                 stop_angle)
+        return state, totals, elapsed, unsure, ops.all_of(inertia > 0.0, flows)
+
+    def _stop_ahead(self, angle, direction):
+        """([rad] the angle of the stop ahead along ``direction``, the way left to it, >= 0)."""
+        lowest, highest = self._stop_angles()
+        stop_angle = self._ops.where(direction > 0.0, highest, lowest)
+        return stop_angle, direction * (stop_angle - angle)
+
+    def _stretch_end(self, f_load, factor, load_mass, state, direction, end, event, at_stop, stop_angle):
+        """A stretch's end state, its integrals with the energies, and whether its work on the
+        nut's load has the sign of ``factor``'s power flow, from its exact ``end`` ((i, w), (int i,
+        int w, int i^2, int w^2)): at an event the nut stops, and the kinetic energy the rotor and
+        the carried mass still have goes into the stop (or, at a speed's zero, the rounding left
+        of it into friction)."""
+        ops, c, motor = self._ops, self.travel_per_radian, self.motor
+        speed, angle = state[1], state[2]
+        (i1, w1), (int_i, int_w, int_ii, int_ww) = end
         carried = load_mass * c * c * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to the carried mass
         mechanical = f_load * c * int_w + carried
         friction = motor.viscous_friction * int_ww + motor.coulomb_friction * direction * int_w
         screw_loss = f_load * factor * int_w + factor / c * carried - mechanical
-        # at an event the nut stops: what kinetic energy the rotor and the carried mass still have
-        # goes into the stop (or, at a speed's zero crossing, the rounding left of it into friction)
+        flows = ops.any_of(factor == c, ops.all_of(factor > c, mechanical >= 0.0),
+                           ops.all_of(factor < c, mechanical <= 0.0))
         rotor, mass = 0.5 * self.inertia * w1 * w1, 0.5 * load_mass * c * c * w1 * w1
-        stop = ops.where(ops.all_of(event, at_stop), rotor + mass, 0.0 * rotor)
+        stopped = ops.all_of(event, at_stop)  # on the stop exactly, not a rounding before or past it
+        stop = ops.where(stopped, rotor + mass, 0.0 * rotor)
         friction = friction + ops.where(ops.all_of(event, ops.negate(at_stop)), rotor + mass, 0.0)
         mechanical = mechanical - ops.where(event, mass, 0.0)
-        stopped = ops.all_of(event, at_stop)  # on the stop exactly, not a rounding before or past it
-        work = f_load * c * int_w + carried
-        flows = ops.any_of(factor == c, ops.all_of(factor > c, work >= 0.0), ops.all_of(factor < c, work <= 0.0))
         return ((i1, ops.where(event, 0.0, w1), ops.where(stopped, stop_angle, angle + int_w)),
-                (int_i, int_w, int_ii, friction, screw_loss, mechanical, stop), elapsed, unsure,
-                ops.all_of(inertia > 0.0, flows))
+                (int_i, int_w, int_ii, friction, screw_loss, mechanical, stop), flows)
+
+    # -- the step's quick path
+    def _quick(self, u, f_load, flow, load_mass, resistance, h):
+        """The step as one stretch in one mode, when it is one: (the end state, the integrals,
+        whether it is: a nut held throughout, or moving without reaching zero speed or a stop,
+        in the power flow's mode). Otherwise :meth:`_step_start` cuts the step into
+        :meth:`_piece` sub-steps, which locate the changes of mode; most steps are one mode, and
+        this costs them two exact solutions, not a piece's search."""
+        state = (self.current, self.speed, self.angle)
+        return self._ops.branch(self.speed == 0.0, self._quick_held, self._quick_moving, u, f_load, flow, load_mass,
+                                resistance, state, h)
+
+    def _quick_held(self, u, f_load, flow, load_mass, resistance, state, h):
+        _, current, direction, totals = self._held(u, f_load, resistance, state[0], state[1], state[2], h)
+        return (current, state[1], state[2]), totals, direction == 0.0
+
+    def _quick_moving(self, u, f_load, flow, load_mass, resistance, state, h):
+        ops = self._ops
+        current, speed, angle = state
+        direction = ops.where(speed > 0.0, 1.0, -1.0)
+        factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
+        matrix, drive, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
+        whole = _exact(matrix, drive, (current, speed), h, ops)
+        turns, unsure, _ = _turning(matrix, drive, (current, speed), direction, h, whole, ops)
+        stop_angle, to_stop = self._stop_ahead(angle, direction)
+        at_stop = direction * whole[1][1] >= to_stop
+        end, totals, flows = self._stretch_end(f_load, factor, load_mass, state, direction, whole, turns != turns,
+                                               at_stop, stop_angle)
+        one = ops.all_of(ops.negate(ops.any_of(turns, unsure, at_stop)), inertia > 0.0, flows)
+        return end, totals, one
 
     # ------------------------------------------------------------------ coupling
     def coupling_prediction(self, u, f_load, load_mass: float, h):
@@ -737,6 +758,29 @@ def _stretch_result(stretch, *_):
 
 def _as_computed(matrix, drive, start, duration, ops, computed):
     return computed
+
+
+def _turning(matrix, drive, start, direction, duration, whole, ops):
+    """Whether the moving mode's speed reaches zero within ``duration`` [s] (``whole``: its exact
+    end), whether that is unsure (the step must be cut smaller), and the bracket (low, high,
+    e(low) > 0, e(high)) of its first zero, e = direction x speed. e has at most one extremum
+    before the stretch's end (two exponentials; an oscillating mode's next one is flagged), so
+    the zero lies in [0, first extremum] if e falls from the start, else in [extremum, end]."""
+    current, speed = start
+    w1 = whole[0][1]
+    extremum, half_period = _first_extremum(matrix, drive, start, ops)
+    early = ops.fmin(extremum, duration)
+    (_, w_early), _ = ops.branch(early < duration, _exact, _as_computed, matrix, drive, start, early, ops, whole)
+    falling = ops.all_of(speed != 0.0, direction * (matrix[2] * current + matrix[3] * speed + drive[1]) < 0.0)
+    low = ops.where(falling, 0.0 * early, early)
+    high = ops.where(falling, early, duration)
+    e_low, e_high = direction * ops.where(falling, speed, w_early), direction * ops.where(falling, w_early, w1)
+    turns = ops.all_of(e_high <= 0.0, high > low, e_low > 0.0)
+    # an oscillating mode's second extremum within the stretch, or a zero the bracket missed (an
+    # extremum too close to the start to tell from rounding)
+    unsure = ops.any_of(ops.all_of(half_period < duration, extremum + half_period < duration),
+                        ops.all_of(direction * w1 <= 0.0, ops.negate(turns)))
+    return turns, unsure, (low, high, e_low, e_high)
 
 
 def _no_root(matrix, drive, start, direction, low, high, e_low, e_high, ops):
