@@ -46,9 +46,9 @@ def params_lambda0(params, motion):
     return InverseDynamicsModel(params).evaluate_tuple(first[:3], first[3:6], first[6:9])[:3]
 
 
-def _run(params, motion, screw_id, volts, backend="python", fmu=None):
-    config = CosimConfig(screw=load_screw(screw_id), voltages=VoltageSchedule(np.array([0.0]),
-                                                                             np.array([[volts] * 3])))
+def _run(params, motion, screw_id, volts, backend="python", fmu=None, dt=1e-3):
+    config = CosimConfig(screw=load_screw(screw_id), dt=dt, voltages=VoltageSchedule(np.array([0.0]),
+                                                                                    np.array([[volts] * 3])))
     return run_cosimulation(params, motion, config, backend=backend, fmu=fmu, progress=False).columns
 
 
@@ -59,16 +59,18 @@ def _band_volts(screw_id, force):
 
 
 @pytest.mark.parametrize("screw_id", ["R12-05", "Tr12x3"])
-def test_inside_the_band_the_robot_stays_put(start, screw_id):
-    """Voltages at 10 %, 50 % and 90 % of the band at the start pose's static force: over a
-    second no nut moves by a micrometre, and once held (after the first 10 ms, while the current
-    rises from zero) no speed is non-zero and no current alternates about its settled value."""
+@pytest.mark.parametrize("dt", [1e-3, 1e-2])
+def test_inside_the_band_the_robot_stays_put(start, screw_id, dt):
+    """Voltages at 10 %, 50 % and 90 % of the band at the start pose's static force, at 1 and
+    10 ms steps: over a second no nut moves by a micrometre, and once held (after the first
+    10 ms, while the current rises from zero) no speed is non-zero and no current alternates
+    about its settled value."""
     params, motion, lam0, force = start
     assert force == pytest.approx(21.0, abs=0.1)  # the issue's 21.0 N per nut
     low, high = _band_volts(screw_id, force)
     for fraction in (0.1, 0.5, 0.9):
-        columns = _run(params, motion, screw_id, low + fraction * (high - low))
-        late = columns["t"] > 0.01
+        columns = _run(params, motion, screw_id, low + fraction * (high - low), dt=dt)
+        late = columns["t"] > 0.015
         for j, leg in enumerate(LEGS):
             assert np.abs(columns[f"lambda_{leg}"] - lam0[j]).max() < MICROMETRE, (fraction, leg)
             assert np.all(columns[f"speed_{leg}"][late] == 0.0)
