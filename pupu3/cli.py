@@ -21,6 +21,7 @@ from pupu3_model import (
     Pupu3Error,
     RobotParameters,
     Trajectory,
+    __version__,
     example,
     inverse_dynamics,
     read_csv,
@@ -148,6 +149,7 @@ def load_motion(args: argparse.Namespace, dt: float) -> tuple[RobotParameters, T
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pupu3", description="Actuator sizing for the 3-PUU translational parallel robot.")
+    parser.add_argument("--version", action="version", version=f"pupu3 {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     dynamics = commands.add_parser(

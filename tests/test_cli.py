@@ -87,3 +87,12 @@ def _file(directory, name, text):
     path = directory / name
     path.write_text(text)
     return path
+
+
+def test_version_is_the_installed_package_s():
+    """``pupu3 --version`` exits 0 with the version the installed distribution declares."""
+    from importlib.metadata import version
+
+    done = subprocess.run([sys.executable, "-m", "pupu3", "--version"], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == f"pupu3 {version('pupu3')}"
