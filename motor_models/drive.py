@@ -67,12 +67,12 @@ UNRATED_FORCE_LIMIT = 1e5
 """[N] the largest |f_load| on a screw whose static load rating is unknown (10 t)."""
 MAX_STEP = 3600.0
 """[s] the longest step the drive takes (an hour: a thermal study's step)."""
-_MAX_SUBSTEPS = 2000  # a step with more mode changes than one piece resolves is cut into at most this many
+_MAX_SUBSTEPS = 8  # a step whose mode changes is cut into at most this many sub-steps, each exact
 MAX_NUT_SPEED = 100.0
 """[m/s] a step ending with the nut faster than this is refused (a runaway, beyond any screw)."""
 MAX_LOAD_MASS = 1e6
 """[kg] the largest mass the nut may carry (the robot's mass matrix near its condition limit)."""
-_SUBSTEP = 5e-4  # [s] the longest sub-step of a step whose mode changes more often than one piece resolves
+_SUBSTEP = 5e-4  # [s] the longest sub-step of a step whose mode changes, unless that makes more than _MAX_SUBSTEPS
 _EVENT_ITERATIONS = 10  # safeguarded Newton iterations that locate a mode change inside a piece (to rounding)
 
 
@@ -525,21 +525,28 @@ class Drive:
 
     def _move(self, u, f_load, flow, load_mass, resistance, state, direction, duration):
         """:meth:`_moving` of a stretch that moves: in the power flow's mode, the motor driving the
-        load (the forward factor) or the load the motor (the backward one), as ``flow`` (the nut
-        force with the last step's acceleration of the carried mass) predicts; where the
-        stretch's work on the nut's load, f_load dlambda plus the carried mass's kinetic energy,
-        then comes out of the other sign (the carried mass's inertia reversing the force within
-        the stretch), the stretch is lossless instead. So the screw's loss, (factor / c - 1) x
-        that work, is never negative."""
+        load (the forward factor) or the load the motor (the backward one). The mode ``flow``
+        (the nut force with the last step's acceleration of the carried mass) predicts is taken
+        where the stretch's work on the nut's load, f_load dlambda plus the carried mass's
+        kinetic energy, comes out of its sign; else the other mode where its work does; else
+        (the carried mass's inertia reversing the nut force within the stretch) the stretch is
+        lossless. So the screw's loss, (factor / c - 1) x that work, is never negative."""
         ops = self._ops
-        predicted = ops.where(flow * direction > 0.0, self._forward, self._backward)
+        ahead = flow * direction > 0.0
+        predicted = ops.where(ahead, self._forward, self._backward)
         first = self._stretch(u, f_load, predicted, load_mass, resistance, state, direction, duration)
-        return ops.branch(first[4], _stretch_result, self._lossless_stretch, first, u, f_load, load_mass, resistance,
-                          state, direction, duration)
+        return ops.branch(first[4], _stretch_result, self._other_stretch, first,
+                          ops.where(ahead, self._backward, self._forward), u, f_load, load_mass, resistance, state,
+                          direction, duration)
 
-    def _lossless_stretch(self, first, u, f_load, load_mass, resistance, state, direction, duration):
-        return _stretch_result(self._stretch(u, f_load, self.travel_per_radian + 0.0 * first[2], load_mass,
-                                             resistance, state, direction, duration))
+    def _other_stretch(self, first, other, u, f_load, load_mass, resistance, state, direction, duration):
+        second = self._stretch(u, f_load, other, load_mass, resistance, state, direction, duration)
+        return self._ops.branch(second[4], _stretch_result, self._lossless_stretch, second, other, u, f_load,
+                                load_mass, resistance, state, direction, duration)
+
+    def _lossless_stretch(self, second, other, u, f_load, load_mass, resistance, state, direction, duration):
+        return _stretch_result(self._stretch(u, f_load, self.travel_per_radian + 0.0 * other, load_mass, resistance,
+                                             state, direction, duration))
 
     def _stretch(self, u, f_load, factor, load_mass, resistance, state, direction, duration):
         """A moving stretch with the load torque ``factor`` per newton [m]: (the end state, the
@@ -612,10 +619,26 @@ class Drive:
         return (current, state[1], state[2]), totals, direction == 0.0
 
     def _quick_moving(self, u, f_load, flow, load_mass, resistance, state, h):
+        """:meth:`_quick` of a moving nut: the mode ``flow`` predicts, else the other (as
+        :meth:`_move` chooses); a step that is neither, or that reaches zero speed or a stop, is
+        not one stretch in one mode."""
+        ops = self._ops
+        direction = ops.where(state[1] > 0.0, 1.0, -1.0)
+        ahead = flow * direction > 0.0
+        first = self._quick_mode(u, f_load, ops.where(ahead, self._forward, self._backward), load_mass, resistance,
+                                 state, direction, h)
+        return ops.branch(first[2], _as_quick, self._quick_other, first, ops.where(ahead, self._backward,
+                                                                                     self._forward),
+                          u, f_load, load_mass, resistance, state, direction, h)
+
+    def _quick_other(self, first, other, u, f_load, load_mass, resistance, state, direction, h):
+        return self._quick_mode(u, f_load, other, load_mass, resistance, state, direction, h)
+
+    def _quick_mode(self, u, f_load, factor, load_mass, resistance, state, direction, h):
+        """One stretch over the step in the mode of ``factor``: (end, integrals, whether it is one
+        stretch in the power flow's mode)."""
         ops = self._ops
         current, speed, angle = state
-        direction = ops.where(speed > 0.0, 1.0, -1.0)
-        factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
         matrix, drive, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
         whole = _exact(matrix, drive, (current, speed), h, ops)
         turns, unsure, _ = _turning(matrix, drive, (current, speed), direction, h, whole, ops)
@@ -748,7 +771,12 @@ def _exact(matrix, drive, start, duration, ops, _=None):
     phi = expm2(a, b, c, d, duration, ops)
     end, equilibrium, y0, y1 = step_affine(a, b, c, d, phi, start, drive)
     (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, duration, equilibrium, y0, y1)
-    return end, (int_i, int_w, int_ii, int_ww)
+    # integrals of squares, >= 0: not a rounding below on the scale of the equilibrium
+    return end, (int_i, int_w, ops.fmax(int_ii, 0.0), ops.fmax(int_ww, 0.0))
+
+
+def _as_quick(quick, *_):
+    return quick
 
 
 def _stretch_result(stretch, *_):
