@@ -619,20 +619,13 @@ class Drive:
         return (current, state[1], state[2]), totals, direction == 0.0
 
     def _quick_moving(self, u, f_load, flow, load_mass, resistance, state, h):
-        """:meth:`_quick` of a moving nut: the mode ``flow`` predicts, else the other (as
-        :meth:`_move` chooses); a step that is neither, or that reaches zero speed or a stop, is
-        not one stretch in one mode."""
+        """:meth:`_quick` of a moving nut, in the mode ``flow`` predicts; a step whose work does
+        not have that mode's sign (:meth:`_move` then tries the other), or that reaches zero
+        speed or a stop, is not one stretch in one mode."""
         ops = self._ops
         direction = ops.where(state[1] > 0.0, 1.0, -1.0)
-        ahead = flow * direction > 0.0
-        first = self._quick_mode(u, f_load, ops.where(ahead, self._forward, self._backward), load_mass, resistance,
-                                 state, direction, h)
-        return ops.branch(first[2], _as_quick, self._quick_other, first, ops.where(ahead, self._backward,
-                                                                                     self._forward),
-                          u, f_load, load_mass, resistance, state, direction, h)
-
-    def _quick_other(self, first, other, u, f_load, load_mass, resistance, state, direction, h):
-        return self._quick_mode(u, f_load, other, load_mass, resistance, state, direction, h)
+        factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
+        return self._quick_mode(u, f_load, factor, load_mass, resistance, state, direction, h)
 
     def _quick_mode(self, u, f_load, factor, load_mass, resistance, state, direction, h):
         """One stretch over the step in the mode of ``factor``: (end, integrals, whether it is one
@@ -774,9 +767,6 @@ def _exact(matrix, drive, start, duration, ops, _=None):
     # integrals of squares, >= 0: not a rounding below on the scale of the equilibrium
     return end, (int_i, int_w, ops.fmax(int_ii, 0.0), ops.fmax(int_ww, 0.0))
 
-
-def _as_quick(quick, *_):
-    return quick
 
 
 def _stretch_result(stretch, *_):
