@@ -213,15 +213,19 @@ class Drive:
 
     def holding_band(self, f_load):
         """(lowest, highest) motor torque [N m] at which the screw holds a nut at rest against
-        ``f_load`` [N] (floats or arrays): min/max(f_load fwd, f_load bwd) -+ T_c, the
-        back-driving edge minus the motor's static friction to the lifting edge plus it
-        (:func:`_drive_constants`' fwd and bwd). A self-locking screw's band (bwd < 0) holds any
-        load without current; a back-drivable one needs at least the lower edge."""
+        ``f_load`` [N]: min/max(f_load fwd, f_load bwd) -+ T_c, the back-driving edge minus the
+        motor's static friction to the lifting edge plus it (:func:`_drive_constants`' fwd and
+        bwd). A self-locking screw's band (bwd < 0) holds any load without current; a
+        back-drivable one needs at least the lower edge."""
         forward, backward = f_load * self._forward, f_load * self._backward
         friction, ops = self.motor.coulomb_friction, self._ops
-        if ops.symbolic or forward.__class__ is float:
-            return ops.fmin(forward, backward) - friction, ops.fmax(forward, backward) + friction
-        return np.minimum(forward, backward) - friction, np.maximum(forward, backward) + friction
+        return ops.fmin(forward, backward) - friction, ops.fmax(forward, backward) + friction
+
+    def screw_push(self, torque):
+        """[N] the least force a motor ``torque`` [N m] pushing the nut delivers through the screw
+        and gear, torque / fwd (the motor driving the load: :func:`_drive_constants`); floats or
+        arrays."""
+        return torque / self._forward
 
     def _load_factor(self, f_load, direction):
         """Load torque per newton of ``f_load`` [m] moving in ``direction``
@@ -356,7 +360,7 @@ class Drive:
         speed, angle) and the summed integrals (floats only: the native build loops in its C)."""
         state, totals = (self.current, self.speed, self.angle), (0.0,) * 7
         for _ in range(pieces):
-            state, part, _ = self._piece(u, f_load, flow, load_mass, resistance, state, h / pieces)
+            state, part = self._piece(u, f_load, flow, load_mass, resistance, state, h / pieces)
             totals = tuple(x + y for x, y in zip(totals, part, strict=True))
         return state, totals
 
@@ -410,9 +414,9 @@ class Drive:
 
         Held at rest while the torque lies in the band (:meth:`_rest`), then moving until the
         speed reaches zero or the nut a stop (:meth:`_moving`), held again, moving again, and held
-        for the rest of the piece. Returns (the end state, the integrals (int i, int w, int i^2,
-        friction, screw loss, mechanical work, stop loss), whether the last hold would have ended
-        before the piece did: then the step is cut into sub-steps)."""
+        for the rest of the piece (a third departure from rest, or a stretch it cannot be sure
+        of, is not resolved: the nut is held to the piece's end). Returns (the end state, the
+        integrals (int i, int w, int i^2, friction, screw loss, mechanical work, stop loss))."""
         ops = self._ops
         current, speed, angle = state
         left = h
@@ -431,7 +435,7 @@ class Drive:
         end_current, part = ops.branch(unresolved, self._hold_to_end, _as_held, u, resistance, current, left,
                                        end_current, part)
         totals = tuple(x + y for x, y in zip(totals, part, strict=True))
-        return (end_current, speed, angle), totals, unresolved
+        return (end_current, speed, angle), totals
 
     def _hold_to_end(self, u, resistance, current, left, end_current, part):
         """A hold of the whole ``left`` [s] from ``current``: (the end current, its integrals)."""
@@ -504,8 +508,8 @@ class Drive:
     def _moving_system(self, u, f_load, factor, load_mass, resistance, direction):
         """The linear system of the moving mode in ``direction`` with the load torque ``factor``
         per newton [m]: the matrix (a, b, c, d) of d(i, w)/dt, its drive vector, and the inertia
-        with the carried mass [kg m^2] (J where that would not be positive: the mode is then
-        refused, :meth:`_mode_step`)."""
+        with the carried mass [kg m^2] (J in the matrix where that would not be positive: the
+        stretch then refuses the mode, :meth:`_stretch`)."""
         ops, motor = self._ops, self.motor
         inertia = self.inertia + factor * load_mass * self.travel_per_radian  # J + the carried mass through the screw
         safe = ops.where(inertia > 0.0, inertia, self.inertia)
@@ -623,15 +627,9 @@ class Drive:
         not have that mode's sign (:meth:`_move` then tries the other), or that reaches zero
         speed or a stop, is not one stretch in one mode."""
         ops = self._ops
-        direction = ops.where(state[1] > 0.0, 1.0, -1.0)
-        factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
-        return self._quick_mode(u, f_load, factor, load_mass, resistance, state, direction, h)
-
-    def _quick_mode(self, u, f_load, factor, load_mass, resistance, state, direction, h):
-        """One stretch over the step in the mode of ``factor``: (end, integrals, whether it is one
-        stretch in the power flow's mode)."""
-        ops = self._ops
         current, speed, angle = state
+        direction = ops.where(speed > 0.0, 1.0, -1.0)
+        factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
         matrix, drive, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
         whole = _exact(matrix, drive, (current, speed), h, ops)
         turns, unsure, _ = _turning(matrix, drive, (current, speed), direction, h, whole, ops)

@@ -15,7 +15,7 @@ import pytest
 from motor_models import Drive, load_motor, load_screw
 from pupu3.cosim import CosimConfig, run_cosimulation
 from pupu3.cosim.voltages import VoltageSchedule
-from pupu3_model import LEGS, RobotParameters, example
+from pupu3_model import LEGS, InverseDynamicsModel, RobotParameters, Trajectory, example
 from pupu3_model.mechanics import ActuatorSpaceModel
 
 DURATION = 1.0  # s of the vertical example's time line: the robot's start pose, held open loop
@@ -29,21 +29,12 @@ def start():
     params = RobotParameters()
     whole = example("vertical", params, dt=1e-3)
     n = round(DURATION / 1e-3) + 1
-    from pupu3_model import Trajectory
-
     part = Trajectory(whole.time[:n], whole.position[:n], whole.velocity[:n], whole.acceleration[:n],
                       name="vertical, first second")
-    model = ActuatorSpaceModel(params)
-    lam0 = np.array(params_lambda0(params, whole))
-    force = float(np.array(model.state(lam0, (0.0, 0.0, 0.0)).bias)[0])
+    first = whole.samples()[0]
+    lam0 = np.array(InverseDynamicsModel(params).evaluate_tuple(first[:3], first[3:6], first[6:9])[:3])
+    force = float(np.array(ActuatorSpaceModel(params).state(lam0, (0.0, 0.0, 0.0)).bias)[0])
     return params, part, lam0, force
-
-
-def params_lambda0(params, motion):
-    from pupu3_model import InverseDynamicsModel
-
-    first = motion.samples()[0]
-    return InverseDynamicsModel(params).evaluate_tuple(first[:3], first[3:6], first[6:9])[:3]
 
 
 def _run(params, motion, screw_id, volts, backend="python", fmu=None, dt=1e-3):

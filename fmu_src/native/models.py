@@ -397,7 +397,7 @@ def lead_screw_drive() -> TracedModel:
 
     piece_drive = drive_at(x)
     resistance, flow = piece_drive._step_terms(f_load, load_mass)
-    state, part, _ = piece_drive._piece(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
+    state, part = piece_drive._piece(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
     piece = ca.Function("piece", [p, u, x, s_in, hp], [ca.vertcat(*state), ca.vertcat(*part)])
 
     end_drive = drive_at(x)

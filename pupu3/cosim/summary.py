@@ -143,14 +143,15 @@ def stop_contacts(columns: Mapping[str, np.ndarray], drive, stroke_min: float, s
                   ) -> tuple[StopContact, ...]:
     """The end-stop contacts of a run, from its time series: each stretch of samples at which a
     nut stands on ``stroke_min`` or ``stroke_max`` [m] (the drive places it there exactly). The
-    stop's force is f10 less what the screw pushes with, k i / fwd (``drive``'s forward load
-    factor: the least force a torque pushing into the stop delivers), and only where the stop
-    pushes back (a nut the screw's friction holds on its own takes nothing from the stop)."""
+    stop's force is f10 less what the screw pushes with (``drive.screw_push`` of the motor
+    torque: the least force a torque pushing into the stop delivers; ``drive`` a
+    :class:`motor_models.Drive` of the run's parts), and only where the stop pushes back (a nut
+    the screw's friction holds on its own takes nothing from the stop)."""
     t = np.asarray(columns["t"])
     contacts = []
     for leg in LEGS:
         lam, f10 = np.asarray(columns[f"lambda_{leg}"]), np.asarray(columns[f"f10_{leg}"])
-        push = np.asarray(columns[f"torque_{leg}"]) / drive._forward
+        push = drive.screw_push(np.asarray(columns[f"torque_{leg}"]))
         speed = drive.travel_per_radian * np.asarray(columns[f"speed_{leg}"])  # [m/s] the nut's
         for name, position, side in (("stroke_min", stroke_min, 1.0), ("stroke_max", stroke_max, -1.0)):
             if not math.isfinite(position):
