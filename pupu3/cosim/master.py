@@ -54,6 +54,7 @@ from pupu3_model import (
     Trajectory,
     TrajectoryError,
     WorkspaceError,
+    inverse_dynamics,
 )
 from pupu3_model.errors import DriveError
 from pupu3_model.mechanics import (
@@ -325,7 +326,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     # the plant the controller believes in: with the robot in the loop, each drive carries its
     # diagonal mass of M; designed at the start pose, checked at the middle and end poses
     poses = (0, len(times) // 2, len(times) - 1)
-    masses = [_design_masses(believed, inputs, times, k) if coupled else (0.0,) * 3 for k in poses]
+    masses = [_design_masses(believed, motion, k) if coupled else (0.0,) * 3 for k in poses]
     design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
                         load_mass=float(np.mean(masses[0])))
 
@@ -389,18 +390,19 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 
 
-def _design_masses(params: RobotParameters, inputs, times, k: int) -> tuple[float, float, float]:
-    """:func:`_believed_masses` at sample ``k`` of the reference. A pose the reference refuses
-    there (a U-joint bent past max_joint_angle, out of the workspace) is refused at the first
-    sample up to ``k`` that the reference refuses, not at ``k``: the design looks at a few poses
-    only, the message names where the motion first goes wrong."""
+def _design_masses(params: RobotParameters, motion: Trajectory, k: int) -> tuple[float, float, float]:
+    """:func:`_believed_masses` at sample ``k`` of the reference ``motion``. A pose the reference
+    refuses there (a U-joint bent past max_joint_angle, out of the workspace) is refused at the
+    first sample up to ``k`` that the reference refuses, not at ``k``: the design looks at a few
+    poses only, and the array path (:func:`pupu3_model.inverse_dynamics`) names where the motion
+    first goes wrong."""
+    sample = motion.samples()[k]
     try:
-        return _believed_masses(params, inputs[k], float(times[k]))
+        return _believed_masses(params, sample, float(motion.time[k]))
     except (WorkspaceError, SingularityError):
-        model = InverseDynamicsModel(params)
-        rest = (0.0, 0.0, 0.0)
-        for i in range(k):  # every pose before k, at rest as at k: raises at the first refused
-            model.evaluate_tuple(inputs[i][0:3], rest, rest, float(times[i]))
+        head = Trajectory(motion.time[:k + 1], motion.position[:k + 1], motion.velocity[:k + 1],
+                          motion.acceleration[:k + 1], name=motion.name)
+        inverse_dynamics(params, head)  # raises at the first refused sample
         raise
 
 
