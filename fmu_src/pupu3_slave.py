@@ -69,7 +69,8 @@ class Pupu3Slave(Fmi2Slave):
     # ------------------------------------------------------------------ refusals and parameters
     def _refuse(self, message: str, status: Fmi2Status = Fmi2Status.error) -> None:
         """Log why this call fails, and when: the FMI guard returns the status logged."""
-        self.log(f"{message} (at t = {self._time:.6g} s)", status)
+        # an error of the model (a refused pose, say) already names its time: say it once
+        self.log(message if "t = " in message else f"{message} (at t = {self._time:.6g} s)", status)
 
     def _set_parameter(self, name: str, value: float) -> None:
         if self._initialized:

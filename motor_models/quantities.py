@@ -12,11 +12,17 @@ import math
 from pupu3_model.parameters import NO_LIMIT
 from pupu3_model.quantities import names_with_prefix
 
-MOTOR_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("motor.") for name in names_with_prefix("motor."))
+
+def _fields(part: str, section: str) -> tuple[str, ...]:
+    """The fields of ``part`` whose rows stand in the table's parameter ``section``."""
+    return tuple(name.removeprefix(f"{part}.") for name in names_with_prefix(f"{part}.", section))
+
+
+MOTOR_PARAMETERS: tuple[str, ...] = _fields("motor", "Motor parameters")
 """DCMotor's numeric fields, as the drive FMU's ``motor.*`` parameters."""
-SCREW_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("screw.") for name in names_with_prefix("screw."))
+SCREW_PARAMETERS: tuple[str, ...] = _fields("screw", "Screw and gear parameters")
 """LeadScrew's numeric fields, as the drive FMU's ``screw.*`` parameters."""
-GEAR_PARAMETERS: tuple[str, ...] = tuple(name.removeprefix("gear.") for name in names_with_prefix("gear."))
+GEAR_PARAMETERS: tuple[str, ...] = _fields("gear", "Screw and gear parameters")
 """Gear's fields, as the drive FMU's ``gear.*`` parameters."""
 DRIVE_INPUTS: tuple[str, str, str] = ("u", "f_load", "load_mass")
 """The drive's inputs, in the order of :meth:`Drive.step`'s arguments and of the FMU's inputs."""

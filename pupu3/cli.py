@@ -147,6 +147,22 @@ def load_motion(args: argparse.Namespace, dt: float) -> tuple[RobotParameters, T
     return params, duty.trajectory
 
 
+INPUT_FILE_OPTIONS = ("params", "controller_params", "trajectory", "cycle", "voltages", "catalog", "config")
+"""The options that name an input file, by their destinations: each one given is recorded with
+its hash in the result's summary.json (:mod:`pupu3.record`)."""
+
+
+def input_files(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """(role, path) of each input file named on the command line; a ``--cycle`` that names a
+    built-in cycle rather than a file is not one."""
+    found = []
+    for role in INPUT_FILE_OPTIONS:
+        value = getattr(args, role, None)
+        if value is not None and Path(value).is_file():
+            found.append((role, Path(value)))
+    return found
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pupu3", description="Actuator sizing for the 3-PUU translational parallel robot.")
     parser.add_argument("--version", action="version", version=f"pupu3 {__version__}")
@@ -275,7 +291,8 @@ def run_cosim(args: argparse.Namespace) -> None:
     from motor_models import Gear, load_catalog
 
     from .cosim import DEFAULT_MOTOR, DEFAULT_SCREW, CosimConfig, run_cosimulation
-    from .io import write_csv, write_json
+    from .io import write_csv, write_json, write_units
+    from .record import run_inputs
     from .report.plots import plot_cosimulation
 
     params, trajectory = load_motion(args, args.dt)
@@ -291,9 +308,13 @@ def run_cosim(args: argparse.Namespace) -> None:
     if args.fmu is not None and args.backend != "fmu":
         raise UserError("--fmu chooses the FMUs of --backend fmu; --backend python runs no FMU")
     result = run_cosimulation(params, trajectory, config, backend=args.backend, fmu=args.fmu)
+    recorded = result.summary.inputs
+    result.summary = dataclasses.replace(result.summary, inputs=run_inputs(
+        args.command_line, params, believed, input_files(args), args.dt, drive=recorded.drive))
     plot_cosimulation(result, args.out)
     write_json(args.out / "summary.json", result.summary)
     write_csv(args.out / "timeseries.csv", result.columns)
+    write_units(args.out, result.columns)
     summary = result.summary
     settled = summary.worst("max_tracking_error_settled")
     error = (f"{settled * 1e3:.4f} mm" if settled is not None
@@ -302,11 +323,14 @@ def run_cosim(args: argparse.Namespace) -> None:
           f" {summary.settling_time * 1e3:g} ms {error}, peak current {summary.worst('peak_current'):.3f} A")
     for contact in summary.end_stops:  # simulated, not refused: said where a user looks
         print(f"pupu3: warning: {contact.describe()}", file=sys.stderr)
+    for warning in summary.warnings:
+        print(f"pupu3: warning: {warning.message}", file=sys.stderr)
 
 
 def run_size(args: argparse.Namespace) -> int:
     from motor_models import Gear, load_catalog
 
+    from .record import run_inputs
     from .report.sizing_report import write_selection
     from .sizing import Candidate, Thresholds, select
 
@@ -333,7 +357,7 @@ def run_size(args: argparse.Namespace) -> int:
                             brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing)
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
                        confirm=args.confirm, objective=args.objective)
-    write_selection(selection, args.out)
+    write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt))
     if selection.recommended is None:  # the study ran and its report is written: not an error, a verdict
         first, why = next(iter(selection.reasons().items()), ("no candidate", "none was given"))
         print(f"pupu3: no candidate passes every check; the best by {args.objective}, {first}, fails {why};"
@@ -420,6 +444,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = parser.parse_args(argv)
+        args.command_line = ("pupu3", *(sys.argv[1:] if argv is None else argv))  # the run's record (pupu3.record)
         with all_or_nothing(), warnings.catch_warnings():  # a command that fails leaves no file behind
             warnings.showwarning = _one_line_warning
             status = args.run(args)

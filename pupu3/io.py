@@ -25,7 +25,7 @@ from typing import IO, Any
 import numpy as np
 
 from pupu3_model import Pupu3Error
-from pupu3_model.quantities import LEGS, is_known
+from pupu3_model.quantities import LEGS, is_known, unit
 
 
 def _umask() -> int:
@@ -201,4 +201,15 @@ def write_json(path: str | Path, data: Any) -> None:
     document = jsonable(data)
     with atomic_open(path) as handle:
         json.dump(document, handle, indent=2, allow_nan=False)
+        handle.write("\n")
+
+
+def write_units(folder: str | Path, *column_sets: Iterable[str]) -> None:
+    """Write ``folder/units.json``: each column the folder's CSV files hold, ``column_sets`` one
+    per file, mapped to its unit from the quantity table ("" for text and flags). The CSV headers
+    stay the names alone, so that a reader splits them on commas and nothing else."""
+    names = [name for columns in column_sets for name in columns]
+    check_names(names, f"columns of {folder}")
+    with atomic_open(Path(folder) / "units.json") as handle:
+        json.dump({name: unit(name) for name in dict.fromkeys(names)}, handle, indent=2)
         handle.write("\n")

@@ -22,6 +22,7 @@ may jump (a trapezoidal profile's does).
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -293,6 +294,7 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
         segments.append(_segment(index, spec, path, params, dt, position))
         position = segments[-1][1].position[-1]
     motion = join(segments, name)
+    _check_reach(path, specs, segments, params, motion)
     gap = float(np.max(np.abs(motion.position[-1] - motion.position[0])))
     if not one_way_move and gap > POSE_TOLERANCE:
         raise TrajectoryError(
@@ -301,6 +303,25 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
     if not one_way_move and float(np.max(np.abs(motion.velocity[-1] - motion.velocity[0]))) > SPEED_TOLERANCE:
         raise TrajectoryError("the cycle ends at another speed than it starts: it cannot repeat without a jump")
     return DutyCycle(motion, repeat=repeat, one_way=one_way_move)
+
+
+def _check_reach(path: Path, specs: list, segments: list[tuple[str, Trajectory]], params: RobotParameters,
+                 motion: Trajectory) -> None:
+    """Refuse a cycle that leaves the robot's workspace, comes near a singularity or passes a
+    stroke or U-joint limit, naming the file, the segment and the key that took it there (a
+    refusal later, from the inverse dynamics, could only say the time)."""
+    from .errors import SingularityError, WorkspaceError
+    from .kinematics import solve_motion
+
+    try:
+        solve_motion(params, motion.position, motion.velocity, motion.acceleration, motion.time)
+    except (WorkspaceError, SingularityError) as error:
+        ends = np.cumsum([motion_.duration for _, motion_ in segments])
+        index = min(int(np.searchsorted(ends, (error.time or 0.0) - 1e-12)), len(specs) - 1)
+        spec = specs[index]
+        kind = next(kind for kind in _SEGMENT_KINDS if kind in spec)
+        raise type(error)(f"{path}: segment {index + 1} ({kind} = {json.dumps(spec[kind])}): {error}", leg=error.leg,
+                          time=error.time) from None
 
 
 def named_motion(spec: str | Path, params: RobotParameters | None = None, dt: float = 0.01,

@@ -268,29 +268,10 @@ def actuator_dynamics(params: RobotParameters, time, lam, lam_dot, lam_ddot,
     time = np.asarray(time, dtype=float)
     lam, lam_dot, lam_ddot = (np.asarray(a, dtype=float).reshape(-1, 3) for a in (lam, lam_dot, lam_ddot))
     n = len(time)
-    geometry = params.geometry
-    rails = np.stack([leg.rail_start for leg in geometry.legs])  # (3, 3): A0 per leg
-    z1 = np.stack([leg.z1 for leg in geometry.legs])
-    offsets = np.stack([leg.platform_offset for leg in geometry.legs])
-    l1 = geometry.l1
-    position = np.broadcast_to(np.array([0.0, 0.0, params.h]), (n, 3)).copy()
-    nuts = rails[None] + (lam - l1)[:, :, None] * z1[None]  # (N, 3 legs, 3)
-    for _ in range(_NEWTON_ITERATIONS):
-        d = position[:, None, :] + offsets[None] - nuts
-        residual = np.einsum("nij,nij->ni", d, d) - params.l2**2
-        with np.errstate(invalid="ignore", divide="ignore"):
-            try:
-                step = _solve3(2.0 * d, residual)
-            except np.linalg.LinAlgError:
-                break
-        position = position - step
-        if np.all(np.abs(step) < _NEWTON_TOLERANCE):
-            break
-    d = position[:, None, :] + offsets[None] - nuts
-    with np.errstate(invalid="ignore"):
-        lost = ~(np.abs(np.einsum("nij,nij->ni", d, d) - params.l2**2) < 1e-9).all(axis=1)
-    if lost.any():  # Newton found no pose: the nuts are where no platform can be
-        _refuse(time, lam, int(np.argmax(lost)))
+    z1 = np.stack([leg.z1 for leg in params.geometry.legs])
+    position, d, found = _closure_poses(params, lam)
+    if not found.all():  # no pose of the working branch: the nuts are where no platform can be
+        _refuse(time, lam, int(np.argmax(~found)))
     along = np.einsum("nij,ij->ni", d, z1)
     jac = d / along[:, :, None]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -316,6 +297,69 @@ def actuator_dynamics(params: RobotParameters, time, lam, lam_dot, lam_ddot,
     acceleration = accelerations[0] + _solve3(jac, lam_ddot)
     return ActuatorDynamics(trajectory=Trajectory(time, position, velocity, acceleration, name="nut motion"),
                             mass_matrix=mass, bias=bias, f10=np.einsum("nij,nj->ni", mass, lam_ddot) + bias)
+
+
+def _closure_poses(params: RobotParameters, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton's method on the closure equations of N samples at once (the module docstring):
+    (the poses G (N, 3) [m], d_i = A5_i - A1_i (N, 3 legs, 3) [m], whether each sample closed on
+    the working branch of every leg, d_i . z1_i < 0)."""
+    lam = np.asarray(lam, dtype=float).reshape(-1, 3)
+    geometry = params.geometry
+    rails = np.stack([leg.rail_start for leg in geometry.legs])  # (3, 3): A0 per leg
+    z1 = np.stack([leg.z1 for leg in geometry.legs])
+    offsets = np.stack([leg.platform_offset for leg in geometry.legs])
+    position = np.broadcast_to(np.array([0.0, 0.0, params.h]), (len(lam), 3)).copy()
+    nuts = rails[None] + (lam - geometry.l1)[:, :, None] * z1[None]  # (N, 3 legs, 3)
+    for _ in range(_NEWTON_ITERATIONS):
+        d = position[:, None, :] + offsets[None] - nuts
+        residual = np.einsum("nij,nij->ni", d, d) - params.l2**2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            try:
+                step = _solve3(2.0 * d, residual)
+            except np.linalg.LinAlgError:
+                break
+        position = position - step
+        if np.all(np.abs(step) < _NEWTON_TOLERANCE):
+            break
+    d = position[:, None, :] + offsets[None] - nuts
+    with np.errstate(invalid="ignore"):
+        closed = (np.abs(np.einsum("nij,nij->ni", d, d) - params.l2**2) < 1e-9).all(axis=1)
+        found = closed & (np.einsum("nij,ij->ni", d, z1) < 0.0).all(axis=1)
+    return position, d, found
+
+
+@dataclass(frozen=True)
+class PlatformPoses:
+    """The platform's poses from the nut positions (:func:`platform_poses`): ``position`` (N, 3)
+    [m] of G in the base frame, and ``condition`` (N, 3 legs) the Frobenius condition number of
+    each leg's Q_i there, which the inverse dynamics refuses above its ``max_condition``."""
+
+    position: np.ndarray
+    condition: np.ndarray
+
+
+def platform_poses(params: RobotParameters, lam, time=None) -> PlatformPoses:
+    """Forward kinematics of N samples at once: the platform centre G with the nuts at ``lam``
+    (N, 3) [m] (legs A, B, C), on the working branch continuous with the central configuration
+    (:meth:`ActuatorSpaceModel.forward_kinematics`, vectorized), and how near a singularity each
+    leg is there. Nothing but the pose's existence is checked (no stroke, joint-angle or
+    condition limit: a co-simulation reports those, :mod:`pupu3.cosim.summary`). Raises
+    :class:`WorkspaceError` at the first sample (of ``time`` (N,) [s], if given) where no such
+    pose exists."""
+    from .kinematics import solve_motion
+
+    lam = np.asarray(lam, dtype=float).reshape(-1, 3)
+    time = np.arange(len(lam), dtype=float) if time is None else np.asarray(time, dtype=float)
+    position, _, found = _closure_poses(params, lam)
+    if not found.all():
+        _refuse(time, lam, int(np.argmax(~found)))
+    rest = np.zeros_like(position)
+    setup, motion = solve_motion(params, position, rest, rest, time, check=False)
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.abs(setup.l1 + motion.s.T - lam) < 1e-9).all(axis=1)
+    if bad.any():  # converged onto the other branch of some leg
+        _refuse(time, lam, int(np.argmax(bad)))
+    return PlatformPoses(position=position, condition=np.asarray(motion.cond).T)
 
 
 def carried_masses(mass_matrix) -> tuple[float, float, float]:
@@ -361,6 +405,20 @@ def _refuse(time: np.ndarray, lam: np.ndarray, k: int):
                          time=float(time[k]))
 
 
-__all__ = ["BIAS_OUTPUTS", "COUPLED_OUTPUTS", "COUPLING_INPUTS", "MASS_OUTPUTS", "MECHANICS_INPUTS",
-           "MECHANICS_OUTPUTS", "NUT_INPUTS", "ActuatorDynamics", "ActuatorSpaceModel", "ActuatorState",
-           "actuator_dynamics", "carried_masses", "coupled_nut_forces"]
+__all__ = [
+    "BIAS_OUTPUTS",
+    "COUPLED_OUTPUTS",
+    "COUPLING_INPUTS",
+    "MASS_OUTPUTS",
+    "MECHANICS_INPUTS",
+    "MECHANICS_OUTPUTS",
+    "NUT_INPUTS",
+    "ActuatorDynamics",
+    "ActuatorSpaceModel",
+    "ActuatorState",
+    "PlatformPoses",
+    "actuator_dynamics",
+    "carried_masses",
+    "coupled_nut_forces",
+    "platform_poses",
+]

@@ -36,9 +36,13 @@ class Quantity:
 _SECTIONS: dict[str, list[tuple]] = {
     "Platform motion (base frame O x0 y0 z0, z0 pointing down)": [
         ("t", "s", "time"),
-        ("x", "m", "position of the platform centre G along x0"),
+        ("x", "m", "position of the platform centre G along x0 (in a co-simulation: where the nuts put it, by"
+         " forward kinematics)"),
         ("y", "m", "position of G along y0"),
         ("z", "m", "position of G along z0 (z0 points down: going up makes z smaller)"),
+        ("x_ref", "m", "reference position of G along x0 (the motion a co-simulation was asked to follow)"),
+        ("y_ref", "m", "reference position of G along y0"),
+        ("z_ref", "m", "reference position of G along z0"),
         ("vx", "m/s", "velocity of G along x0"),
         ("vy", "m/s", "velocity of G along y0"),
         ("vz", "m/s", "velocity of G along z0 (negative: moving up)"),
@@ -152,6 +156,38 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("gear.efficiency", "1", "gear efficiency"),
         ("gear.inertia", "kg.m2", "gear inertia at the motor shaft"),
     ],
+    "Catalog entries as a run's record writes them (fields that are not drive FMU parameters)": [
+        ("motor.name", "", "the motor's catalog id, in a catalog entry written out"),
+        ("motor.notes", "", "the catalog entry's source and remarks"),
+        ("screw.name", "", "the screw's catalog id, in a catalog entry written out"),
+        ("screw.end_fixity", "", "how the screw's ends are held (fixed-free, supported-supported, fixed-supported,"
+         " fixed-fixed)"),
+        ("screw.rolled", "", "whether the screw is rolled (its DN speed limit) or ground"),
+        ("screw.thread_depth", "m", "a sliding nut's flank engagement depth H1 (null: not a sliding nut)"),
+        ("screw.nut_length", "m", "a sliding nut's length"),
+        ("screw.starts", "1", "the thread's number of starts"),
+        ("screw.max_nut_pressure", "Pa", "a sliding nut's largest flank pressure"),
+        ("screw.max_pv", "Pa.m/s", "a sliding nut's largest pressure times sliding speed"),
+        ("screw.max_sliding_speed", "m/s", "a sliding nut's largest sliding speed"),
+        ("screw.notes", "", "the catalog entry's source and remarks"),
+    ],
+    "Run record (the inputs block of every summary.json)": [
+        ("inputs", "", "what produced the result: the command, pupu3's version, the robots of the plant and the"
+         " controller, the drive as used, the input files with their hashes, the step"),
+        ("command_line", "", "the command as typed, one string per argument (null: run from the Python API)"),
+        ("version", "", "pupu3's version"),
+        ("robot_plant", "", "the robot parameters the plant (the simulated robot) used, by name"),
+        ("robot_controller", "", "the robot parameters the controller believed: its reference forces and"
+         " feedforward"),
+        ("drive", "", "the drive's catalog entries as used: motor, screw, gear (null where a run tries many)"),
+        ("files", "", "every input file the run read"),
+        ("role", "", "what a file was to the run: the option that named it (params, controller_params,"
+         " trajectory, cycle, voltages, catalog, config)"),
+        ("path", "", "the file's path as given"),
+        ("sha256", "", "SHA-256 of the file's content: the same hash, the same input"),
+        ("run_label", "", "the options the run was given beyond the defaults, less where it wrote (the plot and"
+         " report titles)"),
+    ],
     "Co-simulation summary (DIR/summary.json of pupu3 cosim)": [
         ("trajectory", "", "name of the platform motion (an example's name or a CSV file's)"),
         ("models", "", "what ran the models: native FMUs, pythonfmu FMUs, or Python without FMI"),
@@ -189,13 +225,20 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("legs", "", "figures per leg, by leg name"),
         ("end_stops", "", "every contact of a nut with an end stop of its rail (stroke_min, stroke_max): the nut"
          " is stopped there inelastically and the run goes on; empty when none was reached"),
-        ("leg", "", "the leg whose nut touched the stop (A, B or C)"),
+        ("leg", "", "the leg a record is about (A, B or C): the nut that touched a stop, the leg a warning is about"
+         " (null: the whole platform)"),
         ("stop", "", "which stop: stroke_min or stroke_max"),
         ("time_contact", "s", "when the nut reached the stop"),
         ("duration_contact", "s", "how long it stayed against the stop"),
         ("force_contact_peak", "N", "largest force the stop took while the nut rested against it: |f10 - the screw's"
          " push k i eta eta_gear / c|"),
         ("speed_impact", "m/s", "the nut's speed along its rail when it reached the stop"),
+        ("warnings", "", "what the run did that nothing refused but a user should know, the first stretch of each"
+         " kind and leg: a stalled nut, a leg near a singularity, the platform at or above the base plane"),
+        ("warning", "", "the kind of a warning: stall, near_singularity or above_base"),
+        ("time_warning", "s", "when the warned-of stretch starts"),
+        ("duration_warning", "s", "how long it lasts"),
+        ("message", "", "the warning as one line for a person (the line pupu3 cosim prints on stderr)"),
     ],
     "Sizing (DIR/summary.json and candidates.csv of pupu3 size)": [
         ("candidate", "", "a motor, screw and gear driving all three legs, as one label"),
@@ -342,9 +385,11 @@ def per_leg(family: str) -> tuple[str, str, str]:
     return tuple(f"{family}_{leg}" for leg in LEGS)  # type: ignore[return-value]
 
 
-def names_with_prefix(prefix: str) -> tuple[str, ...]:
-    """Every name of the table that starts with ``prefix``, in table order (``"motor."``)."""
-    return tuple(name for name in QUANTITIES if name.startswith(prefix))
+def names_with_prefix(prefix: str, section: str | None = None) -> tuple[str, ...]:
+    """Every name of the table that starts with ``prefix``, in table order (``"motor."``); only
+    those of the sections whose title starts with ``section``, when given."""
+    return tuple(name for name, item in QUANTITIES.items()
+                 if name.startswith(prefix) and (section is None or item.section.startswith(section)))
 
 
 def glossary_markdown() -> str:

@@ -11,7 +11,7 @@ import pytest
 
 from motor_models import Drive, load_motor, load_screw
 from pupu3.cosim import PER_LEG_COLUMNS, CosimConfig, run_cosimulation
-from pupu3_model import LEGS, RobotParameters, example, inverse_dynamics
+from pupu3_model import LEGS, RobotParameters, Trajectory, example, inverse_dynamics
 
 
 @pytest.fixture(scope="module")
@@ -51,8 +51,29 @@ def test_fmus_equal_pure_python_stepping(runs, name, build):
 
 def test_timeseries_columns_and_consistency(runs):
     columns = runs["horizontal"]["python"].columns
-    expected = ["t", "x", "y", "z"] + [f"{name}_{leg}" for name in PER_LEG_COLUMNS for leg in LEGS]
+    expected = ["t", "x", "y", "z", "x_ref", "y_ref", "z_ref"] + [f"{name}_{leg}" for name in PER_LEG_COLUMNS
+                                                                  for leg in LEGS]
     assert list(columns) == expected
+
+
+@pytest.mark.parametrize("name", ["vertical", "horizontal"])
+def test_actual_pose_is_where_the_nuts_put_the_platform(runs, name):
+    """x, y, z are the pose the nut positions give: the inverse geometry of that pose returns the
+    lambda columns (an independent formulation: the paper's inverse kinematics, not Newton on the
+    closure); x_ref .. z_ref are the example's motion; the two differ by about J^-1 times the
+    tracking error."""
+    result = runs[name]["native"]
+    columns, params = result.columns, RobotParameters()
+    actual = np.column_stack([columns[c] for c in ("x", "y", "z")])
+    reference = np.column_stack([columns[c] for c in ("x_ref", "y_ref", "z_ref")])
+    motion = example(name, params, dt=1e-3)
+    assert np.array_equal(reference, motion.position)
+    lam = np.column_stack([columns[f"lambda_{leg}"] for leg in LEGS])
+    back = inverse_dynamics(params, Trajectory(columns["t"], actual, 0 * actual, 0 * actual)).lambda_
+    assert np.max(np.abs(back - lam)) < 1e-10
+    error = np.max(np.abs([columns[f"error_{leg}"] for leg in LEGS]))
+    assert 0.0 < np.max(np.abs(actual - reference)) < 5.0 * error
+    assert result.summary.warnings == ()
 
 
 @pytest.mark.parametrize("name", ["vertical", "horizontal"])

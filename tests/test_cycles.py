@@ -125,3 +125,31 @@ def test_size_refuses_a_dwell_on_a_closed_cycle_and_a_bad_cycle(tmp_path, capsys
     assert main(["size", "--repeat", "0", "--out", str(tmp_path / "c")]) == 2
     assert "--repeat" in capsys.readouterr().err
     assert not any(tmp_path.glob("[abc]"))
+
+
+def test_a_cycle_that_leaves_the_workspace_is_refused_naming_file_segment_and_key(tmp_path, capsys):
+    """The third segment's move goes 0.6 m sideways, beyond the legs' reach: the refusal says
+    which file, which segment and which key took it there, at the cycle's time."""
+    cycle = tmp_path / "far.toml"
+    cycle.write_text("[cycle]\nstart = [0.0, 0.0, 0.4]\n"
+                     "[[cycle.segment]]\ndwell = 0.5\n"
+                     "[[cycle.segment]]\nmove_to = [0.0, 0.0, 0.42]\nduration = 1.0\n"
+                     "[[cycle.segment]]\nmove_to = [0.6, 0.0, 0.42]\nduration = 1.0\n"
+                     "[[cycle.segment]]\nmove_to = [0.0, 0.0, 0.4]\nduration = 1.0\n")
+    with pytest.raises(ValueError) as refused:
+        read_cycle(cycle, dt=1e-3)
+    message = str(refused.value)
+    assert message.startswith(f"{cycle}: segment 3 (move_to = [0.6, 0.0, 0.42]): ")
+    assert 1.5 < refused.value.time < 2.5  # within the third segment, on the cycle's clock
+    assert main(["size", "--cycle", str(cycle), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "segment 3 (move_to = [0.6, 0.0, 0.42])" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_failed_ratio_check_prints_no_unit():
+    from pupu3.sizing.figures import Check
+    from pupu3.sizing.selection import failure
+
+    assert failure(Check("inertia ratio", "inertia_ratio", 47.68, 10.0, "1")) == "inertia ratio 47.68 > 10"
+    assert failure(Check("RMS torque", "rms_torque", 0.03, 0.02, "N.m")) == "RMS torque 0.03 > 0.02 N.m"

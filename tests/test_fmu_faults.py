@@ -76,6 +76,7 @@ def test_a_pose_at_the_workspace_boundary_crossing_it_is_refused(inverse):
     assert out["get"][0] == DISCARD and out["step"] == DISCARD
     assert all(abs(v) < 1e3 for v in out["get"][1])  # nothing of order 1e13 N or km/s
     assert any("SingularityError" in m and "condition number" in m for m in out["log"])
+    assert all(m.count("t = ") == 1 for m in out["log"])
 
 
 def test_step_sizes_and_communication_points_are_checked(inverse):
@@ -101,6 +102,7 @@ def test_errors_reach_the_host_with_logging_off(inverse):
     log = run(inverse, "inverse_logging")["log"]
     assert [(m["status"], m["category"]) for m in log] == [(DISCARD, "logStatusDiscard")]
     assert "leg A cannot reach" in log[0]["message"]
+    assert log[0]["message"].count("t = ") == 1  # the model's error names its time; the FMU does not again
 
 
 def test_fmpys_own_master_ends_a_run_whose_input_leaves_the_workspace(inverse):

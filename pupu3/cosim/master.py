@@ -64,10 +64,12 @@ from pupu3_model.mechanics import (
     ActuatorSpaceModel,
     carried_masses,
     coupled_nut_forces,
+    platform_poses,
 )
 from pupu3_model.trajectories import time_grid
 
-from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, stop_contacts, summarize
+from ..record import entry, run_inputs
+from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, run_warnings, stop_contacts, summarize
 from .voltages import VoltageSchedule
 
 LOADS = ("coupled", "reference")
@@ -376,7 +378,15 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         for component in reversed(components):
             component.close()
 
-    columns = {"t": times, "x": motion.position[:, 0], "y": motion.position[:, 1], "z": motion.position[:, 2]}
+    # the platform where the nuts put it: the same forward kinematics the mechanics runs, on the
+    # nut positions of the time series (refused only where no pose has them)
+    try:
+        actual = platform_poses(params, table["lambda"], times)
+    except WorkspaceError as error:  # only the reference load lets them go there: the mechanics refuses first
+        raise WorkspaceError(f"the co-simulated nuts left the robot's workspace, so the run has no platform pose to"
+                             f" write: {error}", time=error.time) from None
+    columns = {"t": times, "x": actual.position[:, 0], "y": actual.position[:, 1], "z": actual.position[:, 2],
+               "x_ref": motion.position[:, 0], "y_ref": motion.position[:, 1], "z_ref": motion.position[:, 2]}
     for name in PER_LEG_COLUMNS:
         for j, leg in enumerate(LEGS):
             columns[f"{name}_{leg}"] = table[name][:, j]
@@ -386,7 +396,11 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         controller=None if config.voltages is not None else ControllerSummary.of(
             design, config.feedforward, config.current_limit, *pose_margins),
         legs=summarize(columns, config.motor.supply_voltage),
-        end_stops=stop_contacts(columns, design_drive, *stops))
+        end_stops=stop_contacts(columns, design_drive, *stops),
+        warnings=run_warnings(columns, config.motor, config.current_limit, actual.condition),
+        inputs=run_inputs(None, params, config.controller_params, (), config.dt,
+                          drive={part: entry(getattr(config, part)) for part in ("motor", "screw", "gear")},
+                          fallback_label=f"{motion.name}: motor {config.motor.name}, screw {config.screw.name}"))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 
 

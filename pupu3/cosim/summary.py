@@ -17,6 +17,8 @@ from motor_models.control_design import LoopMargins, PidDesign
 from motor_models.sampled import held_sum, per_column, trapezoid
 from pupu3_model import LEGS
 
+from ..record import RunInputs
+
 SETTLING_TIME = 0.05
 """[s] from this time after the start on, the tracking error counts as settled: the one
 settling time of the co-simulation summary and of the sizing's tracking check."""
@@ -168,6 +170,84 @@ def stop_contacts(columns: Mapping[str, np.ndarray], drive, stroke_min: float, s
     return tuple(sorted(contacts, key=lambda c: c.time_contact))
 
 
+STALL_DURATION = 0.05
+"""[s] a nut counts as stalled when its motor stays this long (or longer) below
+:data:`STALL_SPEED_FRACTION` of its no-load speed while it draws more than its nominal current
+or sits at its supply voltage or current limit."""
+STALL_SPEED_FRACTION = 0.01
+CONDITION_WARNING = 100.0
+"""A co-simulation warns where a leg's condition number (that of its Q_i, eq. 6) exceeds this:
+a tenth of the level at which the inverse dynamics refuses a pose
+(``pupu3_model.kinematics.DEFAULT_MAX_CONDITION``, 1e3). Along the paper's motions it stays
+below 10."""
+
+
+@dataclass(frozen=True)
+class RunWarning:
+    """Something a run did that its figures alone do not say, though nothing refused it: the
+    first stretch of samples of each kind (``warning``: ``stall``, ``near_singularity``,
+    ``above_base``) and leg (None for the whole platform), where it starts and how long it lasts
+    [s], and a line for a person."""
+
+    warning: str
+    leg: str | None
+    time_warning: float
+    duration_warning: float
+    message: str
+
+
+def _stretches(t: np.ndarray, flagged: np.ndarray) -> list[tuple[int, int, float]]:
+    """(first, after, duration [s]) of each run of consecutive flagged samples."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], flagged.astype(np.int8), [0]))))
+    return [(int(first), int(after), float(t[min(after, len(t) - 1)] - t[first]))
+            for first, after in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def run_warnings(columns: Mapping[str, np.ndarray], motor, current_limit: float | None,
+                 condition: np.ndarray) -> tuple[RunWarning, ...]:
+    """The warnings of a co-simulation from its time series, with ``motor`` (a
+    :class:`motor_models.DCMotor`) the drives' motor and ``condition`` (N, 3) each leg's
+    condition number along the actual poses (:func:`pupu3_model.mechanics.platform_poses`).
+
+    - ``stall``: a motor below :data:`STALL_SPEED_FRACTION` of its no-load speed for at least
+      :data:`STALL_DURATION` while it draws more than its nominal current or stands at the supply
+      voltage or at ``current_limit`` [A] (a nut pushing against something it cannot move);
+    - ``near_singularity``: a leg's condition number above :data:`CONDITION_WARNING`;
+    - ``above_base``: the platform centre at or above the base plane (z <= 0; z0 points down),
+      on the wrong side of the base for this robot.
+    """
+    t = np.asarray(columns["t"])
+    found = []
+    for j, leg in enumerate(LEGS):
+        speed, current = np.abs(columns[f"speed_{leg}"]), np.abs(columns[f"current_{leg}"])
+        at_limit = np.abs(columns[f"u_{leg}"]) >= motor.supply_voltage * (1.0 - 1e-9)
+        if current_limit is not None:
+            at_limit |= current >= current_limit * (1.0 - 1e-3)
+        pushing = at_limit | (current > motor.nominal_current)
+        stalled = (speed < STALL_SPEED_FRACTION * motor.no_load_speed) & pushing
+        for first, after, duration in _stretches(t, stalled):
+            if duration >= STALL_DURATION:
+                found.append(RunWarning(
+                    "stall", leg, float(t[first]), duration,
+                    f"leg {leg}'s nut stalled at t = {t[first]:.6g} s for {duration:.3g} s at lambda ="
+                    f" {columns[f'lambda_{leg}'][first]:.4g} m, drawing up to {current[first:after].max():.3g} A"
+                    f" (nominal {motor.nominal_current:.3g} A)"))
+                break
+        high = condition[:, j] > CONDITION_WARNING
+        for first, after, duration in _stretches(t, high)[:1]:
+            found.append(RunWarning(
+                "near_singularity", leg, float(t[first]), duration,
+                f"leg {leg} came near a singularity at t = {t[first]:.6g} s for {duration:.3g} s: condition number"
+                f" up to {condition[first:after, j].max():.4g} (warning above {CONDITION_WARNING:g})"))
+    z = np.asarray(columns["z"])
+    for first, after, duration in _stretches(t, z <= 0.0)[:1]:
+        found.append(RunWarning(
+            "above_base", None, float(t[first]), duration,
+            f"the platform rose to the base plane or above it at t = {t[first]:.6g} s for {duration:.3g} s"
+            f" (z down to {z[first:after].min():.4g} m; z0 points down, the platform belongs below the base)"))
+    return tuple(sorted(found, key=lambda w: w.time_warning))
+
+
 @dataclass(frozen=True)
 class CosimSummary:
     """What ``pupu3 cosim`` writes to ``summary.json``: the run's setting and each leg's figures."""
@@ -182,6 +262,8 @@ class CosimSummary:
     controller: ControllerSummary | None  # None: driven open loop by given voltages
     legs: Mapping[str, LegSummary]
     end_stops: tuple[StopContact, ...] = ()
+    warnings: tuple[RunWarning, ...] = ()
+    inputs: RunInputs | None = None
 
     def worst(self, figure: str) -> float | None:
         """The largest of ``figure`` over the legs (None when a leg has none)."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import io
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -83,6 +84,8 @@ def plot_cosimulation(result, out_dir: str | Path) -> list[Path]:
     columns, summary, supply = result.columns, result.summary, result.config.motor.supply_voltage
     t = columns["t"]
     title = f"{summary.trajectory}: motor {summary.motor}, screw {summary.screw}"
+    if summary.inputs is not None and summary.inputs.command_line:  # what this run was given beyond the defaults
+        title += "\n" + "\n".join(textwrap.wrap(f"{summary.inputs.command_line[0]} {summary.inputs.run_label}", 90))
     figures = [
         ("currents.png", [("current", "motor current [A]", 1.0)], "Motor currents"),
         ("voltages.png", [("u", "terminal voltage u [V]", 1.0)],

@@ -13,7 +13,8 @@ from motor_models.thermal import winding_temperature_history
 from pupu3_model import FORCE_FAMILIES, LEGS
 from pupu3_model.quantities import quantity
 
-from ..io import atomic_open, check_names, write_json
+from ..io import atomic_open, check_names, write_json, write_units
+from ..record import RunInputs
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
 from ..sizing.figures import LIFE_CAP
 from ..sizing.selection import Confirmation, energy_per_cycle, runaway, worst_margin
@@ -41,18 +42,33 @@ def candidate_rows(selection: Selection) -> list[list]:
     return rows
 
 
-def write_selection(selection: Selection, out_dir: str | Path) -> None:
-    """DIR/report.html, DIR/summary.json, DIR/candidates.csv (each written atomically)."""
+def write_selection(selection: Selection, out_dir: str | Path, inputs: RunInputs | None = None) -> None:
+    """DIR/report.html, DIR/summary.json, DIR/candidates.csv (each written atomically); the
+    run's ``inputs`` (:mod:`pupu3.record`) head the summary and the report."""
     out_dir = Path(out_dir)
-    report = render_report(selection)
-    write_json(out_dir / "summary.json", selection)
+    report = render_report(selection, inputs)
+    write_json(out_dir / "summary.json", {"inputs": inputs, **selection.to_json()})
     check_names(CANDIDATE_COLUMNS, "candidates.csv")
     with atomic_open(out_dir / "candidates.csv") as handle:
         writer = csv.writer(handle)
         writer.writerow(CANDIDATE_COLUMNS)
         writer.writerows(candidate_rows(selection))
+    write_units(out_dir, CANDIDATE_COLUMNS)
     with atomic_open(out_dir / "report.html") as handle:
         handle.write(report)
+
+
+def _inputs_line(inputs: RunInputs | None) -> str:
+    """The run's command beyond the defaults, pupu3's version and the input files' hashes (the
+    first 12 hex digits: enough to tell two inputs apart at a glance; summary.json has all)."""
+    if inputs is None:
+        return ""
+    command = (f"<code>{html.escape(inputs.command_line[0])} {html.escape(inputs.run_label)}</code>"
+               if inputs.command_line else "run from the Python API")
+    files = "; ".join(f"{html.escape(f.role)} <code>{html.escape(f.path)}</code> (sha256 {f.sha256[:12]})"
+                      for f in inputs.files)
+    files = f". Files: {files}" if files else ""
+    return f"<p class='note'>Run: {command}, pupu3 {html.escape(inputs.version)}{files}.</p>"
 
 
 # ---------------------------------------------------------------------- figures
@@ -323,9 +339,10 @@ def _duty_text(selection: Selection) -> str:
     return f"{html.escape(duty.name)}: {kind}, {duty.period:g} s per cycle, run {repeat}"
 
 
-def render_report(selection: Selection) -> str:
+def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
     """One self-contained HTML page (images embedded as data URIs) that fits a 1366 px screen:
-    wide tables scroll inside their box, never the page."""
+    wide tables scroll inside their box, never the page. ``inputs`` (:mod:`pupu3.record`) say,
+    under the title, what produced it."""
     thresholds = selection.thresholds
     recommended = selection.recommended
     objective = f"{html.escape(selection.objective)} ({html.escape(OBJECTIVES[selection.objective][0])})"
@@ -368,6 +385,7 @@ vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}t
 <title>pupu3 actuator sizing: {html.escape(selection.trajectory.name)}</title>
 <style>{style}</style></head><body>
 <h1>Actuator sizing: {html.escape(selection.trajectory.name)}</h1>
+{_inputs_line(inputs)}
 <p>Duty: {_duty_text(selection)}. Ranked feasible first, then by the objective {objective}. Screening from the force
 profile (limits widened by {100 * thresholds.screening_tolerance:g} %), then co-simulation of the best, with the
 robot's mechanics in the loop.</p>

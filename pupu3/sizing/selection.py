@@ -123,10 +123,11 @@ def runaway(check: Check) -> bool:
 
 
 def failure(check: Check) -> str:
-    """One failed check in words."""
+    """One failed check in words (a ratio without a unit: "10", not "10 1")."""
+    unit = "" if check.unit in ("", "1") else f" {check.unit}"
     if runaway(check):
-        return f"{check.check}: thermal runaway (no steady state below the {check.limit:.4g} {check.unit} limit)"
-    return f"{check.check} {check.value:.4g} > {check.limit:.4g} {check.unit}"
+        return f"{check.check}: thermal runaway (no steady state below the {check.limit:.4g}{unit} limit)"
+    return f"{check.check} {check.value:.4g} > {check.limit:.4g}{unit}"
 
 
 def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidates: list[Candidate],
