@@ -59,6 +59,23 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _result_folder(text: str) -> Path:
+    """An --out DIR: a folder to write into, new or existing; an existing file is refused here,
+    before any work, rather than when the first result inside it cannot be written."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is an existing file, not a folder: this command writes a folder"
+                                         " of results; name a new or existing folder")
+    return path
+
+
+def _phase_margin(text: str) -> float:
+    value = _number(text)
+    if not 0.0 < value < 90.0:
+        raise argparse.ArgumentTypeError(f"must lie in (0, 90) deg, got {text}")
+    return value
+
+
 def _non_negative_float(text: str) -> float:
     value = _number(text)
     if not value >= 0.0:
@@ -201,8 +218,13 @@ def build_parser() -> argparse.ArgumentParser:
     cosim.add_argument("--controller-params", type=Path, metavar="FILE.toml",
                        help="the robot the controller believes in, for its reference forces and feedforward"
                             " (default: the robot of --params)")
+    cosim.add_argument("--crossover-hz", type=_positive_float, default=None, metavar="HZ",
+                       help="the position loop's gain crossover (default: the highest of 25, 20, 16 ... 0.5 Hz that"
+                            " the drive and --dt allow)")
+    cosim.add_argument("--phase-margin", type=_phase_margin, default=60.0, metavar="DEG",
+                       help="the position loop's phase margin target (default 60 deg)")
     _add_catalog_argument(cosim)
-    cosim.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
+    cosim.add_argument("--out", type=_result_folder, required=True, metavar="DIR", help="result folder")
     cosim.set_defaults(run=run_cosim)
 
     size = commands.add_parser(
@@ -246,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
                            " energy (lowest energy per cycle), margin (largest worst margin) (docs/sizing.md)")
     size.add_argument("--confirm", type=_positive_int, default=3, metavar="N", help="co-simulate at least N finalists")
     _add_catalog_argument(size)
-    size.add_argument("--out", type=Path, required=True, metavar="DIR", help="result folder")
+    size.add_argument("--out", type=_result_folder, required=True, metavar="DIR", help="result folder")
     size.set_defaults(run=run_size)
 
     sweep = commands.add_parser(
@@ -260,7 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster (default: a local one)")
     sweep.add_argument("--workers", type=_positive_int, metavar="N", help="local cluster size (default: the cores)")
     _add_catalog_argument(sweep)
-    sweep.add_argument("--out", type=Path, metavar="DIR", help="result folder (with --config)")
+    sweep.add_argument("--out", type=_result_folder, metavar="DIR", help="result folder (with --config)")
     sweep.set_defaults(run=run_sweep_command)
 
     build = commands.add_parser(
@@ -268,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Build every FMU of the project, complete their model descriptions, bundle pupu3_model. With"
                     " --native: the FMUs that have a native build, as C generated from the same Python model"
                     " (CasADi), compiled for linux64 and win64, with their sources; no Python where they run.")
-    build.add_argument("--out", type=Path, default=None, metavar="DIR",
+    build.add_argument("--out", type=_result_folder, default=None, metavar="DIR",
                        help="where to write the .fmu files (default build/fmu/, native: build/fmu-native/ for FMI"
                             " 2.0, build/fmu-native-fmi3/ for FMI 3.0)")
     build.add_argument("--native", action="store_true",
@@ -304,7 +326,7 @@ def run_cosim(args: argparse.Namespace) -> None:
     config = CosimConfig(motor=catalog.motor(args.motor or DEFAULT_MOTOR),
                          screw=catalog.screw(args.screw or DEFAULT_SCREW),
                          gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
-                         voltages=voltages)
+                         voltages=voltages, crossover_hz=args.crossover_hz, phase_margin_deg=args.phase_margin)
     if args.fmu is not None and args.backend != "fmu":
         raise UserError("--fmu chooses the FMUs of --backend fmu; --backend python runs no FMU")
     result = run_cosimulation(params, trajectory, config, backend=args.backend, fmu=args.fmu)

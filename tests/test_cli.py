@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import subprocess
 import sys
 
@@ -96,3 +97,28 @@ def test_version_is_the_installed_package_s():
     done = subprocess.run([sys.executable, "-m", "pupu3", "--version"], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == f"pupu3 {version('pupu3')}"
+
+
+@pytest.mark.parametrize("command", [["cosim", "--example", "vertical"], ["size"], ["sweep", "--config", "x.toml"],
+                                     ["build-fmu"]])
+def test_an_existing_file_as_a_result_folder_is_refused_before_any_work(tmp_path, capsys, command):
+    taken = tmp_path / "forces.csv"
+    taken.write_text("t\n0\n")
+    assert main([*command, "--out", str(taken)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert f"{taken} is an existing file, not a folder" in line and "File exists" not in line
+    assert taken.read_text() == "t\n0\n"
+
+
+def test_cosim_takes_the_loops_crossover_and_phase_margin(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["cosim", "--example", "horizontal", "--dt", "0.002", "--crossover-hz", "8", "--phase-margin", "45",
+                 "--backend", "python", "--out", str(out)]) == 0
+    controller = json.loads((out / "summary.json").read_text())["controller"]
+    assert (controller["crossover_hz_target"], controller["phase_margin_deg_target"]) == (8.0, 45.0)
+    assert controller["crossover_hz"] == pytest.approx(8.0, rel=0.02)  # the sampled loop's, python-control's
+    assert controller["phase_margin_deg"] == pytest.approx(45.0, abs=1.0)
+    for bad in (["--phase-margin", "95"], ["--phase-margin", "0"], ["--crossover-hz", "-3"]):
+        assert main(["cosim", "--example", "horizontal", *bad, "--out", str(tmp_path / "no")]) == 2
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (tmp_path / "no").exists()
