@@ -32,7 +32,16 @@ import numpy as np
 
 from .errors import TrajectoryError
 from .parameters import RobotParameters
-from .trajectories import EXAMPLES, PAPER_DURATION, PROFILES, Trajectory, example, read_csv, straight_move
+from .trajectories import (
+    EXAMPLES,
+    PAPER_DURATION,
+    PROFILES,
+    Trajectory,
+    check_sample_count,
+    example,
+    read_csv,
+    straight_move,
+)
 
 CYCLES = ("vertical-cycle", "horizontal-cycle")
 """The built-in closed cycles: each paper example out, a dwell, back, a dwell."""
@@ -107,6 +116,7 @@ def whole_step(duration: float, dt: float) -> float:
 def dwell_at(position: np.ndarray, duration: float, dt: float) -> Trajectory:
     """Rest at ``position`` [m] for ``duration`` [s], sampled about every ``dt`` [s] (the whole
     steps nearest to it)."""
+    check_sample_count(duration / dt + 1.0, f"a dwell of {duration:g} s at dt = {dt:g} s")
     step = whole_step(duration, dt)
     time = np.arange(round(duration / step) + 1) * step
     zeros = np.zeros((time.size, 3))
@@ -290,9 +300,15 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
         raise TrajectoryError(f"[cycle] has {len(specs)} segments; at most {MAX_SEGMENTS}")
     segments: list[tuple[str, Trajectory]] = []
     position = np.array(start, dtype=float)
+    samples = 0
     for index, spec in enumerate(specs, start=1):
+        so_far = f"{path}: the cycle up to segment {index}, at dt = {dt:g} s,"
+        # the cycle's samples so far and this segment's, counted before it is built (a file's by its reader)
+        check_sample_count(samples + _segment_samples(spec, dt), so_far)
         segments.append(_segment(index, spec, path, params, dt, position))
         position = segments[-1][1].position[-1]
+        samples += len(segments[-1][1])
+        check_sample_count(samples, so_far)
     motion = join(segments, name)
     _check_reach(path, specs, segments, params, motion)
     gap = float(np.max(np.abs(motion.position[-1] - motion.position[0])))
@@ -303,6 +319,17 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
     if not one_way_move and float(np.max(np.abs(motion.velocity[-1] - motion.velocity[0]))) > SPEED_TOLERANCE:
         raise TrajectoryError("the cycle ends at another speed than it starts: it cannot repeat without a jump")
     return DutyCycle(motion, repeat=repeat, one_way=one_way_move)
+
+
+def _segment_samples(spec: object, dt: float) -> float:
+    """How many samples segment ``spec`` will have at ``dt`` [s], from its keys alone (0 for a
+    file, whose reader bounds its own rows, and for a spec :func:`_segment` will refuse)."""
+    if not isinstance(spec, dict):
+        return 0.0
+    seconds = spec.get("dwell") if "dwell" in spec else spec.get("duration", PAPER_DURATION if "example" in spec else 0)
+    if ("csv" in spec and "duration" not in spec) or not _number(seconds) or not seconds > 0:
+        return 0.0
+    return float(seconds) / dt + 1.0
 
 
 def _check_reach(path: Path, specs: list, segments: list[tuple[str, Trajectory]], params: RobotParameters,

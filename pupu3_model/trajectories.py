@@ -236,7 +236,8 @@ def read_table(path: str | Path, required: tuple[str, ...], all_or_none: tuple[s
 
     path = Path(path)
     text = read_text(path, f"{what} file", TrajectoryError, MAX_CSV_BYTES)
-    most_rows = text.count("\n") + 1  # an upper bound, known before anything is parsed
+    # the rows csv will see, known before anything is parsed: its line ends are \n, \r\n and \r alike
+    most_rows = text.count("\n") + text.count("\r") - text.count("\r\n") + 1
     check_sample_count(most_rows - 1, f"{path}")
     # rows are parsed one at a time into the array: a file's rows are never all held as strings
     rows = (row for row in csv.reader(io.StringIO(text, newline="")) if any(cell.strip() for cell in row))
@@ -245,6 +246,12 @@ def read_table(path: str | Path, required: tuple[str, ...], all_or_none: tuple[s
         if first is None:
             raise TrajectoryError(f"{path}: the file is empty (expected a header {','.join(required)})")
         header = [cell.strip() for cell in first]
+        repeated = [col for col in (*required, *all_or_none) if header.count(col) > 1]
+        if repeated:  # which of the two would be meant is anyone's guess
+            col = repeated[0]
+            places = ", ".join(str(k + 1) for k, name in enumerate(header) if name == col)
+            raise TrajectoryError(f"{path}: column {col!r} appears more than once in the header (columns {places});"
+                                  " keep one")
         missing = [col for col in required if col not in header]
         if missing:
             raise TrajectoryError(f"{path}: missing column(s) {', '.join(missing)} in the header line"
