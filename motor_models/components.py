@@ -18,7 +18,7 @@ import numpy as np
 from pupu3_model.errors import ParameterError
 
 from .sampled import interval_steps, longest_stretch
-from .screw import MAX_GEAR_RATIO, Gear
+from .screw import MAX_GEAR_RATIO, MIN_GEAR_RATIO, Gear
 
 
 def _positive(value: object) -> bool:
@@ -58,9 +58,10 @@ class Gearhead:
         problems = _problems(f"gearhead {self.name}", self, ("ratio", "efficiency", "max_continuous_torque",
                                                              "max_intermittent_torque"),
                              ("max_input_speed", "max_axial_load"))
-        if not problems and not (self.ratio <= MAX_GEAR_RATIO and self.efficiency <= 1.0 and self.inertia >= 0):
-            problems.append(f"gearhead {self.name}: ratio in (0, {MAX_GEAR_RATIO:g}], efficiency in (0, 1],"
-                            " inertia >= 0")
+        if not problems and not (MIN_GEAR_RATIO <= self.ratio <= MAX_GEAR_RATIO and self.efficiency <= 1.0
+                                 and self.inertia >= 0):
+            problems.append(f"gearhead {self.name}: ratio in [{MIN_GEAR_RATIO:g}, {MAX_GEAR_RATIO:g}], efficiency"
+                            " in (0, 1], inertia >= 0")
         if not problems and self.max_intermittent_torque < self.max_continuous_torque:
             problems.append(f"gearhead {self.name}: max_intermittent_torque is below max_continuous_torque")
         if problems:

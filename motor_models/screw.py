@@ -190,14 +190,17 @@ def lowering_efficiency(lead, diameter, efficiency, back_efficiency, ops=FLOAT_O
 
 MAX_GEAR_RATIO = 1000.0
 """The largest gear ratio (motor turns per screw turn) pupu3 takes: beyond, a typo."""
+MIN_GEAR_RATIO = 1.0 / MAX_GEAR_RATIO
+"""The smallest: a speed-up of more than 1000 is a typo too (and 1e-300 would make the nut's
+travel per motor radian overflow)."""
 
 
 def gear_rules(values, ops=FLOAT_OPS) -> list[tuple]:
     """The ranges of a gear's ``ratio``, ``efficiency`` and ``inertia`` (by name in ``values``), as
     ``(ok, message, value)``: floats, or the native build's symbols."""
     ratio, efficiency, inertia = values["ratio"], values["efficiency"], values["inertia"]
-    return [(ops.all_of(ratio > 0.0, ratio <= MAX_GEAR_RATIO), f"gear ratio must lie in (0, {MAX_GEAR_RATIO:g}],"
-             " got %.15g", ratio),
+    return [(ops.all_of(ratio >= MIN_GEAR_RATIO, ratio <= MAX_GEAR_RATIO),
+             f"gear ratio must lie in [{MIN_GEAR_RATIO:g}, {MAX_GEAR_RATIO:g}], got %.15g", ratio),
             (ops.all_of(efficiency > 0.0, efficiency <= 1.0), "gear efficiency must lie in (0, 1], got %.15g",
              efficiency),
             (inertia >= 0.0, "gear inertia must be >= 0, got %.15g", inertia)]

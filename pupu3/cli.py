@@ -63,6 +63,9 @@ def _result_folder(text: str) -> Path:
     """An --out DIR: a folder to write into, new or existing; an existing file is refused here,
     before any work, rather than when the first result inside it cannot be written."""
     path = Path(text)
+    if path.is_symlink() and not path.exists():  # exists() follows it: a loop or a link to nothing
+        raise argparse.ArgumentTypeError(f"{text} is a symbolic link that leads nowhere (a loop, or a missing"
+                                         " target): name a folder")
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text} is an existing file, not a folder: this command writes a folder"
                                          " of results; name a new or existing folder")
@@ -94,12 +97,27 @@ def _positive_int(text: str) -> int:
 
 
 def _repeat(text: str) -> int | str:
+    from pupu3_model.cycles import MAX_REPEAT
+
     if text.strip() == "continuous":
         return "continuous"
     try:
-        return _positive_int(text)
+        count = _positive_int(text)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"must be a whole number of cycles or 'continuous', got {text}") from None
+    if count > MAX_REPEAT:  # a cycle file's repeat has the same bound
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_REPEAT:g} cycles (or 'continuous', the periodic"
+                                         f" steady state), got {text}")
+    return count
+
+
+def _dwell(text: str) -> float:
+    from pupu3_model.cycles import MAX_SEGMENT_DURATION
+
+    value = _non_negative_float(text)
+    if value > MAX_SEGMENT_DURATION:  # a cycle's dwell segment and a sweep's dwell have the same bound
+        raise argparse.ArgumentTypeError(f"must lie in [0, {MAX_SEGMENT_DURATION:g}] s, got {text}")
+    return value
 
 
 def _ambient(text: str) -> float:
@@ -253,7 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the screws have their own thrust bearings: a gearhead's output bearing carries no"
                            " axial load")
     size.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS", help="co-simulation step")
-    size.add_argument("--dwell", type=_non_negative_float, default=None, metavar="SECONDS",
+    size.add_argument("--dwell", type=_dwell, default=None, metavar="SECONDS",
                       help="for a one-way --example or --trajectory: the rest at its end pose between repetitions"
                            " (default 0; a cycle's rests are its segments)")
     size.add_argument("--repeat", type=_repeat, default=None, metavar="N|continuous",

@@ -45,7 +45,11 @@ def output_target(path: str | Path) -> Path:
     folder, a device, a pipe. A symlink is followed, not replaced.
     """
     path = Path(path)
-    target = path.resolve() if path.is_symlink() else path
+    try:
+        target = path.resolve(strict=True) if path.is_symlink() else path
+    except (OSError, RuntimeError):  # a loop (RuntimeError before Python 3.13) or a link to nothing
+        raise OSError(errno.ELOOP, "it is a symbolic link that leads nowhere (a loop, or a missing target)",
+                      str(path)) from None
     if target.exists() and not target.is_file():
         kind = "a folder" if target.is_dir() else "not a regular file (a device, a pipe or a socket)"
         raise OSError(errno.EEXIST, f"it exists and is {kind}; pupu3 writes only to a regular file or a new path",
