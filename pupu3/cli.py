@@ -239,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     cosim.add_argument("--crossover-hz", type=_positive_float, default=None, metavar="HZ",
                        help="the position loop's gain crossover (default: the highest of 25, 20, 16 ... 0.5 Hz that"
                             " the drive and --dt allow)")
-    cosim.add_argument("--phase-margin", type=_phase_margin, default=60.0, metavar="DEG",
+    cosim.add_argument("--phase-margin", type=_phase_margin, default=None, metavar="DEG",
                        help="the position loop's phase margin target (default 60 deg)")
     _add_catalog_argument(cosim)
     cosim.add_argument("--out", type=_result_folder, required=True, metavar="DIR", help="result folder")
@@ -344,7 +344,16 @@ def run_cosim(args: argparse.Namespace) -> None:
     config = CosimConfig(motor=catalog.motor(args.motor or DEFAULT_MOTOR),
                          screw=catalog.screw(args.screw or DEFAULT_SCREW),
                          gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
-                         voltages=voltages, crossover_hz=args.crossover_hz, phase_margin_deg=args.phase_margin)
+                         voltages=voltages, crossover_hz=args.crossover_hz,
+                         phase_margin_deg=args.phase_margin or CosimConfig.phase_margin_deg)
+    if args.voltages is not None:  # open loop: what configures a controller has nothing to configure
+        given = [option for option, value in (("--controller-params", args.controller_params),
+                                              ("--crossover-hz", args.crossover_hz),
+                                              ("--phase-margin", args.phase_margin))
+                 if value is not None]
+        if given:
+            raise UserError(f"{', '.join(given)} configure the controller; with --voltages no controller runs"
+                            " (leave them out, or drop --voltages)")
     if args.fmu is not None and args.backend != "fmu":
         raise UserError("--fmu chooses the FMUs of --backend fmu; --backend python runs no FMU")
     result = run_cosimulation(params, trajectory, config, backend=args.backend, fmu=args.fmu)

@@ -41,7 +41,7 @@ import numpy as np
 
 from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
-from motor_models.control_design import PidController, PidDesign, design_pid, loop_margins
+from motor_models.control_design import LoopMargins, PidController, PidDesign, design_pid, loop_margins
 from motor_models.quantities import COUPLING_OUTPUTS, DRIVE_INPUTS, drive_parameters
 from pupu3_model import (
     FORCE_FAMILIES,
@@ -113,7 +113,7 @@ class CosimResult:
 
     columns: dict[str, np.ndarray]
     summary: CosimSummary
-    design: PidDesign
+    design: PidDesign | None  # None: driven open loop
     config: CosimConfig
 
 
@@ -327,21 +327,13 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     design_drive = Drive(config.motor, config.screw, config.gear)
     # the plant the controller believes in: with the robot in the loop, each drive carries its
     # diagonal mass of M; designed at the start pose, checked at the middle and end poses
-    poses = (0, len(times) // 2, len(times) - 1)
-    masses = [_design_masses(believed, motion, k) if coupled else (0.0,) * 3 for k in poses]
-    design = design_pid(design_drive, config.crossover_hz, config.phase_margin_deg, h,
-                        load_mass=float(np.mean(masses[0])))
-
-    def distinct(mass: float) -> float:  # legs equal by symmetry differ in the last digits: one loop for both
-        return float(f"{mass:.12g}")
-
-    known = {distinct(float(np.mean(masses[0]))): design.margins}
-    for mass in {distinct(m) for pose in masses for m in pose} - set(known):  # python-control is slow: once each
-        known[mass] = loop_margins(design, design_drive, mass)
-    pose_margins = [min((known[distinct(m)] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
     motor = config.motor
-    controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
-                                 motor.torque_constant) for _ in LEGS]
+    if config.voltages is None:
+        design, pose_margins = _designed_loop(config, design_drive, believed, motion, coupled, h)
+        controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
+                                     motor.torque_constant) for _ in LEGS]
+    else:  # open loop: no controller runs, so none is designed (a drive no PID suits may still be driven)
+        design, pose_margins, controllers = None, None, None
 
     if config.voltages is not None:
         config.voltages.check(float(times[0]), motor.supply_voltage)
@@ -404,6 +396,23 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 
 
+def _designed_loop(config: CosimConfig, drive: Drive, believed: RobotParameters, motion: Trajectory, coupled: bool,
+                   h: float) -> tuple[PidDesign, list[LoopMargins]]:
+    """The position loop designed on ``drive`` carrying the diagonal of the believed robot's M at
+    the motion's first pose, and its margins there, at the middle and at the end poses."""
+    poses = (0, len(motion.time) // 2, len(motion.time) - 1)
+    masses = [_design_masses(believed, motion, k) if coupled else (0.0,) * 3 for k in poses]
+    design = design_pid(drive, config.crossover_hz, config.phase_margin_deg, h, load_mass=float(np.mean(masses[0])))
+
+    def distinct(mass: float) -> float:  # legs equal by symmetry differ in the last digits: one loop for both
+        return float(f"{mass:.12g}")
+
+    known = {distinct(float(np.mean(masses[0]))): design.margins}
+    for mass in {distinct(m) for pose in masses for m in pose} - set(known):  # python-control is slow: once each
+        known[mass] = loop_margins(design, drive, mass)
+    return design, [min((known[distinct(m)] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
+
+
 def _design_masses(params: RobotParameters, motion: Trajectory, k: int) -> tuple[float, float, float]:
     """:func:`_believed_masses` at sample ``k`` of the reference ``motion``. A pose the reference
     refuses there (a U-joint bent past max_joint_angle, out of the workspace) is refused at the
@@ -436,7 +445,7 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, carried, conf
     applied = [0.0, 0.0, 0.0]
     loads = [0.0, 0.0, 0.0]  # the forces the drives received over the step just finished
     lam_ddot = [0.0, 0.0, 0.0]  # the nuts' accelerations over the step just finished (at rest before the start)
-    updates = [c.update for c in controllers]
+    updates = [c.update for c in controllers] if controllers is not None else None
     coupled = plant.coupled
     bar = _progress(n, progress)
     for k in range(n):
