@@ -332,10 +332,43 @@ def simulate_until_discard(path: str) -> dict:
     return {"end": float(result["time"][-1]), "finite": bool(np.isfinite(result["f10_A"]).all())}
 
 
+def wrong_guid(path: str) -> dict:
+    """fmi2Instantiate with a GUID that is not the FMU's (a description of another build, say)."""
+    md = read_model_description(path)
+    log: list[str] = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, message: log.append(
+        (message or b"").decode()))
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=extract(path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="hostile")
+    try:
+        fmu.instantiate(callbacks=callbacks, loggingOn=False)
+        made = True
+    except Exception:  # fmpy raises when fmi2Instantiate returns NULL
+        made = False
+    return {"made": made, "log": log, "guid": md.guid}
+
+
+def undeclared_references(raw: Raw) -> dict:
+    """fmi2GetReal and fmi2SetReal of the first value reference after the declared ones (FMI 3.0's
+    time slot in the native tables), and of a far one: none is a variable of this FMU."""
+    raw.init()
+    after = max(raw.refs.values()) + 1
+    f = raw.dll.fmi2SetReal
+    f.argtypes = [c_void_p, ctypes.POINTER(c_uint), ctypes.c_size_t, ctypes.POINTER(c_double)]
+    set_status = f(raw.c, (c_uint * 1)(after), 1, (c_double * 1)(1.0))
+    return {"after": after, "get_after": raw.get(refs=[after])[0], "get_far": raw.get(refs=[after + 1000])[0],
+            "set_after": set_status, "log": [m["message"] for m in raw.log]}
+
+
 if __name__ == "__main__":
     fmu_path, name = sys.argv[1], sys.argv[2]
     if name == "simulate_until_discard":
         print(json.dumps(simulate_until_discard(fmu_path)))
+    elif name == "wrong_guid":
+        print(json.dumps(wrong_guid(fmu_path)))
     else:
         instance = Raw(fmu_path)
         print(json.dumps(globals()[name](instance)))

@@ -182,3 +182,24 @@ def test_the_mechanics_fmu_discards_nuts_no_pose_can_take_and_recovers(fmu_dir):
     assert out["step"] == DISCARD and out["get_after_discard"][0] == OK
     assert out["recovered_step"] == OK and out["recovered"][1] == out["get"][1]
     assert "no platform pose has lambda = (0.35, -0.3, 0.1) m" in out["log"][0]
+
+
+@pytest.fixture(scope="module", params=["python", "native"])
+def every_fmu(request, fmu_dir, native_fmu_dir):
+    """Each of the three FMUs of both builds (FMI 2.0)."""
+    folder = fmu_dir if request.param == "python" else native_fmu_dir / "fmi2"
+    return [folder / f"{name}.fmu" for name in ("PUPU3InverseDynamics", "PUPU3Mechanics", "LeadScrewDrive")]
+
+
+def test_an_instance_with_another_guid_is_refused(every_fmu):
+    for fmu in every_fmu:
+        out = run(fmu, "wrong_guid")
+        assert out["made"] is False, fmu.name
+        assert any("{00000000-0000-0000-0000-000000000000}" in m and out["guid"] in m for m in out["log"]), out["log"]
+
+
+def test_a_value_reference_the_description_does_not_declare_is_an_error(every_fmu):
+    for fmu in every_fmu:
+        out = run(fmu, "undeclared_references")
+        assert (out["get_after"], out["get_far"], out["set_after"]) == (ERROR, ERROR, ERROR), fmu.name
+        assert any(f"value reference {out['after']} is not a variable" in m for m in out["log"]), out["log"]

@@ -116,6 +116,63 @@ static int ownPath(char *buffer, size_t size)
 }
 #endif
 
+/* The GUID of the FMU this library belongs to: the guid attribute of modelDescription.xml, two
+ * folders up from this library (binaries/<platform>/). PythonFMU does not compare the fmuGUID a
+ * host gives with it; the standard wants an instance of another FMU's description refused.
+ * Returns 0 with the reason in innerError when it cannot be read. */
+static int expectedGuid(char *guid, size_t size)
+{
+    char path[4096];
+    if (!ownPath(path, sizeof(path) - 64)) {
+        snprintf(innerError, sizeof(innerError), "pupu3 guard: cannot find its own file");
+        return 0;
+    }
+    for (int up = 0; up < 3; up++) { /* the file name, then binaries/<platform>/ */
+        char *cut = NULL;
+        for (char *q = path; *q; q++)
+            if (*q == '/' || *q == '\\')
+                cut = q;
+        if (cut == NULL) {
+            snprintf(innerError, sizeof(innerError), "pupu3 guard: %s is not inside an FMU's binaries folder", path);
+            return 0;
+        }
+        *cut = '\0';
+    }
+    strcat(path, "/modelDescription.xml");
+    FILE *file = fopen(path, "rb");
+    if (file == NULL) {
+        snprintf(innerError, sizeof(innerError), "pupu3 guard: cannot read %s", path);
+        return 0;
+    }
+    const size_t most = 1 << 16; /* the attribute is in the root element, within its first lines */
+    char *text = malloc(most);   /* per call: instances may be made in threads of their own */
+    if (text == NULL) {
+        fclose(file);
+        snprintf(innerError, sizeof(innerError), "pupu3 guard: out of memory");
+        return 0;
+    }
+    size_t n = fread(text, 1, most - 1, file);
+    fclose(file);
+    text[n] = '\0';
+    const char *start = text, *end = NULL;
+    while ((start = strstr(start, "guid=\"")) != NULL) {
+        if (start > text && (start[-1] == ' ' || start[-1] == '\n' || start[-1] == '\t' || start[-1] == '\r'))
+            break; /* the attribute guid itself, not the end of another attribute's name */
+        start += 6;
+    }
+    if (start != NULL)
+        end = strchr(start + 6, '"');
+    int found = end != NULL && (size_t)(end - start - 6) < size;
+    if (found) {
+        memcpy(guid, start + 6, (size_t)(end - start - 6));
+        guid[end - start - 6] = '\0';
+    } else {
+        snprintf(innerError, sizeof(innerError), "pupu3 guard: %s has no guid attribute", path);
+    }
+    free(text);
+    return found;
+}
+
 /* Load <this library's name without suffix>_pythonfmu<suffix> from this library's folder. */
 static int loadInner(void)
 {
@@ -337,6 +394,16 @@ GUARD_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmu
     }
     if (!loadInner()) {
         guardLog(&probe, fmi2Error, "fmi2Instantiate: %s", innerError);
+        return NULL;
+    }
+    char guid[256];
+    if (!expectedGuid(guid, sizeof(guid))) {
+        guardLog(&probe, fmi2Error, "fmi2Instantiate: %s", innerError);
+        return NULL;
+    }
+    if (strcmp(guid, fmuGUID) != 0) {
+        guardLog(&probe, fmi2Error, "fmi2Instantiate: fmuGUID %s is not this FMU's GUID %s (the modelDescription.xml"
+                 " of another FMU, or of another build of it)", fmuGUID, guid);
         return NULL;
     }
     Guard *g = calloc(1, sizeof(Guard));

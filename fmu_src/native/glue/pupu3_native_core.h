@@ -106,9 +106,15 @@ static void p3_reset(P3Core *c)
     c->reason[0] = '\0';
 }
 
+/* FMI 3.0 declares the time as a variable (the independent one), FMI 2.0 does not: there its value
+ * reference is as undeclared as any other beyond the table. Each glue says which it is. */
+#ifndef P3_TIME_DECLARED
+#error "define P3_TIME_DECLARED (1: the time has a value reference, FMI 3.0; 0: FMI 2.0) before this header"
+#endif
+
 static int p3_kind(unsigned long vr, int *index)
 {
-    if (vr >= N_VR)
+    if (vr >= N_VR || (VR_KIND[vr] == P3_TIME && !P3_TIME_DECLARED))
         return P3_NONE;
     *index = VR_INDEX[vr];
     return VR_KIND[vr];

@@ -7,6 +7,7 @@
  * again; fmi2Reset and fmi2FreeInstance are always allowed. Model Exchange is not offered.
  */
 #include "fmi2Functions.h"
+#define P3_TIME_DECLARED 0 /* FMI 2.0 has no time variable */
 #include "pupu3_native_core.h"
 
 typedef struct {

@@ -7,6 +7,7 @@
  * in step mode. Model Exchange and Scheduled Execution are not offered.
  */
 #include "fmi3Functions.h"
+#define P3_TIME_DECLARED 1 /* FMI 3.0: the independent variable time */
 #include "pupu3_native_core.h"
 
 typedef struct {
