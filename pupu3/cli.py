@@ -8,7 +8,9 @@ written then. Anything else is a bug in pupu3 and shows its traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import io
 import math
 import sys
 import warnings
@@ -491,10 +493,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     from .io import all_or_nothing
 
+    said = io.StringIO()
     try:
         args = parser.parse_args(argv)
         args.command_line = ("pupu3", *(sys.argv[1:] if argv is None else argv))  # the run's record (pupu3.record)
-        with all_or_nothing(), warnings.catch_warnings():  # a command that fails leaves no file behind
+        # what the command says on stdout waits for its files: a stdout that cannot be written (a
+        # full disk, /dev/full, a closed pipe) must not throw the finished results away
+        with all_or_nothing(), warnings.catch_warnings(), contextlib.redirect_stdout(said):
             warnings.showwarning = _one_line_warning
             status = args.run(args)
     except (UserError, Pupu3Error) as exc:
@@ -507,6 +512,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pupu3: interrupted (a sweep resumes where it stopped when run again)", file=sys.stderr)
         return EXIT_INTERRUPTED
+    try:
+        sys.stdout.write(said.getvalue())
+        sys.stdout.flush()
+    except OSError as exc:
+        print(f"pupu3: error: the results are written, but stdout could not be: {exc.strerror or exc}",
+              file=sys.stderr)
+        return EXIT_USER_ERROR
     return status or 0
 
 

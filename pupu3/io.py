@@ -79,7 +79,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     target = output_target(path)
     try:
         _make_parent(target.parent)
-        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".part")
+        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=_temporary_prefix(target.name), suffix=".part")
     except OSError as exc:
         raise OSError(exc.errno, exc.strerror, str(path)) from None
     os.close(handle)
@@ -90,10 +90,32 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             _GROUPS[-1].append((Path(temporary), target))
         else:
             _replace(Path(temporary), target, path)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temporary)
+        if exc.filename is None:  # a write's error (a full disk) names no file: the user's is the one
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        raise
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
+
+
+_NAME_MAX = 255  # bytes in one file name on the usual file systems (ext4, xfs, btrfs, NTFS, APFS)
+
+
+def _temporary_prefix(name: str) -> str:
+    """The temporary file's prefix beside a result named ``name``: ``.name.``, shortened (its head
+    and a hash of the whole) when that would make a name longer than the file system takes, so
+    that any name the user may write to can be written through its temporary."""
+    prefix = f".{name}."
+    if len((prefix + "12345678.part").encode()) <= _NAME_MAX:  # mkstemp adds 8 characters and the suffix
+        return prefix
+    import hashlib
+
+    head = name.encode()[:_NAME_MAX // 2].decode(errors="ignore")
+    return f".{head}.{hashlib.sha256(name.encode()).hexdigest()[:12]}."
 
 
 def _replace(temporary: Path, target: Path, shown: Path) -> None:
