@@ -41,12 +41,13 @@ def _status_name(status: int) -> str:
     return _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
 
 
-_PROCESS_BUILD: list[tuple[str, Path]] = []  # (kind, folder) process_fmu_dir built, once each
+_PROCESS_BUILD: list[tuple[str, Path]] = []  # (kind, folder) process_fmu_dir found or built, once each
+_TEMPORARY: list[Path] = []  # the folders of _PROCESS_BUILD built for this process alone (a cache entry stays)
 
 
 @atexit.register
 def _remove_extracted() -> None:
-    for folder in [*_EXTRACTED.values(), *(folder for _, folder in _PROCESS_BUILD)]:
+    for folder in [*_EXTRACTED.values(), *_TEMPORARY]:
         shutil.rmtree(folder, ignore_errors=True)
 
 
@@ -314,30 +315,38 @@ def native_available() -> bool:
 
 
 def process_fmu_dir(kind: str = "python") -> Path:
-    """A folder with the project's FMUs of ``kind`` (:data:`FMU_KINDS`) built once for this
-    process (removed when it exits); the native ones for this machine's platform only.
+    """A folder with the project's FMUs of ``kind`` (:data:`FMU_KINDS`) for this process; the
+    native ones for this machine's platform only.
 
-    Building again for every run would load another copy of each FMU's binary each time.
+    The native FMUs come from the user's cache folder, built there once for all later commands
+    (:mod:`pupu3.fmu_cache`: several seconds of compiling saved per command); the pythonfmu ones
+    take a fraction of a second to pack and are built for the process, removed when it exits.
+    Either way a process asks once: building or looking up again for every run would load
+    another copy of each FMU's binary each time.
     """
     if kind not in FMU_KINDS:
         raise ValueError(f"kind must be one of {FMU_KINDS}, got {kind!r}")
     built = dict(_PROCESS_BUILD)
     if kind not in built:
-        import tempfile
+        if kind == "python":
+            import tempfile
 
-        folder = Path(tempfile.mkdtemp(prefix=f"pupu3_fmus_{kind}_"))  # removed with the extracted copies
-        try:
-            if kind == "python":
-                from fmu_src.builder import build_all
+            from fmu_src.builder import build_all
 
+            folder = Path(tempfile.mkdtemp(prefix=f"pupu3_fmus_{kind}_"))
+            try:
                 build_all(folder)
-            else:
-                from fmu_src.native.build import build_native_all, host_platform
+            except BaseException:  # nothing left behind by a build that failed
+                shutil.rmtree(folder, ignore_errors=True)
+                raise
+            temporary = True
+        else:
+            from pupu3.fmu_cache import native_fmus
 
-                build_native_all(folder, 2, (host_platform(),))
-        except BaseException:  # nothing left behind by a build that failed
-            shutil.rmtree(folder, ignore_errors=True)
-            raise
+            found = native_fmus()
+            folder, temporary = found.folder, found.temporary
+        if temporary:
+            _TEMPORARY.append(folder)  # removed with the extracted copies
         _PROCESS_BUILD.append((kind, folder))
         built[kind] = folder
     return built[kind]
