@@ -67,6 +67,16 @@ def random_reachable_move(rng: np.random.Generator, params: RobotParameters, dt:
     raise AssertionError("no reachable move found")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _native_fmu_cache(tmp_path_factory):
+    """The session's own cache folder for the native FMUs (pupu3.fmu_cache): the suite writes
+    nothing into the user's ~/.cache, and its commands, subprocesses included (they inherit the
+    environment), share one build instead of compiling once each."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("PUPU3_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        yield
+
+
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """The project's FMUs, built once for the whole test session."""
