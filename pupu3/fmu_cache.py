@@ -76,8 +76,8 @@ def cache_root() -> Path | None:
     Nothing is created here: the folder may not exist yet, or be unwritable.
     """
     chosen = os.environ.get(ENV_VAR)
-    if chosen:
-        return Path(chosen).expanduser()
+    if chosen:  # made absolute: the folder handed out must not depend on a later working directory
+        return Path(chosen).expanduser().absolute()
     try:
         if sys.platform == "win32":
             local = os.environ.get("LOCALAPPDATA")
@@ -293,6 +293,7 @@ def _publish(scratch: Path, entry: Path, models: list[str]) -> NativeBuild:
     for _ in range(3):
         try:
             scratch.rename(entry)  # atomic: the entry appears complete or not at all
+            _touch(entry)
             return NativeBuild(entry, False)
         except OSError:
             if _complete(entry, models):  # another process published this key first: use theirs
