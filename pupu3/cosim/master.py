@@ -283,11 +283,12 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                      progress: bool | None = None, fmu: str | None = None) -> CosimResult:
     """Co-simulate the robot's three actuators along ``trajectory``.
 
-    ``backend`` is ``"fmu"`` (the FMUs through fmpy; built once per process into a temporary
-    folder unless ``fmu_dir`` holds them) or ``"python"`` (the same models without FMI). ``fmu``
-    chooses the FMUs' build, ``"native"`` or ``"python"`` (pythonfmu); by default native where
-    this machine can build them (a C compiler), else pythonfmu. ``progress`` shows a progress bar
-    (default: when stderr is a terminal).
+    ``backend`` is ``"fmu"`` (the FMUs through fmpy, from ``fmu_dir`` if given; else the native
+    ones from the user's cache folder, built there once, and the pythonfmu ones built once per
+    process into a temporary folder: :func:`pupu3.fmi.process_fmu_dir`) or ``"python"`` (the
+    same models without FMI). ``fmu`` chooses the FMUs' build, ``"native"`` or ``"python"``
+    (pythonfmu); by default native where this machine can build them (a C compiler), else
+    pythonfmu. ``progress`` shows a progress bar (default: when stderr is a terminal).
     """
     config = config or CosimConfig()
     motion = on_grid(trajectory, config.dt)
