@@ -223,6 +223,10 @@ def _build_isolated(script: Path, dest: Path, project_files: list[Path]) -> Path
         _forget_checkout_modules(modules, script)
 
 
+GUID_RESOURCE = "resources/pupu3_guid.txt"
+"""The FMU's GUID as a file of its own, for the FMI guard (fmu_src/guard) to check a host's against."""
+
+
 def build_fmu(source: FmuSource, out_dir: Path) -> Path:
     """Build one FMU into ``out_dir`` (replacing an older one atomically); returns its path."""
     out_dir = Path(out_dir)
@@ -255,6 +259,9 @@ def build_fmu(source: FmuSource, out_dir: Path) -> Path:
                         fmu.writestr(inner_name, archive.read(item.filename))
                         fmu.write(guard, item.filename)
                 fmu.writestr("modelDescription.xml", xml_text)
+                # the guard compares a host's fmuGUID with it; resources/ is unpacked by every host
+                # (PythonFMU needs it), modelDescription.xml not always (fmpy's simulate_fmu skips it)
+                fmu.writestr(GUID_RESOURCE, ET.fromstring(xml_text).get("guid"))
                 for document in sorted((scratch / "documentation").iterdir()):
                     fmu.write(document, f"documentation/{document.name}")
     partial.replace(final)

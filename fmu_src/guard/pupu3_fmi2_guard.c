@@ -116,10 +116,11 @@ static int ownPath(char *buffer, size_t size)
 }
 #endif
 
-/* The GUID of the FMU this library belongs to: the guid attribute of modelDescription.xml, two
- * folders up from this library (binaries/<platform>/). PythonFMU does not compare the fmuGUID a
- * host gives with it; the standard wants an instance of another FMU's description refused.
- * Returns 0 with the reason in innerError when it cannot be read. */
+/* The GUID of the FMU this library belongs to, which PythonFMU does not compare with the fmuGUID
+ * a host gives (the standard wants an instance of another FMU's description refused): the file
+ * resources/pupu3_guid.txt the builder writes (fmu_src/builder.py), two folders up from this
+ * library (binaries/<platform>/), where every host unpacks it. Returns 0 with the reason in
+ * innerError when it cannot be read. */
 static int expectedGuid(char *guid, size_t size)
 {
     char path[4096];
@@ -138,40 +139,22 @@ static int expectedGuid(char *guid, size_t size)
         }
         *cut = '\0';
     }
-    strcat(path, "/modelDescription.xml");
+    strcat(path, "/resources/pupu3_guid.txt");
     FILE *file = fopen(path, "rb");
     if (file == NULL) {
         snprintf(innerError, sizeof(innerError), "pupu3 guard: cannot read %s", path);
         return 0;
     }
-    const size_t most = 1 << 16; /* the attribute is in the root element, within its first lines */
-    char *text = malloc(most);   /* per call: instances may be made in threads of their own */
-    if (text == NULL) {
-        fclose(file);
-        snprintf(innerError, sizeof(innerError), "pupu3 guard: out of memory");
+    size_t n = fread(guid, 1, size - 1, file);
+    fclose(file);
+    guid[n] = '\0';
+    if (n == 0 || n == size - 1) {
+        snprintf(innerError, sizeof(innerError), "pupu3 guard: %s holds no GUID", path);
         return 0;
     }
-    size_t n = fread(text, 1, most - 1, file);
-    fclose(file);
-    text[n] = '\0';
-    const char *start = text, *end = NULL;
-    while ((start = strstr(start, "guid=\"")) != NULL) {
-        if (start > text && (start[-1] == ' ' || start[-1] == '\n' || start[-1] == '\t' || start[-1] == '\r'))
-            break; /* the attribute guid itself, not the end of another attribute's name */
-        start += 6;
-    }
-    if (start != NULL)
-        end = strchr(start + 6, '"');
-    int found = end != NULL && (size_t)(end - start - 6) < size;
-    if (found) {
-        memcpy(guid, start + 6, (size_t)(end - start - 6));
-        guid[end - start - 6] = '\0';
-    } else {
-        snprintf(innerError, sizeof(innerError), "pupu3 guard: %s has no guid attribute", path);
-    }
-    free(text);
-    return found;
+    return 1;
 }
+
 
 /* Load <this library's name without suffix>_pythonfmu<suffix> from this library's folder. */
 static int loadInner(void)
