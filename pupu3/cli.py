@@ -245,6 +245,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=_positive_int, metavar="N", help="local cluster size (default: the cores)")
     _add_catalog_argument(sweep)
     sweep.add_argument("--out", type=Path, metavar="DIR", help="result folder (with --config)")
+    sweep.add_argument("--verbose", action="store_true",
+                       help="show Dask's own log lines on stderr (default: none reach the terminal)")
     sweep.set_defaults(run=run_sweep_command)
 
     build = commands.add_parser(
@@ -355,7 +357,7 @@ def run_sweep_command(args: argparse.Namespace) -> None:
     if args.out is None:
         raise UserError("--config needs --out DIR")
     config = SweepConfig.from_toml(args.config, catalog=args.catalog)
-    rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers)
+    rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers, verbose=args.verbose)
     failed = sum(1 for r in rows if r["failure"])
     print(f"{len(rows)} of {len(config.cases())} cases in {args.out}/results ({sum(r['passed'] for r in rows)} pass"
           f" every check, {failed} stopped by an error); pupu3 sweep --report {args.out} draws them")

@@ -23,19 +23,19 @@ written as ``DIR/results/<case>.parquet`` the moment it finishes (atomically): t
 Parquet dataset that grows case by case, so an interrupted sweep, run again, skips the cases
 already there and every case ends up exactly once. At the end the whole table is also written
 as one file, ``DIR/results.parquet``. A failing case is recorded with its failure and the sweep
-goes on. By default the cases run on an
-embedded Dask ``LocalCluster`` with one single-threaded worker process per core;
-``--scheduler ADDRESS`` uses an existing cluster.
+goes on. By default the cases run on an embedded Dask ``LocalCluster`` with one
+single-threaded worker process per core (:mod:`pupu3.cluster`); ``--scheduler ADDRESS`` uses an
+existing cluster.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
 import math
 import os
-import signal
 import threading
 import time
 import tomllib
@@ -374,11 +374,12 @@ def read_results(out_dir: str | Path) -> list[dict]:
 
 
 def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = None, serial: bool = False,
-              workers: int | None = None, progress: bool | None = None) -> list[dict]:
+              workers: int | None = None, progress: bool | None = None, verbose: bool = False) -> list[dict]:
     """Run every case not yet in ``out_dir``; returns all rows (old and new).
 
     ``serial`` runs in this process; otherwise on Dask: the cluster at ``scheduler``, or an
-    embedded LocalCluster of ``workers`` single-threaded processes (default: the cores).
+    embedded LocalCluster of ``workers`` single-threaded processes (default: the cores). Dask's
+    log lines stay off stderr unless ``verbose`` (:mod:`pupu3.cluster`).
     """
     import sys
 
@@ -398,7 +399,7 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
                 if bar is not None:
                     bar.update()
         elif pending:
-            _run_on_dask(config, out_dir, pending, scheduler, workers, bar)
+            _run_on_dask(config, out_dir, pending, scheduler, workers, bar, verbose)
     finally:
         if bar is not None:
             bar.close()
@@ -418,12 +419,6 @@ def write_table(path: Path, rows: list[dict]) -> None:
     table = pa.table({name: [r[name] for r in ordered] for name in RESULT_FIELDS}, schema=_schema())
     with atomic_path(path) as temporary:
         pq.write_table(table, temporary)
-
-
-def _quiet_worker() -> None:
-    import logging
-
-    logging.getLogger("distributed").setLevel(logging.ERROR)
 
 
 CONNECT_TIMEOUT = 20.0
@@ -458,31 +453,20 @@ def _connect(scheduler: str):
     return outcome[0]
 
 
-def _run_on_dask(config, out_dir, pending, scheduler, workers, bar) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
+def _run_on_dask(config, out_dir, pending, scheduler, workers, bar, verbose) -> None:
+    from dask.distributed import as_completed
 
-    cluster = None
-    if scheduler:
-        client = _connect(scheduler)
-    else:
-        # the workers ignore Ctrl-C (an ignored SIGINT survives exec): the parent alone handles it,
-        # closes the cluster and says so in one line, instead of every worker printing a traceback
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-        finally:
-            signal.signal(signal.SIGINT, previous)
-        client = Client(cluster)
-        client.run(_quiet_worker)  # cancelled cases on Ctrl-C are expected, not warnings to print
-    try:
+    from .cluster import dask_logging, local_client
+
+    with dask_logging(verbose) as level, contextlib.ExitStack() as stack:
+        if scheduler:
+            client = _connect(scheduler)
+            stack.callback(client.close)
+        else:
+            client = stack.enter_context(local_client(workers or os.cpu_count() or 1, level))
         futures = [client.submit(run_case, case, config, key=f"pupu3-case-{case.case}", pure=False)
                    for case in pending]
         for future in as_completed(futures):
             write_row(out_dir, future.result())  # the row is on disk as soon as its case is done
             if bar is not None:
                 bar.update()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()

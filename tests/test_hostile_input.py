@@ -232,6 +232,48 @@ def test_ctrl_c_during_a_sweep_is_one_line_and_the_sweep_resumes(tmp_path):
     assert done.returncode == 0 and "54 of 54 cases" in done.stdout, done.stderr
 
 
+def _live_members(group: int) -> list[int]:
+    """The processes of a process group that are still running (a zombie has finished)."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # ended while being looked at
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            members.append(int(stat.parent.name))
+    return members
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")
+def test_ctrl_c_while_the_workers_are_inside_long_cases_is_one_line_and_leaves_no_worker(tmp_path):
+    """Two short cases and two of a 600 s motion (a minute or more each): once the short ones are
+    on disk the workers are inside the long ones. Ctrl-C ends the sweep with its one line (a
+    nanny that waits for its worker's case kills it after 4 s and says so: the two warnings of
+    issue #24), the long cases are abandoned, and no worker is left computing them."""
+    config = _file(tmp_path, "SWEEP.toml", '[sweep]\nmotors = ["RE30-48V"]\nscrews = ["R12-05"]\n'
+                   'payloads = [0.0, 1.0]\ndurations = [2.0, 600.0]\ntrajectories = ["vertical"]\n')
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "pupu3", "sweep", "--config", str(config), "--out", str(out),
+                                "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list((out / "results").glob("*.parquet"))) < 2:
+        time.sleep(0.2)
+    short = {p.name for p in (out / "results").glob("*.parquet")}
+    assert len(short) == 2 and process.poll() is None, "not inside the long cases"
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130
+    assert stderr.strip().splitlines() == ["pupu3: interrupted (a sweep resumes where it stopped when run again)"]
+    assert {p.name for p in (out / "results").iterdir()} == short
+    deadline = time.monotonic() + 60  # the workers end with the sweep; a bound, not a measure
+    while _live_members(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _live_members(process.pid) == []
+
+
 def test_a_symlink_output_is_followed_and_other_files_are_refused(tmp_path):
     target = _file(tmp_path, "real.csv", "old\n")
     (tmp_path / "link.csv").symlink_to(target)

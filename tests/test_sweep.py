@@ -198,3 +198,45 @@ def test_a_sweep_pairs_drives_with_gearheads_and_amplifiers(tmp_path):
     assert results[2].peak_speed == pytest.approx(3.75 * results[0].peak_speed, rel=1e-6)
     with pytest.raises(ParameterError, match=r"unknown gearhead 'GP99'.*unknown amplifier 'AMP'"):
         SweepConfig(motors=("RE30-48V",), screws=("R12-05",), gearheads=("GP99",), amplifiers=("AMP",)).validate()
+
+
+def test_dask_logging_quiets_this_process_and_the_processes_it_spawns():
+    """A spawned worker sets up its logging from the environment at its import, not from this
+    process's loggers: within dask_logging neither emits a Dask line; after it both do again."""
+    import logging
+
+    from pupu3.cluster import dask_logging
+
+    script = ("import logging, distributed; logging.getLogger('distributed.nanny').warning('nanny line');"
+              " logging.getLogger('distributed.client').error('client line')")
+
+    def spawned() -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+
+    def here() -> list[bool]:  # would this process emit the nanny's warning, the client's error
+        return [logging.getLogger("distributed.nanny").isEnabledFor(logging.WARNING),
+                logging.getLogger("distributed.client").isEnabledFor(logging.ERROR)]
+
+    environment = dict(os.environ)
+    with dask_logging():
+        quiet = spawned()
+        assert here() == [False, False]
+    assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
+    loud = spawned()
+    assert "nanny line" in loud.stderr and "client line" in loud.stderr
+    assert here() == [True, True] and dict(os.environ) == environment
+
+
+@pytest.mark.slow
+def test_a_sweep_prints_no_dask_line_unless_verbose(tmp_path):
+    """From the start of the cluster to its close, stderr holds nothing (the summary is on
+    stdout); with --verbose Dask's own lines are there."""
+    path = _config(tmp_path, '[sweep]\nmotors = ["RE30-48V", "RE40-48V"]\nscrews = ["R12-05"]\ncosimulate = false\n')
+    runs = {}
+    for flags in ((), ("--verbose",)):
+        runs[flags] = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--config", str(path), "--out",
+                                      str(tmp_path / f"out{len(flags)}"), "--workers", "2", *flags],
+                                     capture_output=True, text=True, check=False, timeout=600)
+        assert runs[flags].returncode == 0 and "4 of 4 cases" in runs[flags].stdout, runs[flags].stderr
+    assert runs[()].stderr == ""
+    assert "distributed.scheduler - INFO" in runs[("--verbose",)].stderr
