@@ -240,7 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
                     " DIR/sweep_report.html.")
     mode = sweep.add_mutually_exclusive_group(required=True)
     mode.add_argument("--config", type=Path, metavar="SWEEP.toml", help="the grid (docs/sweeps.md)")
-    mode.add_argument("--report", type=Path, metavar="DIR", help="write DIR/sweep_report.html from DIR's results")
+    mode.add_argument("--report", type=Path, metavar="DIR",
+                      help="write DIR/sweep_report.html (and DIR/results.parquet, results.csv) from DIR's results")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster (default: a local one)")
     sweep.add_argument("--workers", type=_positive_int, metavar="N", help="local cluster size (default: the cores)")
     _add_catalog_argument(sweep)
@@ -349,10 +350,13 @@ def run_size(args: argparse.Namespace) -> int:
 
 def run_sweep_command(args: argparse.Namespace) -> None:
     from .report.sweep_report import render_sweep_report
-    from .sweep import SweepConfig, run_sweep
+    from .sweep import SweepConfig, read_results, run_sweep, write_tables
 
     if args.report:
-        print(f"wrote {render_sweep_report(args.report)}")
+        page = render_sweep_report(args.report)  # refuses a folder without results first
+        # the whole table again, from the results the page shows: after an interrupted sweep too
+        tables = write_tables(args.report, read_results(args.report))
+        print(f"wrote {page}, {', '.join(path.name for path in tables)}")
         return
     if args.out is None:
         raise UserError("--config needs --out DIR")
@@ -360,7 +364,8 @@ def run_sweep_command(args: argparse.Namespace) -> None:
     rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers, verbose=args.verbose)
     failed = sum(1 for r in rows if r["failure"])
     print(f"{len(rows)} of {len(config.cases())} cases in {args.out}/results ({sum(r['passed'] for r in rows)} pass"
-          f" every check, {failed} stopped by an error); pupu3 sweep --report {args.out} draws them")
+          f" every check, {failed} stopped by an error), the whole table in results.parquet and results.csv;"
+          f" pupu3 sweep --report {args.out} draws them")
 
 
 def run_build_fmu(args: argparse.Namespace) -> None:

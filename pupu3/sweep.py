@@ -22,10 +22,10 @@ pass/fail, worst-leg figures, the checks that failed, or the failure that stoppe
 written as ``DIR/results/<case>.parquet`` the moment it finishes (atomically): the folder is a
 Parquet dataset that grows case by case, so an interrupted sweep, run again, skips the cases
 already there and every case ends up exactly once. At the end the whole table is also written
-as one file, ``DIR/results.parquet``. A failing case is recorded with its failure and the sweep
-goes on. By default the cases run on an embedded Dask ``LocalCluster`` with one
-single-threaded worker process per core (:mod:`pupu3.cluster`); ``--scheduler ADDRESS`` uses an
-existing cluster.
+as one file, ``DIR/results.parquet``, and as ``DIR/results.csv`` (:func:`write_tables`). A
+failing case is recorded with its failure and the sweep goes on. By default the cases run on an
+embedded Dask ``LocalCluster`` with one single-threaded worker process per core
+(:mod:`pupu3.cluster`); ``--scheduler ADDRESS`` uses an existing cluster.
 """
 
 from __future__ import annotations
@@ -404,21 +404,44 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
         if bar is not None:
             bar.close()
     rows = read_results(out_dir)
-    write_table(out_dir / "results.parquet", rows)
+    write_tables(out_dir, rows)
     return rows
 
 
-def write_table(path: Path, rows: list[dict]) -> None:
-    """All rows as one Parquet file (atomically), sorted by case id."""
+TABLE_FILES = ("results.parquet", "results.csv")
+"""The whole table as one file each, in a sweep's folder: the same rows and columns."""
+
+
+def write_tables(out_dir: str | Path, rows: list[dict]) -> tuple[Path, ...]:
+    """All rows, sorted by case id, as ``DIR/results.parquet`` and ``DIR/results.csv`` (each to a
+    temporary name in DIR, then renamed): written together from the same rows, so they agree.
+
+    The CSV has the Parquet's columns in its order, its header the names only (their units are
+    those of docs/sweeps.md); a value is written as Python's ``str`` gives it, as in the other
+    CSV files of pupu3: a float as the shortest text that reads back to the same float, a
+    boolean as ``True`` or ``False``, a figure not computed (None) as an empty field, and text
+    quoted where it holds a comma, a quote or a line break.
+    """
+    import csv
+
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from .io import atomic_path
+    from .io import all_or_nothing, atomic_open, atomic_path
 
+    out_dir = Path(out_dir)
     ordered = sorted(rows, key=lambda r: r["case"])
     table = pa.table({name: [r[name] for r in ordered] for name in RESULT_FIELDS}, schema=_schema())
-    with atomic_path(path) as temporary:
-        pq.write_table(table, temporary)
+    parquet, text = (out_dir / name for name in TABLE_FILES)
+    with all_or_nothing():  # both renamed at the end, or neither: never a new Parquet beside an old CSV
+        with atomic_path(parquet) as temporary:
+            pq.write_table(table, temporary)
+        with atomic_open(text) as handle:
+            writer = csv.writer(handle, lineterminator="\n")
+            writer.writerow(RESULT_FIELDS)
+            # the Parquet's own values (after its types), so the two files hold the same numbers
+            writer.writerows([row[name] for name in RESULT_FIELDS] for row in table.to_pylist())
+    return parquet, text
 
 
 CONNECT_TIMEOUT = 20.0

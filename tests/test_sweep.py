@@ -240,3 +240,109 @@ def test_a_sweep_prints_no_dask_line_unless_verbose(tmp_path):
         assert runs[flags].returncode == 0 and "4 of 4 cases" in runs[flags].stdout, runs[flags].stderr
     assert runs[()].stderr == ""
     assert "distributed.scheduler - INFO" in runs[("--verbose",)].stderr
+
+
+def _csv_rows(path):
+    """results.csv read back by the Parquet's column types: text as is, True/False, a float or
+    an empty field for a figure not computed."""
+    import csv
+
+    import pyarrow as pa
+
+    from pupu3.sweep import _schema
+
+    types = {item.name: item.type for item in _schema()}
+    with open(path, newline="") as handle:
+        reader = csv.reader(handle)
+        header = next(reader)
+        rows = []
+        for values in reader:
+            row = {}
+            for name, value in zip(header, values, strict=True):
+                if types[name] == pa.bool_():
+                    row[name] = {"True": True, "False": False}[value]
+                elif types[name] == pa.float64():
+                    row[name] = None if value == "" else float(value)
+                else:
+                    row[name] = value
+            rows.append(row)
+    return header, rows
+
+
+def _tricky_result():
+    """A row whose text needs quoting and whose floats need every digit to read back equal."""
+    from motor_models import Gear
+    from pupu3.sweep import Case, CaseResult
+
+    case = Case(case="0" * 16, motor="RE30-48V", screw="R12-05", gear=Gear(ratio=3.75, efficiency=0.7, inertia=1e-7),
+                payload=0.1 + 0.2, duration=1 / 3, trajectory="/some where/a, \"b\".csv")
+    return CaseResult(case, failed_checks="peak torque; rms torque", failure='DriveError: "x", then\na second line',
+                      rms_torque=0.1 + 0.2, peak_torque=5e-324, peak_voltage=1.7976931348623157e308,
+                      temperature_winding_peak=-0.0, wall_time=2 / 3)
+
+
+def test_the_results_csv_holds_the_parquet_rows_and_columns(tmp_path):
+    """results.csv beside results.parquet: the Parquet's columns in its order (names only), the
+    same rows in the same order, every value equal after reading it back; and written anew,
+    the same, by --report."""
+    import pyarrow.parquet as pq
+
+    from pupu3.sweep import RESULT_FIELDS, write_row
+
+    far = tmp_path / "far.csv"
+    far.write_text("t,x,y,z\n" + "\n".join(f"{0.1 * k},{0.03 * k},{0.03 * k},0.4" for k in range(11)) + "\n")
+    config = SweepConfig(motors=("RE30-48V", "RE40-48V"), screws=("R12-05",), payloads=(0.0, 4.0),
+                         trajectories=("vertical", str(far)), cosimulate=False)
+    out = tmp_path / "out"
+    write_row(out, _tricky_result())  # a case of no grid: a resumed sweep keeps it, as it keeps any finished row
+    rows = run_sweep(config, out, serial=True, progress=False)
+    assert len(rows) == 9 and any(r["failure"] for r in rows) and any(r["rms_torque"] is None for r in rows)
+    table = pq.read_table(out / "results.parquet")
+    header, from_csv = _csv_rows(out / "results.csv")
+    assert header == table.column_names == list(RESULT_FIELDS)
+    assert from_csv == table.to_pylist()
+    assert sorted(from_csv, key=lambda r: r["case"]) == sorted(rows, key=lambda r: r["case"])
+    tricky = next(r for r in from_csv if r["case"] == "0" * 16)
+    assert tricky["failure"] == 'DriveError: "x", then\na second line' and tricky["rms_torque"] == 0.1 + 0.2
+    assert tricky["peak_torque"] == 5e-324 and tricky["peak_speed"] is None
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
+    written = (out / "results.csv").read_bytes()
+    for name in ("results.csv", "results.parquet"):
+        (out / name).unlink()
+    done = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--report", str(out)], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0 and "results.csv" in done.stdout, done.stderr
+    assert (out / "results.csv").read_bytes() == written
+    assert pq.read_table(out / "results.parquet").to_pylist() == table.to_pylist()
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet", "sweep_report.html"]
+
+
+def test_a_results_csv_that_fails_midway_leaves_both_tables_as_they_were(tmp_path, monkeypatch):
+    """The whole-table files are renamed into place together: a CSV that cannot be finished (a
+    full disk, say) leaves no part file, and neither a new Parquet nor a half CSV."""
+    import csv
+
+    from pupu3.sweep import write_row, write_tables
+
+    out = tmp_path / "out"
+    write_row(out, _tricky_result())
+    write_tables(out, read_results(out))
+    before = {name: (out / name).read_bytes() for name in ("results.csv", "results.parquet")}
+    real_writer = csv.writer
+
+    class FullDisk:
+        def __init__(self, handle, **options):
+            self.writer = real_writer(handle, **options)
+
+        def writerow(self, row):
+            return self.writer.writerow(row)
+
+        def writerows(self, rows):
+            raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(csv, "writer", FullDisk)
+    rows = read_results(out)
+    with pytest.raises(OSError, match="No space left"):
+        write_tables(out, [*rows, {**rows[0], "case": "1" * 16}])
+    assert {name: (out / name).read_bytes() for name in before} == before
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
