@@ -346,8 +346,12 @@ def write_row(out_dir: str | Path, result: CaseResult) -> Path:
     table = pa.table({name: [row[name]] for name in RESULT_FIELDS}, schema=_schema())
     final = folder / f"{result.inputs.case}.parquet"
     partial = folder / f".{result.inputs.case}.{os.getpid()}.part"
-    pq.write_table(table, partial)
-    os.replace(partial, final)
+    try:
+        pq.write_table(table, partial)
+        os.replace(partial, final)
+    except BaseException:  # a Ctrl-C lands in this process, here too: no part file stays behind
+        partial.unlink(missing_ok=True)
+        raise
     return final
 
 

@@ -346,3 +346,22 @@ def test_a_results_csv_that_fails_midway_leaves_both_tables_as_they_were(tmp_pat
         write_tables(out, [*rows, {**rows[0], "case": "1" * 16}])
     assert {name: (out / name).read_bytes() for name in before} == before
     assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
+
+
+def test_a_row_interrupted_while_it_is_written_leaves_no_part_file(tmp_path, monkeypatch):
+    """Ctrl-C reaches the process that writes the rows, at any moment: one that lands between
+    the part file's writing and its rename leaves neither the part nor a row."""
+    import pyarrow.parquet as pq
+
+    from pupu3.sweep import results_dir, write_row
+
+    real_write = pq.write_table
+
+    def written_then_interrupted(table, where, **options):
+        real_write(table, where, **options)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", written_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_row(tmp_path / "out", _tricky_result())
+    assert list(results_dir(tmp_path / "out").iterdir()) == []
