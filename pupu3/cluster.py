@@ -10,7 +10,10 @@ logging from dask's configuration as it finds it at import, the YAML files and t
 environment variables it inherits, never from this process's in-memory configuration (the
 nanny hands that over only after the import) nor its logger levels. So this process's loggers
 are set here, and the workers receive theirs as ``DASK_DISTRIBUTED__LOGGING`` in their
-environment; ``silence_logs`` of the cluster covers the workers' handlers as well.
+environment; ``silence_logs`` of the cluster covers the workers' handlers as well. Dask also
+raises Python warnings (the scheduler's "Port 8787 is already in use", three lines, when a
+second sweep runs on the machine): the scheduler is given a free port, and the warnings Dask
+raises from its own modules are ignored in this process.
 
 **Why a worker got killed.** A nanny closes its worker by asking it to stop, and kills it if it
 is still alive after 0.8 of the nanny's close timeout (5 s by default: "Worker process still
@@ -26,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import warnings
 from collections.abc import Iterator
 
 QUIET = logging.CRITICAL + 1
@@ -77,7 +81,8 @@ def dask_logging(verbose: bool = False) -> Iterator[int]:
     """Within the block, no Dask log line reaches stderr (or, ``verbose``, those from INFO up).
 
     Yields the level for ``LocalCluster(silence_logs=...)``. Sets the levels of this process's
-    Dask loggers and the workers' environment variable; both are restored when the block ends.
+    Dask loggers, ignores the warnings Dask raises from its own modules, and sets the workers'
+    environment variable; all are restored when the block ends.
     """
     import distributed  # noqa: F401  (its import sets its loggers' levels: ours must come after)
 
@@ -92,7 +97,11 @@ def dask_logging(verbose: bool = False) -> Iterator[int]:
         # read by a worker at its import: every logger distributed's logging setting names, quiet
         os.environ[WORKER_LOGGING_ENV] = repr({logger.name: QUIET for logger in saved_levels})
     try:
-        yield QUIET
+        with warnings.catch_warnings():
+            # a warning Dask raises about itself is one of its lines too (pupu3's CLI would print it
+            # as its own); one that Dask points at pupu3's code (its stacklevel) still shows
+            warnings.filterwarnings("ignore", module=rf"({'|'.join(LOGGER_ROOTS)})(\.|$)")
+            yield QUIET
     finally:
         for logger, level in saved_levels.items():
             logger.setLevel(level)
@@ -135,8 +144,11 @@ def local_client(workers: int, silence_logs: int) -> Iterator:
     # closes the cluster and says so in one line, instead of every worker printing a traceback
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
+        # the scheduler serves HTTP even without a dashboard, by default on port 8787, and warns on
+        # stderr (three lines) when that port is taken, by a second sweep say: any free port will do
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               worker_class=_nanny_class(), silence_logs=silence_logs)
+                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, worker_class=_nanny_class(),
+                               silence_logs=silence_logs)
     finally:
         signal.signal(signal.SIGINT, previous)
     try:

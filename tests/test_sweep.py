@@ -202,8 +202,10 @@ def test_a_sweep_pairs_drives_with_gearheads_and_amplifiers(tmp_path):
 
 def test_dask_logging_quiets_this_process_and_the_processes_it_spawns():
     """A spawned worker sets up its logging from the environment at its import, not from this
-    process's loggers: within dask_logging neither emits a Dask line; after it both do again."""
+    process's loggers: within dask_logging neither emits a Dask line (nor shows a warning Dask
+    raises about itself); after it both do again."""
     import logging
+    import warnings
 
     from pupu3.cluster import dask_logging
 
@@ -217,29 +219,46 @@ def test_dask_logging_quiets_this_process_and_the_processes_it_spawns():
         return [logging.getLogger("distributed.nanny").isEnabledFor(logging.WARNING),
                 logging.getLogger("distributed.client").isEnabledFor(logging.ERROR)]
 
+    def warned() -> list[str]:  # the warnings shown: one Dask raises about itself, one about pupu3's code
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.warn_explicit("dask's own", UserWarning, "node.py", 1, module="distributed.node")
+            warnings.warn_explicit("pupu3's", UserWarning, "cli.py", 1, module="pupu3.cli")
+        return [str(item.message) for item in seen]
+
     environment = dict(os.environ)
     with dask_logging():
         quiet = spawned()
-        assert here() == [False, False]
+        assert here() == [False, False] and warned() == ["pupu3's"]
     assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
     loud = spawned()
     assert "nanny line" in loud.stderr and "client line" in loud.stderr
-    assert here() == [True, True] and dict(os.environ) == environment
+    assert here() == [True, True] and dict(os.environ) == environment and warned() == ["dask's own", "pupu3's"]
 
 
 @pytest.mark.slow
 def test_a_sweep_prints_no_dask_line_unless_verbose(tmp_path):
     """From the start of the cluster to its close, stderr holds nothing (the summary is on
-    stdout); with --verbose Dask's own lines are there."""
+    stdout); with --verbose Dask's own lines are there. Port 8787, the one Dask's scheduler
+    asks for and warns about when it is taken, is taken (as by a second sweep): the scheduler
+    does not ask for it, so not even --verbose shows that warning."""
+    import socket
+
     path = _config(tmp_path, '[sweep]\nmotors = ["RE30-48V", "RE40-48V"]\nscrews = ["R12-05"]\ncosimulate = false\n')
     runs = {}
-    for flags in ((), ("--verbose",)):
-        runs[flags] = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--config", str(path), "--out",
-                                      str(tmp_path / f"out{len(flags)}"), "--workers", "2", *flags],
-                                     capture_output=True, text=True, check=False, timeout=600)
-        assert runs[flags].returncode == 0 and "4 of 4 cases" in runs[flags].stdout, runs[flags].stderr
+    with socket.socket() as taken:
+        try:
+            taken.bind(("127.0.0.1", 8787))
+            taken.listen(1)
+        except OSError:  # taken already, by something else
+            pass
+        for flags in ((), ("--verbose",)):
+            runs[flags] = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--config", str(path), "--out",
+                                          str(tmp_path / f"out{len(flags)}"), "--workers", "2", *flags],
+                                         capture_output=True, text=True, check=False, timeout=600)
+            assert runs[flags].returncode == 0 and "4 of 4 cases" in runs[flags].stdout, runs[flags].stderr
     assert runs[()].stderr == ""
-    assert "distributed.scheduler - INFO" in runs[("--verbose",)].stderr
+    verbose = runs[("--verbose",)].stderr
+    assert "distributed.scheduler - INFO" in verbose and "8787" not in verbose
 
 
 def _csv_rows(path):
