@@ -22,20 +22,20 @@ pass/fail, worst-leg figures, the checks that failed, or the failure that stoppe
 written as ``DIR/results/<case>.parquet`` the moment it finishes (atomically): the folder is a
 Parquet dataset that grows case by case, so an interrupted sweep, run again, skips the cases
 already there and every case ends up exactly once. At the end the whole table is also written
-as one file, ``DIR/results.parquet``. A failing case is recorded with its failure and the sweep
-goes on. By default the cases run on an
-embedded Dask ``LocalCluster`` with one single-threaded worker process per core;
-``--scheduler ADDRESS`` uses an existing cluster.
+as one file, ``DIR/results.parquet``, and as ``DIR/results.csv`` (:func:`write_tables`). A
+failing case is recorded with its failure and the sweep goes on. By default the cases run on an
+embedded Dask ``LocalCluster`` with one single-threaded worker process per core
+(:mod:`pupu3.cluster`); ``--scheduler ADDRESS`` uses an existing cluster.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
 import math
 import os
-import signal
 import threading
 import time
 import tomllib
@@ -346,8 +346,12 @@ def write_row(out_dir: str | Path, result: CaseResult) -> Path:
     table = pa.table({name: [row[name]] for name in RESULT_FIELDS}, schema=_schema())
     final = folder / f"{result.inputs.case}.parquet"
     partial = folder / f".{result.inputs.case}.{os.getpid()}.part"
-    pq.write_table(table, partial)
-    os.replace(partial, final)
+    try:
+        pq.write_table(table, partial)
+        os.replace(partial, final)
+    except BaseException:  # a Ctrl-C lands in this process, here too: no part file stays behind
+        partial.unlink(missing_ok=True)
+        raise
     return final
 
 
@@ -374,11 +378,12 @@ def read_results(out_dir: str | Path) -> list[dict]:
 
 
 def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = None, serial: bool = False,
-              workers: int | None = None, progress: bool | None = None) -> list[dict]:
+              workers: int | None = None, progress: bool | None = None, verbose: bool = False) -> list[dict]:
     """Run every case not yet in ``out_dir``; returns all rows (old and new).
 
     ``serial`` runs in this process; otherwise on Dask: the cluster at ``scheduler``, or an
-    embedded LocalCluster of ``workers`` single-threaded processes (default: the cores).
+    embedded LocalCluster of ``workers`` single-threaded processes (default: the cores). Dask's
+    log lines stay off stderr unless ``verbose`` (:mod:`pupu3.cluster`).
     """
     import sys
 
@@ -398,32 +403,49 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
                 if bar is not None:
                     bar.update()
         elif pending:
-            _run_on_dask(config, out_dir, pending, scheduler, workers, bar)
+            _run_on_dask(config, out_dir, pending, scheduler, workers, bar, verbose)
     finally:
         if bar is not None:
             bar.close()
     rows = read_results(out_dir)
-    write_table(out_dir / "results.parquet", rows)
+    write_tables(out_dir, rows)
     return rows
 
 
-def write_table(path: Path, rows: list[dict]) -> None:
-    """All rows as one Parquet file (atomically), sorted by case id."""
+TABLE_FILES = ("results.parquet", "results.csv")
+"""The whole table as one file each, in a sweep's folder: the same rows and columns."""
+
+
+def write_tables(out_dir: str | Path, rows: list[dict]) -> tuple[Path, ...]:
+    """All rows, sorted by case id, as ``DIR/results.parquet`` and ``DIR/results.csv`` (each to a
+    temporary name in DIR, then renamed): written together from the same rows, so they agree.
+
+    The CSV has the Parquet's columns in its order, its header the names only (their units are
+    those of docs/sweeps.md); a value is written as Python's ``str`` gives it, as in the other
+    CSV files of pupu3: a float as the shortest text that reads back to the same float, a
+    boolean as ``True`` or ``False``, a figure not computed (None) as an empty field, and text
+    quoted where it holds a comma, a quote or a line break.
+    """
+    import csv
+
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from .io import atomic_path
+    from .io import all_or_nothing, atomic_open, atomic_path
 
+    out_dir = Path(out_dir)
     ordered = sorted(rows, key=lambda r: r["case"])
     table = pa.table({name: [r[name] for r in ordered] for name in RESULT_FIELDS}, schema=_schema())
-    with atomic_path(path) as temporary:
-        pq.write_table(table, temporary)
-
-
-def _quiet_worker() -> None:
-    import logging
-
-    logging.getLogger("distributed").setLevel(logging.ERROR)
+    parquet, text = (out_dir / name for name in TABLE_FILES)
+    with all_or_nothing():  # both renamed at the end, or neither: never a new Parquet beside an old CSV
+        with atomic_path(parquet) as temporary:
+            pq.write_table(table, temporary)
+        with atomic_open(text) as handle:
+            writer = csv.writer(handle, lineterminator="\n")
+            writer.writerow(RESULT_FIELDS)
+            # the Parquet's own values (after its types), so the two files hold the same numbers
+            writer.writerows([row[name] for name in RESULT_FIELDS] for row in table.to_pylist())
+    return parquet, text
 
 
 CONNECT_TIMEOUT = 20.0
@@ -458,31 +480,20 @@ def _connect(scheduler: str):
     return outcome[0]
 
 
-def _run_on_dask(config, out_dir, pending, scheduler, workers, bar) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
+def _run_on_dask(config, out_dir, pending, scheduler, workers, bar, verbose) -> None:
+    from dask.distributed import as_completed
 
-    cluster = None
-    if scheduler:
-        client = _connect(scheduler)
-    else:
-        # the workers ignore Ctrl-C (an ignored SIGINT survives exec): the parent alone handles it,
-        # closes the cluster and says so in one line, instead of every worker printing a traceback
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-        finally:
-            signal.signal(signal.SIGINT, previous)
-        client = Client(cluster)
-        client.run(_quiet_worker)  # cancelled cases on Ctrl-C are expected, not warnings to print
-    try:
+    from .cluster import dask_logging, local_client
+
+    with dask_logging(verbose) as level, contextlib.ExitStack() as stack:
+        if scheduler:
+            client = _connect(scheduler)
+            stack.callback(client.close)
+        else:
+            client = stack.enter_context(local_client(workers or os.cpu_count() or 1, level))
         futures = [client.submit(run_case, case, config, key=f"pupu3-case-{case.case}", pure=False)
                    for case in pending]
         for future in as_completed(futures):
             write_row(out_dir, future.result())  # the row is on disk as soon as its case is done
             if bar is not None:
                 bar.update()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()

@@ -198,3 +198,189 @@ def test_a_sweep_pairs_drives_with_gearheads_and_amplifiers(tmp_path):
     assert results[2].peak_speed == pytest.approx(3.75 * results[0].peak_speed, rel=1e-6)
     with pytest.raises(ParameterError, match=r"unknown gearhead 'GP99'.*unknown amplifier 'AMP'"):
         SweepConfig(motors=("RE30-48V",), screws=("R12-05",), gearheads=("GP99",), amplifiers=("AMP",)).validate()
+
+
+def test_dask_logging_quiets_this_process_and_the_processes_it_spawns():
+    """A spawned worker sets up its logging from the environment at its import, not from this
+    process's loggers: within dask_logging neither emits a Dask line (nor shows a warning Dask
+    raises about itself); after it both do again."""
+    import logging
+    import warnings
+
+    from pupu3.cluster import dask_logging
+
+    script = ("import logging, distributed; logging.getLogger('distributed.nanny').warning('nanny line');"
+              " logging.getLogger('distributed.client').error('client line')")
+
+    def spawned() -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+
+    def here() -> list[bool]:  # would this process emit the nanny's warning, the client's error
+        return [logging.getLogger("distributed.nanny").isEnabledFor(logging.WARNING),
+                logging.getLogger("distributed.client").isEnabledFor(logging.ERROR)]
+
+    def warned() -> list[str]:  # the warnings shown: one Dask raises about itself, one about pupu3's code
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.warn_explicit("dask's own", UserWarning, "node.py", 1, module="distributed.node")
+            warnings.warn_explicit("pupu3's", UserWarning, "cli.py", 1, module="pupu3.cli")
+        return [str(item.message) for item in seen]
+
+    environment = dict(os.environ)
+    with dask_logging():
+        quiet = spawned()
+        assert here() == [False, False] and warned() == ["pupu3's"]
+    assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
+    loud = spawned()
+    assert "nanny line" in loud.stderr and "client line" in loud.stderr
+    assert here() == [True, True] and dict(os.environ) == environment and warned() == ["dask's own", "pupu3's"]
+
+
+@pytest.mark.slow
+def test_a_sweep_prints_no_dask_line_unless_verbose(tmp_path):
+    """From the start of the cluster to its close, stderr holds nothing (the summary is on
+    stdout); with --verbose Dask's own lines are there. Port 8787, the one Dask's scheduler
+    asks for and warns about when it is taken, is taken (as by a second sweep): the scheduler
+    does not ask for it, so not even --verbose shows that warning."""
+    import socket
+
+    path = _config(tmp_path, '[sweep]\nmotors = ["RE30-48V", "RE40-48V"]\nscrews = ["R12-05"]\ncosimulate = false\n')
+    runs = {}
+    with socket.socket() as taken:
+        try:
+            taken.bind(("127.0.0.1", 8787))
+            taken.listen(1)
+        except OSError:  # taken already, by something else
+            pass
+        for flags in ((), ("--verbose",)):
+            runs[flags] = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--config", str(path), "--out",
+                                          str(tmp_path / f"out{len(flags)}"), "--workers", "2", *flags],
+                                         capture_output=True, text=True, check=False, timeout=600)
+            assert runs[flags].returncode == 0 and "4 of 4 cases" in runs[flags].stdout, runs[flags].stderr
+    assert runs[()].stderr == ""
+    verbose = runs[("--verbose",)].stderr
+    assert "distributed.scheduler - INFO" in verbose and "8787" not in verbose
+
+
+def _csv_rows(path):
+    """results.csv read back by the Parquet's column types: text as is, True/False, a float or
+    an empty field for a figure not computed."""
+    import csv
+
+    import pyarrow as pa
+
+    from pupu3.sweep import _schema
+
+    types = {item.name: item.type for item in _schema()}
+    with open(path, newline="") as handle:
+        reader = csv.reader(handle)
+        header = next(reader)
+        rows = []
+        for values in reader:
+            row = {}
+            for name, value in zip(header, values, strict=True):
+                if types[name] == pa.bool_():
+                    row[name] = {"True": True, "False": False}[value]
+                elif types[name] == pa.float64():
+                    row[name] = None if value == "" else float(value)
+                else:
+                    row[name] = value
+            rows.append(row)
+    return header, rows
+
+
+def _tricky_result():
+    """A row whose text needs quoting and whose floats need every digit to read back equal."""
+    from motor_models import Gear
+    from pupu3.sweep import Case, CaseResult
+
+    case = Case(case="0" * 16, motor="RE30-48V", screw="R12-05", gear=Gear(ratio=3.75, efficiency=0.7, inertia=1e-7),
+                payload=0.1 + 0.2, duration=1 / 3, trajectory="/some where/a, \"b\".csv")
+    return CaseResult(case, failed_checks="peak torque; rms torque", failure='DriveError: "x", then\na second line',
+                      rms_torque=0.1 + 0.2, peak_torque=5e-324, peak_voltage=1.7976931348623157e308,
+                      temperature_winding_peak=-0.0, wall_time=2 / 3)
+
+
+def test_the_results_csv_holds_the_parquet_rows_and_columns(tmp_path):
+    """results.csv beside results.parquet: the Parquet's columns in its order (names only), the
+    same rows in the same order, every value equal after reading it back; and written anew,
+    the same, by --report."""
+    import pyarrow.parquet as pq
+
+    from pupu3.sweep import RESULT_FIELDS, write_row
+
+    far = tmp_path / "far.csv"
+    far.write_text("t,x,y,z\n" + "\n".join(f"{0.1 * k},{0.03 * k},{0.03 * k},0.4" for k in range(11)) + "\n")
+    config = SweepConfig(motors=("RE30-48V", "RE40-48V"), screws=("R12-05",), payloads=(0.0, 4.0),
+                         trajectories=("vertical", str(far)), cosimulate=False)
+    out = tmp_path / "out"
+    write_row(out, _tricky_result())  # a case of no grid: a resumed sweep keeps it, as it keeps any finished row
+    rows = run_sweep(config, out, serial=True, progress=False)
+    assert len(rows) == 9 and any(r["failure"] for r in rows) and any(r["rms_torque"] is None for r in rows)
+    table = pq.read_table(out / "results.parquet")
+    header, from_csv = _csv_rows(out / "results.csv")
+    assert header == table.column_names == list(RESULT_FIELDS)
+    assert from_csv == table.to_pylist()
+    assert sorted(from_csv, key=lambda r: r["case"]) == sorted(rows, key=lambda r: r["case"])
+    tricky = next(r for r in from_csv if r["case"] == "0" * 16)
+    assert tricky["failure"] == 'DriveError: "x", then\na second line' and tricky["rms_torque"] == 0.1 + 0.2
+    assert tricky["peak_torque"] == 5e-324 and tricky["peak_speed"] is None
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
+    written = (out / "results.csv").read_bytes()
+    for name in ("results.csv", "results.parquet"):
+        (out / name).unlink()
+    done = subprocess.run([sys.executable, "-m", "pupu3", "sweep", "--report", str(out)], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0 and "results.csv" in done.stdout, done.stderr
+    assert (out / "results.csv").read_bytes() == written
+    assert pq.read_table(out / "results.parquet").to_pylist() == table.to_pylist()
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet", "sweep_report.html"]
+
+
+def test_a_results_csv_that_fails_midway_leaves_both_tables_as_they_were(tmp_path, monkeypatch):
+    """The whole-table files are renamed into place together: a CSV that cannot be finished (a
+    full disk, say) leaves no part file, and neither a new Parquet nor a half CSV."""
+    import csv
+
+    from pupu3.sweep import write_row, write_tables
+
+    out = tmp_path / "out"
+    write_row(out, _tricky_result())
+    write_tables(out, read_results(out))
+    before = {name: (out / name).read_bytes() for name in ("results.csv", "results.parquet")}
+    real_writer = csv.writer
+
+    class FullDisk:
+        def __init__(self, handle, **options):
+            self.writer = real_writer(handle, **options)
+
+        def writerow(self, row):
+            return self.writer.writerow(row)
+
+        def writerows(self, rows):
+            raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(csv, "writer", FullDisk)
+    rows = read_results(out)
+    with pytest.raises(OSError, match="No space left"):
+        write_tables(out, [*rows, {**rows[0], "case": "1" * 16}])
+    assert {name: (out / name).read_bytes() for name in before} == before
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
+
+
+def test_a_row_interrupted_while_it_is_written_leaves_no_part_file(tmp_path, monkeypatch):
+    """Ctrl-C reaches the process that writes the rows, at any moment: one that lands between
+    the part file's writing and its rename leaves neither the part nor a row."""
+    import pyarrow.parquet as pq
+
+    from pupu3.sweep import results_dir, write_row
+
+    real_write = pq.write_table
+
+    def written_then_interrupted(table, where, **options):
+        real_write(table, where, **options)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", written_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_row(tmp_path / "out", _tricky_result())
+    assert list(results_dir(tmp_path / "out").iterdir()) == []
