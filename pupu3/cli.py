@@ -200,6 +200,15 @@ def input_files(args: argparse.Namespace) -> list[tuple[str, Path]]:
     return found
 
 
+def _sweep_file(config: Path, key: str) -> Path | None:
+    """The file a SWEEP.toml's ``key`` names (relative to it), for the run's record; None when
+    absent (the file was read and checked already: this only looks the path up again)."""
+    import tomllib
+
+    value = tomllib.loads(config.read_text()).get("sweep", {}).get(key)
+    return config.parent / value if isinstance(value, str) else None
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pupu3", description="Actuator sizing for the 3-PUU translational parallel robot.")
     parser.add_argument("--version", action="version", version=f"pupu3 {__version__}")
@@ -424,8 +433,10 @@ def run_size(args: argparse.Namespace) -> int:
 
 
 def run_sweep_command(args: argparse.Namespace) -> None:
+    from .io import write_json
+    from .record import run_inputs
     from .report.sweep_report import render_sweep_report
-    from .sweep import SweepConfig, read_results, run_sweep, write_tables
+    from .sweep import SweepConfig, SweepSummary, read_results, run_sweep, write_tables
 
     if args.report:
         page = render_sweep_report(args.report)  # refuses a folder without results first
@@ -437,6 +448,14 @@ def run_sweep_command(args: argparse.Namespace) -> None:
         raise UserError("--config needs --out DIR")
     config = SweepConfig.from_toml(args.config, catalog=args.catalog)
     rows = run_sweep(config, args.out, scheduler=args.scheduler, workers=args.workers, verbose=args.verbose)
+    files = [*input_files(args)]
+    files += [(role, Path(value)) for role, value in (("params", _sweep_file(args.config, "params")),
+                                                      ("catalog", config.catalog)) if value is not None]
+    files += [("trajectory", Path(item)) for item in config.trajectories if Path(item).is_file()]
+    unique = {(role, path.resolve()): (role, path) for role, path in reversed(files)}  # --catalog and its resolved self
+    robot = RobotParameters.from_mapping(config.params) if config.params else RobotParameters()
+    write_json(args.out / "summary.json", SweepSummary.of(config, rows, run_inputs(
+        args.command_line, robot, None, reversed(unique.values()), config.dt)))
     failed = sum(1 for r in rows if r["failure"])
     print(f"{len(rows)} of {len(config.cases())} cases in {args.out}/results ({sum(r['passed'] for r in rows)} pass"
           f" every check, {failed} stopped by an error), the whole table in results.parquet and results.csv;"

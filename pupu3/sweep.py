@@ -44,7 +44,7 @@ from itertools import product
 from pathlib import Path
 
 from motor_models import Gear
-from motor_models.screw import MAX_GEAR_RATIO
+from motor_models.screw import MAX_GEAR_RATIO, MIN_GEAR_RATIO
 from pupu3_model import CYCLES, EXAMPLES, ParameterError, Pupu3Error, RobotParameters
 from pupu3_model.parameters import PLAUSIBLE
 from pupu3_model.trajectories import MAX_SAMPLES, PAPER_DURATION
@@ -122,7 +122,8 @@ _SWEEP_KEYS = {  # key: (a list or one value, the test of a value, what a good v
     "screws": ("list", _text, "a catalog id (a string)"),
     "gearheads": ("list", _text, "a catalog id (a string)"),
     "amplifiers": ("list", _text, "a catalog id (a string)"),
-    "gears": ("list", lambda v: _number(v) and 0.0 < v <= MAX_GEAR_RATIO, f"a gear ratio in (0, {MAX_GEAR_RATIO:g}]"),
+    "gears": ("list", lambda v: _number(v) and MIN_GEAR_RATIO <= v <= MAX_GEAR_RATIO,
+              f"a gear ratio in [{MIN_GEAR_RATIO:g}, {MAX_GEAR_RATIO:g}]"),
     "payloads": ("list", lambda v: _number(v) and 0.0 <= v <= PLAUSIBLE["mass"],
                  f"a payload in [0, {PLAUSIBLE['mass']:g}] kg"),
     "durations": ("list", lambda v: _number(v) and 0.0 < v <= MAX_DURATION, f"a duration in (0, {MAX_DURATION:g}] s"),
@@ -364,8 +365,19 @@ def _schema():
     return pa.schema([(name, types.get(name, pa.float64())) for name in RESULT_FIELDS])
 
 
+UNREADABLE_DIR = "unreadable"
+"""Where a sweep sets aside the part files of DIR/results it cannot read as a row (DIR/unreadable)."""
+
+
 def read_results(out_dir: str | Path) -> list[dict]:
-    """Every finished case's row (any order), by column name."""
+    """Every finished case's row (any order), by column name.
+
+    A part file that is not one row of this table under its own case's name (empty, garbage, of
+    another schema, cut short by a full disk) is set aside into DIR/unreadable/ with a warning:
+    its case counts as not run, so the sweep runs it again and the report shows the others.
+    """
+    import warnings
+
     import pyarrow.parquet as pq
 
     folder = results_dir(out_dir)
@@ -373,7 +385,20 @@ def read_results(out_dir: str | Path) -> list[dict]:
         return []
     rows = []
     for path in sorted(folder.glob("*.parquet")):
-        rows.extend(pq.read_table(path, schema=_schema()).to_pylist())
+        try:
+            found = pq.read_table(path, schema=_schema()).to_pylist()
+            problem = None if len(found) == 1 and found[0]["case"] == path.stem else (
+                f"{len(found)} rows" if len(found) != 1 else f"the row of case {found[0]['case']!r}")
+        except Exception as exc:  # pyarrow's errors for a file that is not Parquet, or not this table's
+            problem = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'unreadable'}"
+        if problem is None:
+            rows.extend(found)
+            continue
+        aside = Path(out_dir) / UNREADABLE_DIR / path.name
+        aside.parent.mkdir(exist_ok=True)
+        os.replace(path, aside)
+        warnings.warn(f"{path} is not a result row of this sweep ({problem}): set aside as {aside}; its case runs"
+                      " again", stacklevel=2)
     return rows
 
 
@@ -416,6 +441,27 @@ TABLE_FILES = ("results.parquet", "results.csv")
 """The whole table as one file each, in a sweep's folder: the same rows and columns."""
 
 
+@dataclass(frozen=True)
+class SweepSummary:
+    """``DIR/summary.json`` of a sweep: what produced it (``inputs``, :mod:`pupu3.record`), its
+    settings (``sweep``: the [sweep] keys as read, paths resolved; the robot is under
+    ``inputs.robot_plant``) and how many cases it has, finished, passed every check and stopped
+    by an error."""
+
+    inputs: object
+    sweep: dict
+    cases_total: int
+    cases_finished: int
+    cases_passed: int
+    cases_failed: int
+
+    @classmethod
+    def of(cls, config: SweepConfig, rows: list[dict], inputs: object) -> SweepSummary:
+        settings = {f.name: getattr(config, f.name) for f in dataclasses.fields(config) if f.name != "params"}
+        return cls(inputs=inputs, sweep=settings, cases_total=len(config.cases()), cases_finished=len(rows),
+                   cases_passed=sum(bool(r["passed"]) for r in rows), cases_failed=sum(1 for r in rows if r["failure"]))
+
+
 def write_tables(out_dir: str | Path, rows: list[dict]) -> tuple[Path, ...]:
     """All rows, sorted by case id, as ``DIR/results.parquet`` and ``DIR/results.csv`` (each to a
     temporary name in DIR, then renamed): written together from the same rows, so they agree.
@@ -431,13 +477,14 @@ def write_tables(out_dir: str | Path, rows: list[dict]) -> tuple[Path, ...]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from .io import all_or_nothing, atomic_open, atomic_path
+    from .io import all_or_nothing, atomic_open, atomic_path, write_units
 
     out_dir = Path(out_dir)
     ordered = sorted(rows, key=lambda r: r["case"])
     table = pa.table({name: [r[name] for r in ordered] for name in RESULT_FIELDS}, schema=_schema())
     parquet, text = (out_dir / name for name in TABLE_FILES)
     with all_or_nothing():  # both renamed at the end, or neither: never a new Parquet beside an old CSV
+        write_units(out_dir, RESULT_FIELDS)
         with atomic_path(parquet) as temporary:
             pq.write_table(table, temporary)
         with atomic_open(text) as handle:

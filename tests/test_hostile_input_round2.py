@@ -145,3 +145,36 @@ def test_a_full_disk_names_the_file_and_leaves_nothing(full_disk):
     line = refused(done, "No space left on device")
     assert f"{full_disk}/run/" in line
     assert list(full_disk.iterdir()) == []
+
+
+# -- kind 4: sweep parts that cannot be read are set aside, not fatal
+@pytest.mark.parametrize("bad", ["empty", "garbage", "foreign", "misnamed"])
+def test_an_unreadable_sweep_part_is_set_aside_and_its_case_runs_again(tmp_path, bad):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from pupu3.sweep import SweepConfig, read_results, run_sweep
+
+    config = SweepConfig(motors=("RE30-48V", "RE40-48V"), screws=("R12-05",), trajectories=("vertical",),
+                         cosimulate=False)
+    out = tmp_path / "study"
+    rows = run_sweep(config, out, serial=True, progress=False)
+    assert len(rows) == 2
+    victim = sorted((out / "results").glob("*.parquet"))[0]
+    if bad == "empty":
+        victim.write_bytes(b"")
+    elif bad == "garbage":
+        victim.write_bytes(os.urandom(4096))
+    elif bad == "foreign":
+        pq.write_table(pa.table({"something": [1.0, 2.0]}), victim)
+    else:  # a good row under another case's name
+        other = sorted((out / "results").glob("*.parquet"))[1]
+        victim.write_bytes(other.read_bytes())
+    done = pupu3("sweep", "--report", str(out))
+    assert done.returncode == 0, done.stderr
+    warning = [line for line in done.stderr.splitlines() if line.startswith("pupu3: warning: ")]
+    assert len(warning) == 1 and victim.name in warning[0] and "set aside" in warning[0]
+    assert (out / "unreadable" / victim.name).exists() and not victim.exists()
+    assert len(read_results(out)) == 1
+    again = run_sweep(config, out, serial=True, progress=False)  # the resume runs the set-aside case again
+    assert sorted(r["case"] for r in again) == sorted(r["case"] for r in rows)

@@ -112,3 +112,22 @@ def test_every_result_folder_maps_each_column_it_wrote_to_its_unit(inputs):
     header = (inputs / "sizing" / "candidates.csv").read_text().splitlines()[0].split(",")
     units = json.loads((inputs / "sizing" / "units.json").read_text())
     assert list(units) == header and units["gear.ratio"] == "1" and units["rank"] == "1"
+
+
+def test_a_sweep_records_its_inputs_settings_and_counts(tmp_path, monkeypatch):
+    (tmp_path / "robot.toml").write_text("mp = 5.0\n")
+    (tmp_path / "SWEEP.toml").write_text('[sweep]\nmotors = ["RE30-48V"]\nscrews = ["R12-05", "R16-05"]\n'
+                                         'trajectories = ["vertical"]\ncosimulate = false\nparams = "robot.toml"\n')
+    monkeypatch.chdir(tmp_path)
+    argv = ["sweep", "--config", "SWEEP.toml", "--workers", "1", "--out", "study"]
+    assert main(argv) in (0, None)
+    summary = json.loads((tmp_path / "study" / "summary.json").read_text())
+    record = summary["inputs"]
+    assert record["command_line"] == ["pupu3", *argv] and record["robot_plant"]["mp"] == 5.0
+    assert {f["role"]: f["sha256"] for f in record["files"]} == {
+        "config": _sha256(tmp_path / "SWEEP.toml"), "params": _sha256(tmp_path / "robot.toml")}
+    assert summary["sweep"]["screws"] == ["R12-05", "R16-05"] and summary["sweep"]["cosimulate"] is False
+    assert (summary["cases_total"], summary["cases_finished"]) == (2, 2)
+    header = (tmp_path / "study" / "results.csv").read_text().splitlines()[0].split(",")
+    units = json.loads((tmp_path / "study" / "units.json").read_text())
+    assert list(units) == header and units["payload"] == "kg" and units["duration"] == "s"
