@@ -111,3 +111,27 @@ def run_inputs(command_line: Sequence[str] | None, plant: RobotParameters, contr
         robot_controller=robot(controller or plant), drive=drive,
         files=tuple(InputFile.of(role, path) for role, path in files if path is not None), dt=dt,
         run_label=run_label(command_line, fallback_label))
+
+
+def from_json(document: dict) -> RunInputs:
+    """:class:`RunInputs` back from a summary.json's ``inputs`` (a report drawn later)."""
+    values = dict(document)
+    values["files"] = tuple(InputFile(**f) for f in values.get("files", ()))
+    values["command_line"] = tuple(values["command_line"]) if values.get("command_line") else None
+    return RunInputs(**values)
+
+
+def html_line(inputs: RunInputs | None) -> str:
+    """One paragraph for a report: the run's command beyond the defaults, pupu3's version and the
+    input files with the first 12 hex digits of their hashes (enough to tell two inputs apart at a
+    glance; summary.json has all)."""
+    import html
+
+    if inputs is None:
+        return ""
+    command = (f"<code>{html.escape(inputs.command_line[0])} {html.escape(inputs.run_label)}</code>"
+               if inputs.command_line else "run from the Python API")
+    files = "; ".join(f"{html.escape(f.role)} <code>{html.escape(f.path)}</code> (sha256 {f.sha256[:12]})"
+                      for f in inputs.files)
+    files = f". Files: {files}" if files else ""
+    return f"<p class='note'>Run: {command}, pupu3 {html.escape(inputs.version)}{files}.</p>"

@@ -131,3 +131,6 @@ def test_a_sweep_records_its_inputs_settings_and_counts(tmp_path, monkeypatch):
     header = (tmp_path / "study" / "results.csv").read_text().splitlines()[0].split(",")
     units = json.loads((tmp_path / "study" / "units.json").read_text())
     assert list(units) == header and units["payload"] == "kg" and units["duration"] == "s"
+    assert main(["sweep", "--report", "study"]) in (0, None)
+    page = (tmp_path / "study" / "sweep_report.html").read_text()
+    assert "pupu3 sweep --config SWEEP.toml --workers 1</code>" in page and _sha256(tmp_path / "SWEEP.toml")[:12] in page

@@ -14,7 +14,7 @@ from pupu3_model import FORCE_FAMILIES, LEGS
 from pupu3_model.quantities import quantity
 
 from ..io import atomic_open, check_names, write_json, write_units
-from ..record import RunInputs
+from ..record import RunInputs, html_line
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
 from ..sizing.figures import LIFE_CAP
 from ..sizing.selection import Confirmation, energy_per_cycle, runaway, worst_margin
@@ -56,19 +56,6 @@ def write_selection(selection: Selection, out_dir: str | Path, inputs: RunInputs
     write_units(out_dir, CANDIDATE_COLUMNS)
     with atomic_open(out_dir / "report.html") as handle:
         handle.write(report)
-
-
-def _inputs_line(inputs: RunInputs | None) -> str:
-    """The run's command beyond the defaults, pupu3's version and the input files' hashes (the
-    first 12 hex digits: enough to tell two inputs apart at a glance; summary.json has all)."""
-    if inputs is None:
-        return ""
-    command = (f"<code>{html.escape(inputs.command_line[0])} {html.escape(inputs.run_label)}</code>"
-               if inputs.command_line else "run from the Python API")
-    files = "; ".join(f"{html.escape(f.role)} <code>{html.escape(f.path)}</code> (sha256 {f.sha256[:12]})"
-                      for f in inputs.files)
-    files = f". Files: {files}" if files else ""
-    return f"<p class='note'>Run: {command}, pupu3 {html.escape(inputs.version)}{files}.</p>"
 
 
 # ---------------------------------------------------------------------- figures
@@ -385,7 +372,7 @@ vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}t
 <title>pupu3 actuator sizing: {html.escape(selection.trajectory.name)}</title>
 <style>{style}</style></head><body>
 <h1>Actuator sizing: {html.escape(selection.trajectory.name)}</h1>
-{_inputs_line(inputs)}
+{html_line(inputs)}
 <p>Duty: {_duty_text(selection)}. Ranked feasible first, then by the objective {objective}. Screening from the force
 profile (limits widened by {100 * thresholds.screening_tolerance:g} %), then co-simulation of the best, with the
 robot's mechanics in the loop.</p>

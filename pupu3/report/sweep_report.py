@@ -104,6 +104,18 @@ def _header(name: str) -> str:
     return f"<th title='{html.escape(quantity(name).description)}'>{html.escape(shown + suffix)}</th>"
 
 
+def _recorded_inputs(out_dir: str | Path) -> str:
+    """What produced the sweep, from its DIR/summary.json (absent before a sweep first finishes)."""
+    import json
+
+    from ..record import from_json, html_line
+
+    try:
+        return html_line(from_json(json.loads((Path(out_dir) / "summary.json").read_text())["inputs"]))
+    except (OSError, ValueError, KeyError, TypeError):  # no summary yet, or one of another version
+        return ""
+
+
 def render_sweep_report(out_dir: str | Path) -> Path:
     """``DIR/sweep_report.html`` from the results in ``DIR/results``."""
     from motor_models import load_catalog
@@ -130,7 +142,7 @@ th{background:#f3f3f3;position:sticky;top:0}td.n{text-align:right;white-space:no
 td.none{background:#ffe9e9;color:#900}.note{font-size:12px;color:#555}"""
     page = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width"><title>pupu3 sweep</title><style>{style}</style></head><body>
-<h1>Sizing sweep: {len(rows)} cases</h1>{''.join(sections)}
+<h1>Sizing sweep: {len(rows)} cases</h1>{_recorded_inputs(out_dir)}{''.join(sections)}
 <h2>Every case</h2><div class='scroll tall'><table><tr>{''.join(_header(f) for f in SHOWN_FIELDS)}</tr>{body}
 </table></div><p class='note'>&ndash;: not computed (the case stopped, or the motor has no thermal figures, or the
 motion ends before the settling time). Hover a header for its meaning (docs/glossary.md).</p>
