@@ -350,6 +350,11 @@ def write_row(out_dir: str | Path, result: CaseResult) -> Path:
     try:
         pq.write_table(table, partial)
         os.replace(partial, final)
+    except OSError as exc:  # pyarrow's (a full disk) names no file: the user's folder is the one
+        partial.unlink(missing_ok=True)
+        if exc.filename is not None:
+            raise
+        raise OSError(exc.errno, exc.strerror or str(exc), str(final)) from None
     except BaseException:  # a Ctrl-C lands in this process, here too: no part file stays behind
         partial.unlink(missing_ok=True)
         raise

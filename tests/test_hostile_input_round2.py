@@ -140,11 +140,23 @@ def full_disk(tmp_path):
     subprocess.run(["umount", str(mount)], check=False)
 
 
-def test_a_full_disk_names_the_file_and_leaves_nothing(full_disk):
-    done = pupu3("cosim", "--example", "vertical", "--backend", "python", "--out", str(full_disk / "run"))
-    line = refused(done, "No space left on device")
-    assert f"{full_disk}/run/" in line
-    assert list(full_disk.iterdir()) == []
+@pytest.mark.parametrize("command", ["cosim", "glossary", "sweep"])
+def test_a_full_disk_names_the_file_and_leaves_nothing(full_disk, tmp_path, command):
+    kept = full_disk / "fill"
+    kept.write_bytes(b"\0" * (1015 if command != "cosim" else 0) * 1024)  # what was there stays
+    out = full_disk / "out"
+    arguments = {"cosim": ["cosim", "--example", "vertical", "--backend", "python"], "glossary": ["glossary"],
+                 "sweep": ["sweep", "--config", str(Path(__file__).resolve().parents[1] / "examples" / "SWEEP.toml"),
+                           "--workers", "1"]}[command]
+    line = refused(pupu3(*arguments, "--out", str(out) + (".md" if command == "glossary" else "")),
+                   "No space left on device")
+    assert f"cannot write {out}" in line
+    left = sorted(str(p.relative_to(full_disk)) for p in full_disk.rglob("*"))
+    if command == "sweep":  # the cases finished before the disk filled stay, for a resume
+        assert all(p.endswith(".parquet") or p in ("out", "out/results", "fill") for p in left), left
+    else:
+        assert left == ["fill"], left
+    assert kept.stat().st_size == (1015 if command != "cosim" else 0) * 1024
 
 
 # -- kind 4: sweep parts that cannot be read are set aside, not fatal

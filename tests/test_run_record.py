@@ -133,4 +133,5 @@ def test_a_sweep_records_its_inputs_settings_and_counts(tmp_path, monkeypatch):
     assert list(units) == header and units["payload"] == "kg" and units["duration"] == "s"
     assert main(["sweep", "--report", "study"]) in (0, None)
     page = (tmp_path / "study" / "sweep_report.html").read_text()
-    assert "pupu3 sweep --config SWEEP.toml --workers 1</code>" in page and _sha256(tmp_path / "SWEEP.toml")[:12] in page
+    assert "pupu3 sweep --config SWEEP.toml --workers 1</code>" in page
+    assert _sha256(tmp_path / "SWEEP.toml")[:12] in page
