@@ -16,9 +16,9 @@ import importlib.util
 import platform
 import shutil
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +28,7 @@ from pupu3_model.quantities import quantity
 
 from .guard.build import BINARIES as GUARD_BINARIES
 from .guard.build import LIBRARY
+from .staging import scratch_folder, staged_folder
 
 HERE = Path(__file__).resolve().parent
 SHARED_SLAVE = HERE / "pupu3_slave.py"
@@ -227,47 +228,68 @@ GUID_RESOURCE = "resources/pupu3_guid.txt"
 """The FMU's GUID as a file of its own, for the FMI guard (fmu_src/guard) to check a host's against."""
 
 
-def build_fmu(source: FmuSource, out_dir: Path) -> Path:
-    """Build one FMU into ``out_dir`` (replacing an older one atomically); returns its path."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+def _build_raw(source: FmuSource, scratch: Path) -> tuple[Path, bytes, Path]:
+    """Build ``source`` with pythonfmu in ``scratch`` and complete its description; returns the
+    raw FMU, the completed modelDescription.xml and the documentation folder."""
     slave_class = _load_slave_class(source.script, source.model_name)
-    with tempfile.TemporaryDirectory(prefix="pupu3_fmu_") as scratch:
-        scratch = Path(scratch)
-        # stage the bundled packages without caches, so the FMU carries sources only
-        staged = []
-        for package in source.packages:
-            target = scratch / "packages" / package
-            shutil.copytree(ROOT_PACKAGES[package], target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-            staged.append(target)
-        staged.append(SHARED_SLAVE)  # the base class every slave script imports
-        raw = _build_isolated(source.script, scratch / "raw", staged)
-        with zipfile.ZipFile(raw) as archive:
-            xml_text, listing = _complete_model_description(archive.read("modelDescription.xml"), slave_class, source)
-            _documentation(source, listing, scratch / "documentation")
-            final = out_dir / f"{source.model_name}.fmu"
-            partial = out_dir / f".{source.model_name}.fmu.part"
-            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-                for item in archive.infolist():
-                    if item.filename == "modelDescription.xml":
-                        continue
-                    guarded = _guarded_binary(item.filename, source.model_name)
-                    if guarded is None:
-                        fmu.writestr(item, archive.read(item.filename))
-                    else:  # PythonFMU's binary moves aside; the guard takes its name (fmu_src/guard)
-                        inner_name, guard = guarded
-                        fmu.writestr(inner_name, archive.read(item.filename))
-                        fmu.write(guard, item.filename)
-                fmu.writestr("modelDescription.xml", xml_text)
-                # the guard compares a host's fmuGUID with it; resources/ is unpacked by every host
-                # (PythonFMU needs it), modelDescription.xml not always (fmpy's simulate_fmu skips it)
-                fmu.writestr(GUID_RESOURCE, ET.fromstring(xml_text).get("guid"))
-                for document in sorted((scratch / "documentation").iterdir()):
-                    fmu.write(document, f"documentation/{document.name}")
-    partial.replace(final)
-    return final
+    # stage the bundled packages without caches, so the FMU carries sources only
+    staged = []
+    for package in source.packages:
+        target = scratch / "packages" / package
+        shutil.copytree(ROOT_PACKAGES[package], target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        staged.append(target)
+    staged.append(SHARED_SLAVE)  # the base class every slave script imports
+    raw = _build_isolated(source.script, scratch / "raw", staged)
+    with zipfile.ZipFile(raw) as archive:
+        xml_text, listing = _complete_model_description(archive.read("modelDescription.xml"), slave_class, source)
+    _documentation(source, listing, scratch / "documentation")
+    return raw, xml_text, scratch / "documentation"
+
+
+def _pack(source: FmuSource, raw: Path, xml_text: bytes, documentation: Path, destination: Path) -> None:
+    """Write the completed FMU to ``destination``: the raw one's files, the guard in front of
+    PythonFMU's binary, the completed description and the documentation."""
+    with zipfile.ZipFile(raw) as archive, zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as fmu:
+        for item in archive.infolist():
+            if item.filename == "modelDescription.xml":
+                continue
+            guarded = _guarded_binary(item.filename, source.model_name)
+            if guarded is None:
+                fmu.writestr(item, archive.read(item.filename))
+            else:  # PythonFMU's binary moves aside; the guard takes its name (fmu_src/guard)
+                inner_name, guard = guarded
+                fmu.writestr(inner_name, archive.read(item.filename))
+                fmu.write(guard, item.filename)
+        fmu.writestr("modelDescription.xml", xml_text)
+        # the guard compares a host's fmuGUID with it; resources/ is unpacked by every host
+        # (PythonFMU needs it), modelDescription.xml not always (fmpy's simulate_fmu skips it)
+        fmu.writestr(GUID_RESOURCE, ET.fromstring(xml_text).get("guid"))
+        for document in sorted(documentation.iterdir()):
+            fmu.write(document, f"documentation/{document.name}")
+
+
+def build_fmus(sources: Iterable[FmuSource], out_dir: str | Path) -> list[Path]:
+    """Build the ``sources`` FMUs into ``out_dir``; returns their paths.
+
+    All or nothing (``staging.py``): each FMU is written under a temporary name of its own in
+    ``out_dir`` and replaces the older one only once every FMU is written; a build that fails
+    leaves ``out_dir`` as it was (a folder it made is removed).
+    """
+    out_dir, sources = Path(out_dir), list(sources)
+    names = [f"{source.model_name}.fmu" for source in sources]
+    with staged_folder(out_dir, names) as stage, scratch_folder("pupu3_fmu_", out_dir) as scratch:
+        for source, name in zip(sources, names, strict=True):
+            built = _build_raw(source, scratch / source.model_name)
+            with stage.file(name) as destination:  # only the writing of the FMU itself
+                _pack(source, *built, destination)
+    return [out_dir / name for name in names]
+
+
+def build_fmu(source: FmuSource, out_dir: str | Path) -> Path:
+    """Build one FMU into ``out_dir`` (replacing an older one atomically); returns its path."""
+    return build_fmus([source], out_dir)[0]
 
 
 def build_all(out_dir: str | Path = Path("build") / "fmu") -> list[Path]:
-    """Build every FMU of the project into ``out_dir``; returns their paths."""
-    return [build_fmu(source, Path(out_dir)) for source in FMUS]
+    """Build every FMU of the project into ``out_dir``, all or none; returns their paths."""
+    return build_fmus(FMUS, out_dir)
