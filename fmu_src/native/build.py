@@ -7,11 +7,16 @@ For each FMU of ``fmu_src.native.models.TRACERS`` the build
    names and start values, and the checks' messages and statuses;
 2. compiles that with the hand-written glue (``glue/``: the FMI state machine and the refusals)
    for linux64 with the system compiler and for win64 with Debian's mingw-w64
-   (``x86_64-w64-mingw32-gcc``), naming a missing compiler;
+   (``x86_64-w64-mingw32-gcc``), naming a missing compiler, and checks each binary
+   (``binary_check.py``: it loads, or is a DLL, and exports every FMI function of its version);
 3. writes the model description from the Python FMU's own (the same variables, value
    references, units, descriptions, ModelStructure, parameters and start values), as FMI 2.0 or
    FMI 3.0, and packs the binaries, the sources (FMI 2.0 ``SourceFiles``, FMI 3.0
-   ``sources/buildDescription.xml``) and the documentation.
+   ``sources/buildDescription.xml``) and the documentation into the destination, all FMUs or
+   none (``fmu_src/staging.py``).
+
+Everything before step 3 happens in a temporary folder: a build that fails leaves the
+destination as it was.
 """
 
 from __future__ import annotations
@@ -20,7 +25,6 @@ import os
 import re
 import shutil
 import subprocess
-import tempfile
 import uuid
 import xml.etree.ElementTree as ET
 import zipfile
@@ -34,6 +38,8 @@ from pupu3_model.errors import Pupu3Error
 
 from .. import builder
 from ..guard.build import fmi_headers
+from ..staging import check_targets, scratch_folder, staged_folder
+from .binary_check import binary_problem, exit_status
 from .models import MAX_CHECK_VALUES, TRACERS, TracedModel
 
 HERE = Path(__file__).resolve().parent
@@ -180,19 +186,42 @@ static const int STEP_CHECK_STATUS[] = {{{", ".join(str(c.status) for c in trace
     return sorted(folder.iterdir())
 
 
+def _stderr_summary(stderr: str, limit: int = 300) -> str:
+    """One line from a compiler's stderr: its first error (gcc's most telling line; the rest
+    often follows from it), else its last lines, else that it wrote nothing there."""
+    lines = [line.strip() for line in stderr.splitlines() if line.strip()]
+    if not lines:
+        return "nothing on stderr"
+    first_error = next((line for line in lines if "error" in line.lower()), None)
+    text = first_error if first_error is not None else " / ".join(lines[-3:])
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def compile_binary(platform: str, folder: Path, fmi_version: int, out: Path) -> None:
-    """Compile the sources in ``folder`` into the shared library ``out`` for ``platform``."""
+    """Compile the sources in ``folder`` into the shared library ``out`` for ``platform``, and
+    check what the compiler wrote (``binary_check.py``): it loads (here, for this machine's
+    platform) or is the platform's library format, and exports every FMI function of
+    ``fmi_version``. Raises NativeBuildError saying what went wrong."""
     cc = _require_compiler(platform)
-    sources = [folder / GLUE_SOURCE[fmi_version], *sorted(folder.glob("*_model.c"))]
+    what = f"the native {out.stem} for {platform}"
+    sources = [GLUE_SOURCE[fmi_version], *sorted(path.name for path in folder.glob("*_model.c"))]
+    # run in the sources' folder with relative names: the compiler's messages then name
+    # "pupu3_native_fmi2.c:12", as the FMU's sources/ has it, not a temporary folder
     flags = ["-std=c99", "-O2", "-shared", "-Wall", "-Wno-unused-parameter", "-Wno-unused-function",
-             f"-I{folder}", f"-I{fmi_headers()}", "-DCASADI_SYMBOL_EXPORT="]
+             "-I.", f"-I{fmi_headers()}", "-DCASADI_SYMBOL_EXPORT="]
     flags += ["-fPIC", "-fvisibility=hidden"] if platform == "linux64" else ["-static-libgcc"]
     out.parent.mkdir(parents=True, exist_ok=True)
-    done = subprocess.run([cc, *flags, "-o", str(out), *map(str, sources), "-lm"], capture_output=True, text=True,
-                          check=False)
+    command = [cc, *flags, "-o", os.path.relpath(out, folder), *sources, "-lm"]
+    try:
+        done = subprocess.run(command, cwd=folder, capture_output=True, text=True, errors="replace", check=False)
+    except OSError as error:  # not executable, a script without its interpreter: not a file pupu3 writes
+        raise NativeBuildError(f"{cc} could not be run to compile {what}: {error.strerror or error}") from None
     if done.returncode != 0:
-        first = next((line for line in done.stderr.splitlines() if "error" in line), done.stderr.strip()[:200])
-        raise NativeBuildError(f"{cc} failed to compile the native {out.stem} for {platform}: {first}", done.stderr)
+        raise NativeBuildError(f"{cc} failed to compile {what} ({exit_status(done.returncode)}):"
+                               f" {_stderr_summary(done.stderr)}", done.stderr)
+    problem = binary_problem(out, platform, fmi_version, loadable=platform == host_platform())
+    if problem is not None:
+        raise NativeBuildError(f"{cc} failed to compile {what}: {problem}", done.stderr)
 
 
 def _python_description(source: builder.FmuSource) -> ET.Element:
@@ -321,10 +350,13 @@ def build_native_fmu(source: builder.FmuSource, out_dir: Path, fmi_version: int 
 
 def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi_version: int = 2,
                       platforms: tuple[str, ...] = ("linux64", "win64")) -> list[Path]:
-    """Build the native ``sources`` FMUs into ``out_dir``, each replacing an older one atomically.
+    """Build the native ``sources`` FMUs into ``out_dir``, all replacing the older ones or none.
 
     The models are traced and generated one after the other (CasADi in one thread), then every
     binary is compiled at once, one compiler process per core: the compiler is most of the time.
+    Each binary is checked as it is compiled (:func:`compile_binary`); the FMUs are packed into
+    ``out_dir`` (``staging.py``) only once every one has passed, so a failed build, whatever its
+    cause, leaves ``out_dir`` as it was and a folder it would have made unmade.
     """
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
@@ -334,12 +366,13 @@ def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi
     for platform in platforms:  # before any work: say at once which compiler is missing
         _require_compiler(platform)
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="pupu3_native_") as scratch:
+    names = [f"{source.model_name}.fmu" for source in sources]
+    check_targets(out_dir, names)  # before any work, as the compilers are
+    with scratch_folder("pupu3_native_", out_dir) as scratch:
         jobs, prepared = [], []
         for source in sources:
             identifier = source.model_name
-            folder = Path(scratch) / identifier
+            folder = scratch / identifier
             root2 = _python_description(source)
             token = "{" + str(uuid.uuid4()) + "}"
             generated = generate_sources(identifier, TRACERS[identifier](), _variables(root2), token,
@@ -349,19 +382,29 @@ def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi
             jobs += [(platform, folder / "sources", binary) for platform, binary in binaries.items()]
             prepared.append((source, root2, token, generated, binaries))
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-            for done in [pool.submit(compile_binary, platform, folder, fmi_version, binary)
-                         for platform, folder, binary in jobs]:
-                done.result()
-        return [_package(*item, fmi_version, out_dir) for item in prepared]
+            compiling = [pool.submit(compile_binary, platform, folder, fmi_version, binary)
+                         for platform, folder, binary in jobs]
+            try:
+                for done in compiling:
+                    done.result()
+            except BaseException:  # the build has failed: the compilers not started yet need not run
+                for waiting in compiling:
+                    waiting.cancel()
+                raise
+        # every binary compiled and checked: only now is the user's folder touched, all or nothing
+        with staged_folder(out_dir, names) as stage:
+            for item, name in zip(prepared, names, strict=True):
+                with stage.file(name) as destination:
+                    _package(*item, fmi_version, destination)
+    return [out_dir / name for name in names]
 
 
 def _package(source: builder.FmuSource, root2: ET.Element, token: str, generated: list[Path],
-             binaries: dict[str, Path], fmi_version: int, out_dir: Path) -> Path:
+             binaries: dict[str, Path], fmi_version: int, destination: Path) -> None:
+    """Pack one native FMU into the file ``destination``."""
     identifier = source.model_name
     names = [path.name for path in generated]
-    final = out_dir / f"{identifier}.fmu"
-    partial = out_dir / f".{identifier}.fmu.part"
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+    with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as fmu:
         for platform, binary in binaries.items():
             fmu.write(binary, f"binaries/{PLATFORMS[fmi_version][platform]}/{binary.name}")
         for path in generated:
@@ -375,8 +418,6 @@ def _package(source: builder.FmuSource, root2: ET.Element, token: str, generated
             fmu.writestr("sources/buildDescription.xml", _build_description(identifier, names))
         fmu.writestr("modelDescription.xml", description)
         fmu.writestr("documentation/index.html", _documentation(source, root2, fmi_version, list(binaries)))
-    partial.replace(final)
-    return final
 
 
 def build_native_all(out_dir: str | Path, fmi_version: int = 2,
