@@ -87,7 +87,7 @@ class StagedFolder:
         except OSError as error:
             # a write to the temporary file (a full disk has no file name); an error on another
             # file (a source the build reads) keeps its own name
-            if error.filename in (None, temporary, str(temporary)):
+            if error.filename in (None, temporary):
                 raise _naming(error, final) from None
             raise
 
@@ -143,9 +143,10 @@ def scratch_folder(prefix: str, shown: Path) -> Iterator[Path]:
     """A temporary folder for a build's intermediate files, removed afterwards.
 
     An OSError on a temporary file (one under the system's temporary folder, outside ``shown``:
-    this folder's, or pythonfmu's own), or on no file at all, names ``shown``, the user's destination, and says that
-    the system's temporary folder is where it happened: a full ``/tmp`` is then something the
-    user can act on (``TMPDIR``), and no temporary name reaches the message.
+    this folder's, or pythonfmu's own), or on no file at all, names ``shown``, the user's
+    destination, and says that the system's temporary folder is where it happened: a full
+    ``/tmp`` is then something the user can act on (``TMPDIR``), and no temporary name reaches
+    the message.
     """
     root = Path(tempfile.gettempdir()).resolve()
     destination = shown.resolve()
