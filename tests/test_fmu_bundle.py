@@ -99,12 +99,13 @@ def _resources(fmu: Path) -> set[str]:
 
 def test_each_fmu_carries_only_what_it_needs(fmu_dir):
     assert _resources(fmu_dir / "PUPU3InverseDynamics.fmu") == {
-        "pythonfmu", "pupu3_model", "pupu3_slave.py", "pupu3_inverse_dynamics_fmu.py", "slavemodule.txt"}
+        "pythonfmu", "pupu3_model", "pupu3_slave.py", "pupu3_inverse_dynamics_fmu.py", "slavemodule.txt",
+        "pupu3_guid.txt"}
     assert _resources(fmu_dir / "PUPU3Mechanics.fmu") == {
-        "pythonfmu", "pupu3_model", "pupu3_slave.py", "pupu3_mechanics_fmu.py", "slavemodule.txt"}
+        "pythonfmu", "pupu3_model", "pupu3_slave.py", "pupu3_mechanics_fmu.py", "slavemodule.txt", "pupu3_guid.txt"}
     assert _resources(fmu_dir / "LeadScrewDrive.fmu") == {
         "pythonfmu", "pupu3_model", "motor_models", "pupu3_slave.py", "pupu3_lead_screw_drive_fmu.py",
-        "slavemodule.txt"}
+        "slavemodule.txt", "pupu3_guid.txt"}
     with zipfile.ZipFile(fmu_dir / "LeadScrewDrive.fmu") as archive:
         assert "resources/motor_models/data/motors.toml" in archive.namelist()  # the catalog it loads
 
