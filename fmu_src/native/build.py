@@ -72,6 +72,10 @@ class NativeBuildError(Pupu3Error):
         self.details = details
 
 
+COMPILE_TIMEOUT = 600.0
+"""[s] the longest one compile may take (the largest, the drive's C at -O2, takes about 10 s)."""
+
+
 def compiler(platform: str) -> str | None:
     """The first C compiler on PATH for ``platform`` (linux64, win64), or None."""
     return next((found for name in COMPILERS[platform] if (found := shutil.which(name))), None)
@@ -213,9 +217,12 @@ def compile_binary(platform: str, folder: Path, fmi_version: int, out: Path) -> 
     out.parent.mkdir(parents=True, exist_ok=True)
     command = [cc, *flags, "-o", os.path.relpath(out, folder), *sources, "-lm"]
     try:
-        done = subprocess.run(command, cwd=folder, capture_output=True, text=True, errors="replace", check=False)
+        done = subprocess.run(command, cwd=folder, capture_output=True, text=True, errors="replace", check=False,
+                              timeout=COMPILE_TIMEOUT)
     except OSError as error:  # not executable, a script without its interpreter: not a file pupu3 writes
         raise NativeBuildError(f"{cc} could not be run to compile {what}: {error.strerror or error}") from None
+    except subprocess.TimeoutExpired:  # a hung compiler must not hang the command (the child is killed)
+        raise NativeBuildError(f"{cc} did not finish compiling {what} within {COMPILE_TIMEOUT:g} s") from None
     if done.returncode != 0:
         raise NativeBuildError(f"{cc} failed to compile {what} ({exit_status(done.returncode)}):"
                                f" {_stderr_summary(done.stderr)}", done.stderr)
