@@ -23,14 +23,13 @@ may jump (a trapezoidal profile's does).
 from __future__ import annotations
 
 import json
-import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import TrajectoryError
+from .files import finite_number, load_toml, number_problem, shown
 from .parameters import RobotParameters
 from .trajectories import (
     EXAMPLES,
@@ -179,7 +178,31 @@ def one_way(trajectory: Trajectory, dwell: float = 0.0, repeat: int | None = Non
 
 
 def _number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """Whether ``value`` is a finite number a float holds (the one TOML number reader's test)."""
+    return finite_number(value) is not None
+
+
+def _seconds(at: str, key: str, value: object, what: str) -> float:
+    """``value`` of ``key`` as a duration in (0, :data:`MAX_SEGMENT_DURATION`] s, or a
+    TrajectoryError saying ``at`` (the segment) which key is not ``what``."""
+    problem = number_problem(key, value, f"{what} in (0, {MAX_SEGMENT_DURATION:g}] s")
+    if problem is not None:
+        raise TrajectoryError(f"{at}: {problem}")
+    seconds = float(value)  # type: ignore[arg-type]
+    if not 0.0 < seconds <= MAX_SEGMENT_DURATION:
+        raise TrajectoryError(f"{at}: {key} = {seconds:g} is not {what} in (0, {MAX_SEGMENT_DURATION:g}] s")
+    return seconds
+
+
+def _pose_value(at: str, key: str, value: object) -> np.ndarray:
+    """``value`` of ``key`` as a pose [x, y, z] in m, or a TrajectoryError naming the entry that is not."""
+    if not (isinstance(value, list) and len(value) == 3):
+        raise TrajectoryError(f"{at} {key} = {shown(value)} is not a pose [x, y, z] in m")
+    for axis, coordinate in zip("xyz", value, strict=True):
+        problem = number_problem(f"{key} {axis}", coordinate, "a finite number [m]")
+        if problem is not None:
+            raise TrajectoryError(f"{at} {problem}")
+    return np.array(value, dtype=float)
 
 
 def _segment(index: int, spec: object, where: Path, params: RobotParameters, dt: float,
@@ -187,7 +210,7 @@ def _segment(index: int, spec: object, where: Path, params: RobotParameters, dt:
     """Segment ``index`` (from 1) of a cycle file: its label and its samples."""
     at = f"segment {index}"
     if not isinstance(spec, dict):
-        raise TrajectoryError(f"{at} must be a table ([[cycle.segment]]), got {spec!r}")
+        raise TrajectoryError(f"{at} must be a table ([[cycle.segment]]), got {shown(spec)}")
     kinds = [kind for kind in _SEGMENT_KINDS if kind in spec]
     if len(kinds) != 1:
         raise TrajectoryError(f"{at} needs exactly one of {', '.join(_SEGMENT_KINDS)}, got"
@@ -198,46 +221,41 @@ def _segment(index: int, spec: object, where: Path, params: RobotParameters, dt:
         raise TrajectoryError(f"{at} ({kind}): unknown key(s) {', '.join(unknown)}"
                               f" (known: {', '.join(sorted(_SEGMENT_KEYS[kind]))})")
     duration = spec.get("duration")
-    if duration is not None and not (_number(duration) and 0.0 < duration <= MAX_SEGMENT_DURATION):
-        raise TrajectoryError(f"{at} ({kind}): duration = {duration!r} is not a duration in"
-                              f" (0, {MAX_SEGMENT_DURATION:g}] s")
+    if duration is not None:
+        duration = _seconds(f"{at} ({kind})", "duration", duration, "a duration")
     reverse = spec.get("reverse", False)
     if not isinstance(reverse, bool):
-        raise TrajectoryError(f"{at} ({kind}): reverse = {reverse!r} is not true or false")
+        raise TrajectoryError(f"{at} ({kind}): reverse = {shown(reverse)} is not true or false")
     if kind == "dwell":
-        seconds = spec["dwell"]
-        if not (_number(seconds) and 0.0 < seconds <= MAX_SEGMENT_DURATION):
-            raise TrajectoryError(f"{at}: dwell = {seconds!r} is not a rest in (0, {MAX_SEGMENT_DURATION:g}] s")
+        seconds = _seconds(at, "dwell", spec["dwell"], "a rest")
         if position is None:
             raise TrajectoryError(f"{at}: a dwell needs a pose: give [cycle] start, or a motion before it")
-        return f"dwell {seconds:g} s", dwell_at(position, float(seconds), dt)
+        return f"dwell {seconds:g} s", dwell_at(position, seconds, dt)
     if kind == "move_to":
-        target = spec["move_to"]
-        if not (isinstance(target, list) and len(target) == 3 and all(_number(v) for v in target)):
-            raise TrajectoryError(f"{at}: move_to = {target!r} is not a pose [x, y, z] in m")
+        target = _pose_value(f"{at}:", "move_to", spec["move_to"])
         if duration is None:
             raise TrajectoryError(f"{at}: move_to needs a duration [s]")
         profile = spec.get("profile", "cosine")
-        if profile not in PROFILES:
-            raise TrajectoryError(f"{at}: profile = {profile!r} is not one of {', '.join(PROFILES)}")
+        if not isinstance(profile, str) or profile not in PROFILES:  # an array is no profile (nor hashable)
+            raise TrajectoryError(f"{at}: profile = {shown(profile)} is not one of {', '.join(PROFILES)}")
         if position is None:
             raise TrajectoryError(f"{at}: a move needs a start: give [cycle] start, or a motion before it")
-        return (f"move to {_pose(np.array(target, dtype=float))}",
+        return (f"move to {_pose(target)}",
                 straight_move(position, target, duration, dt=whole_step(duration, dt), kind=profile))
     if kind == "example":
         name = spec["example"]
-        if name not in EXAMPLES:
-            raise TrajectoryError(f"{at}: example = {name!r} is not one of {', '.join(EXAMPLES)}")
-        seconds = float(duration) if duration is not None else PAPER_DURATION
+        if not isinstance(name, str) or name not in EXAMPLES:
+            raise TrajectoryError(f"{at}: example = {shown(name)} is not one of {', '.join(EXAMPLES)}")
+        seconds = duration if duration is not None else PAPER_DURATION
         motion = example(name, params, dt=whole_step(seconds, dt), duration=seconds)
         label = f"example {name}"
     else:
         file = spec["csv"]
         if not isinstance(file, str) or not file.strip():
-            raise TrajectoryError(f"{at}: csv = {file!r} is not a file path")
+            raise TrajectoryError(f"{at}: csv = {shown(file)} is not a file path")
         motion = read_csv(where.parent / file)
         if duration is not None:
-            motion = motion.time_scaled(float(duration))
+            motion = motion.time_scaled(duration)
         label = f"csv {file}"
     if reverse:
         motion, label = reversed_motion(motion), f"{label} reversed"
@@ -253,14 +271,9 @@ def read_cycle(path: str | Path, params: RobotParameters | None = None, dt: floa
     :class:`TrajectoryError` naming the file, the segment and the key of the first problem, and
     for a cycle that does not return to its start unless ``one_way = true``.
     """
-    from .files import MAX_TOML_BYTES, read_text
-
     path = Path(path)
     params = params or RobotParameters()
-    try:
-        data = tomllib.loads(read_text(path, "cycle file", TrajectoryError, MAX_TOML_BYTES))
-    except tomllib.TOMLDecodeError as exc:
-        raise TrajectoryError(f"{path}: not valid TOML: {exc}") from None
+    data = load_toml(path, "cycle file", TrajectoryError)
     try:
         return _cycle(data, path, params, dt)
     except TrajectoryError as exc:
@@ -280,26 +293,23 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
                               " (known: name, start, repeat, one_way, segment)")
     name = cycle.get("name", path.stem)
     if not isinstance(name, str) or not name.strip():
-        raise TrajectoryError(f"[cycle] name = {name!r} is not a text")
+        raise TrajectoryError(f"[cycle] name = {shown(name)} is not a text")
     repeat = cycle.get("repeat", "continuous")
     if repeat == "continuous":
         repeat = None
     elif not (isinstance(repeat, int) and not isinstance(repeat, bool) and 1 <= repeat <= MAX_REPEAT):
-        raise TrajectoryError(f"[cycle] repeat = {repeat!r} is neither a count in [1, {MAX_REPEAT:g}] nor"
+        raise TrajectoryError(f"[cycle] repeat = {shown(repeat)} is neither a count in [1, {MAX_REPEAT:g}] nor"
                               ' "continuous"')
     one_way_move = cycle.get("one_way", False)
     if not isinstance(one_way_move, bool):
-        raise TrajectoryError(f"[cycle] one_way = {one_way_move!r} is not true or false")
-    start = cycle.get("start", [0.0, 0.0, params.h])
-    if not (isinstance(start, list) and len(start) == 3 and all(_number(v) for v in start)):
-        raise TrajectoryError(f"[cycle] start = {start!r} is not a pose [x, y, z] in m")
+        raise TrajectoryError(f"[cycle] one_way = {shown(one_way_move)} is not true or false")
+    position = _pose_value("[cycle]", "start", cycle.get("start", [0.0, 0.0, params.h]))
     specs = cycle.get("segment")
     if not isinstance(specs, list) or not specs:
         raise TrajectoryError("[cycle] has no segment: add [[cycle.segment]] entries")
     if len(specs) > MAX_SEGMENTS:
         raise TrajectoryError(f"[cycle] has {len(specs)} segments; at most {MAX_SEGMENTS}")
     segments: list[tuple[str, Trajectory]] = []
-    position = np.array(start, dtype=float)
     samples = 0
     for index, spec in enumerate(specs, start=1):
         so_far = f"{path}: the cycle up to segment {index}, at dt = {dt:g} s,"

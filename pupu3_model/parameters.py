@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -23,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
+from .files import load_toml, number_problem, shown
 from .quantities import LEGS
 from .scalar_ops import FLOAT_OPS
 
@@ -120,11 +120,19 @@ class Geometry:
     inertia_body: dict[int, np.ndarray]
 
 
-def _as_tensor(value: Any) -> Tensor:
-    array = np.asarray(value, dtype=float)
-    if array.shape != (3, 3):
-        raise ValueError(f"must be a 3 x 3 matrix, got shape {array.shape}")
-    return tuple(tuple(float(x) for x in row) for row in array)  # type: ignore[return-value]
+def _as_tensor(name: str, value: Any) -> tuple[Tensor | None, list[str]]:
+    """``value`` as a 3 x 3 tensor of floats, or None and why not: each entry is read as every
+    TOML number is (:func:`pupu3_model.files.number_problem`), so a bool, a text or an integer no
+    float holds is named by its place, not converted (numpy would take ``"1"`` and ``true``)."""
+    rows = value.tolist() if isinstance(value, np.ndarray) else value
+    if not (isinstance(rows, (list, tuple)) and len(rows) == 3
+            and all(isinstance(row, (list, tuple)) and len(row) == 3 for row in rows)):
+        return None, [f"{name} must be a 3 x 3 matrix (an array of three arrays of three numbers), got {shown(value)}"]
+    problems = [problem for i, row in enumerate(rows) for j, entry in enumerate(row)
+                if (problem := number_problem(f"{name}[{i}][{j}]", entry)) is not None]
+    if problems:
+        return None, problems
+    return tuple(tuple(float(x) for x in row) for row in rows), []  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -200,22 +208,23 @@ class RobotParameters:
         problems: list[str] = []
         for name in LIMIT_FIELDS:
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
-                problems.append(f"{name} must be a number (or absent: no limit), got {value!r}")
+            problem = number_problem(name, value, "a number (or absent: no limit)", finite=False)
+            if problem is not None:
+                problems.append(problem)
                 continue
-            object.__setattr__(self, name, math.copysign(math.inf, value) if abs(value) >= NO_LIMIT else float(value))
+            limit = float(value)
+            object.__setattr__(self, name, math.copysign(math.inf, limit) if abs(limit) >= NO_LIMIT else limit)
         if not problems and not self.stroke_min < self.stroke_max:
             problems.append(f"stroke_min must be below stroke_max, got {self.stroke_min!r} and {self.stroke_max!r} m")
         if not problems and not self.max_joint_angle > 0.0:
             problems.append(f"max_joint_angle must be positive [rad], got {self.max_joint_angle!r}")
         for name in SCALAR_FIELDS:
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                problems.append(f"{name} must be a number, got {value!r}")
+            problem = number_problem(name, value)
+            if problem is not None:
+                problems.append(problem)
                 continue
             object.__setattr__(self, name, float(value))
-            if not math.isfinite(value):
-                problems.append(f"{name} must be finite, got {value!r}")
         if problems:
             raise ParameterError(problems)
         problems.extend(message % value for ok, message, value in scalar_rules(self.__dict__, FLOAT_OPS) if not ok)
@@ -223,10 +232,9 @@ class RobotParameters:
             value = getattr(self, name)
             if value is None:
                 continue
-            try:
-                tensor = _as_tensor(value)
-            except (TypeError, ValueError) as exc:
-                problems.append(f"{name} {exc}")
+            tensor, bad = _as_tensor(name, value)
+            if tensor is None:
+                problems.extend(bad)
                 continue
             object.__setattr__(self, name, tensor)
             problems.extend(_tensor_problems(name, np.array(tensor)))
@@ -253,18 +261,14 @@ class RobotParameters:
         its default; an unknown key, a value of the wrong type or an invalid set raise
         :class:`ParameterError` naming the file.
         """
-        from .files import MAX_TOML_BYTES, read_text
-
         path = Path(path)
-        try:
-            data = tomllib.loads(read_text(path, "parameter file", ParameterError, MAX_TOML_BYTES))
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
-        return cls.from_mapping(data, source=str(path))
+        return cls.from_mapping(load_toml(path, "parameter file", ParameterError), source=str(path))
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any], source: str | None = None) -> RobotParameters:
-        """Build from a mapping of field names to values; unknown keys are an error."""
+        """Build from a mapping of field names to values; unknown keys are an error, and so is a
+        value that is not a number (:func:`pupu3_model.files.number_problem`), each named with
+        ``source``."""
         known = set(SCALAR_FIELDS) | set(INERTIA_FIELDS) | set(LIMIT_FIELDS)
         unknown = sorted(set(data) - known)
         if unknown:
