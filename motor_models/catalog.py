@@ -20,7 +20,7 @@ from importlib import resources
 from pathlib import Path
 
 from pupu3_model.errors import ParameterError
-from pupu3_model.files import MAX_TOML_BYTES, read_text
+from pupu3_model.files import load_toml, shown
 
 from .components import Amplifier, Gearhead
 from .motor import DCMotor
@@ -40,19 +40,25 @@ def _table(name: str) -> dict:
         return tomllib.load(handle)
 
 
-def _build(kind: str, item_id: str, fields: Mapping, where: str):
+def _entry_problems(kind: str, item_id: str, fields: Mapping) -> list[str]:
+    """Every problem of catalog entry ``[kind.item_id]``: unknown fields, and what the part's own
+    check (``check`` of :class:`DCMotor`, :class:`LeadScrew`, :class:`Gearhead`,
+    :class:`Amplifier`: types, ranges, relations) finds in the others, missing ones included."""
     cls = _KINDS[kind]
     known = set(cls.__dataclass_fields__) - {"name"}
-    unknown = sorted(set(fields) - known)
-    if unknown:
-        raise ParameterError(f"{where} [{kind}.{item_id}]: unknown field(s) {', '.join(unknown)}"
-                             f" (known: {', '.join(sorted(known))})")
-    try:
-        return cls(name=item_id, **fields)
-    except TypeError as exc:  # a missing required figure
-        raise ParameterError(f"{where} [{kind}.{item_id}]: {exc}") from None
-    except ParameterError as exc:
-        raise ParameterError([f"{where} [{kind}.{item_id}]: {p}" for p in exc.problems]) from None
+    unknown = sorted(set(fields) - known, key=str)
+    problems = [f"unknown field(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})"] if unknown else []
+    _, found = cls.check({"name": item_id, **{key: value for key, value in fields.items() if key in known}})
+    return problems + found
+
+
+def _build(kind: str, item_id: str, fields: Mapping, where: str):
+    """Part ``[kind.item_id]`` of catalog ``where``, or a ParameterError with every problem of the
+    entry, each naming the file, the entry and the field."""
+    problems = _entry_problems(kind, item_id, fields)
+    if problems:
+        raise ParameterError([f"{where} [{kind}.{item_id}]: {problem}" for problem in problems])
+    return _KINDS[kind](name=item_id, **fields)
 
 
 @dataclass(frozen=True)
@@ -111,38 +117,37 @@ class Catalog:
 def load_catalog(path: str | Path | None) -> Catalog:
     """The built-in catalog with the entries of ``path`` added or replacing (None: built-in only).
 
-    Raises :class:`ParameterError` naming the file and listing every problem: not TOML, a table
-    other than ``motors``, ``screws``, ``gearheads`` and ``amplifiers``, an entry that is not a
-    table, an unknown field, a figure out of range.
+    Raises :class:`ParameterError` listing every problem of the file, each naming the file, the
+    entry and the field: not TOML, a table other than ``motors``, ``screws``, ``gearheads`` and
+    ``amplifiers``, an entry that is not a table, an unknown or missing field, a figure of the
+    wrong type (a text, a bool, an array where a number belongs, an integer no float holds, NaN),
+    out of its plausible range (docs/refusals.md) or at odds with another (a core diameter above
+    the diameter).
     """
     builtin = Catalog()
     if path is None:
         return builtin
     path = Path(path)
-    try:
-        data = tomllib.loads(read_text(path, "catalog file", ParameterError, MAX_TOML_BYTES))
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
-    problems = [f"unknown table [{key}] (known: {', '.join(_KINDS)})" for key in data if key not in _KINDS]
+    data = load_toml(path, "catalog file", ParameterError)
+    where = str(path)
+    # every problem names the file (and the entry, and the field): one line lists them all
+    problems = [f"{where}: unknown table [{key}] (known: {', '.join(_KINDS)})" for key in data if key not in _KINDS]
     tables = {kind: dict(getattr(builtin, kind)) for kind in _KINDS}
     for kind in _KINDS:
         entries = data.get(kind, {})
         if not isinstance(entries, dict):
-            problems.append(f"[{kind}] must be a table of entries")
+            problems.append(f"{where}: [{kind}] must be a table of entries ([{kind}.<id>]), got {shown(entries)}")
             continue
         for item_id, fields in entries.items():
             if not isinstance(fields, dict):
-                problems.append(f"[{kind}.{item_id}] must be a table of figures")
+                problems.append(f"{where}: [{kind}.{item_id}] must be a table of figures, got {shown(fields)}")
                 continue
-            try:
-                _build(kind, item_id, fields, str(path))
-            except ParameterError as exc:
-                problems.extend(exc.problems)
-                continue
-            tables[kind][item_id] = dict(fields)
+            found = _entry_problems(kind, item_id, fields)
+            problems += [f"{where} [{kind}.{item_id}]: {problem}" for problem in found]
+            if not found:
+                tables[kind][item_id] = dict(fields)
     if problems:
-        raise ParameterError(problems, source=str(path) if not all(p.startswith(str(path)) for p in problems)
-                             else None)
+        raise ParameterError(problems)
     return Catalog(**tables, source=str(path))
 
 

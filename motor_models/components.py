@@ -11,26 +11,88 @@ only; the checks are in :mod:`pupu3.sizing`, and each figure's source is in docs
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from pupu3_model.errors import ParameterError
+from pupu3_model.scalar_ops import FLOAT_OPS
 
 from .sampled import interval_steps, longest_stretch
-from .screw import MAX_GEAR_RATIO, MIN_GEAR_RATIO, Gear
+from .screw import GEAR_BOUNDS, Gear
+from .validation import Bound, Rule, bound_rules, field_problems, known
+
+GEARHEAD_BOUNDS: dict[str, Bound] = {
+    # the built-in catalog's range in the comments: each bound leaves it two decades or more
+    **GEAR_BOUNDS,  # ratio, efficiency and inertia: what the drive sees of a gearhead is a Gear
+    "max_continuous_torque": Bound(1e-3, 1e4, "N m"),  # 0.5 .. 7.5
+    "max_intermittent_torque": Bound(1e-3, 1e4, "N m"),  # 0.8 .. 11.3, at least the continuous
+    "max_input_speed": Bound(1.0, 1e6, "rad/s"),  # 628 .. 838
+    "max_axial_load": Bound(0.1, 1e7, "N"),  # 100 .. 150
+}
+"""The plausible range of each of a gearhead's figures (docs/refusals.md lists them)."""
+AMPLIFIER_BOUNDS: dict[str, Bound] = {
+    "supply_min": Bound(0.01, 1e4, "V"),  # 8
+    "supply_max": Bound(0.01, 1e4, "V"),  # 56, above supply_min
+    "continuous_current": Bound(1e-3, 1e4, "A"),  # 5
+    "peak_current": Bound(1e-3, 1e4, "A"),  # 15, at least the continuous
+    "peak_duration": Bound(1e-3, 1e5, "s"),  # 15 .. 20
+    "max_duty": Bound(0.0, 1.0, low_open=True),  # 0.9 .. 0.98
+    "voltage_drop": Bound(0.0, 1e4, "V"),  # 0 .. 1, below supply_min
+}
+"""The plausible range of each of an amplifier's figures (docs/refusals.md lists them)."""
 
 
-def _positive(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+def gearhead_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rule]:
+    """The ranges of a gearhead's figures ``values`` (by name; a None is unknown or of the wrong
+    type, and its rules are skipped), as ``(ok, message, value)``: the ratio, efficiency and
+    inertia within :data:`~motor_models.screw.GEAR_BOUNDS`, as the drive FMU's gear parameters
+    (:func:`~motor_models.screw.gear_rules`), named as the entry's fields."""
+    rules = bound_rules(GEARHEAD_BOUNDS, values, ops, ("max_input_speed", "max_axial_load"))
+    if known(values, "max_intermittent_torque", "max_continuous_torque"):
+        rules.append((values["max_intermittent_torque"] >= values["max_continuous_torque"],
+                      "max_intermittent_torque must be at least max_continuous_torque, got %.15g and %.15g N m",
+                      (values["max_intermittent_torque"], values["max_continuous_torque"])))
+    return rules
 
 
-def _problems(owner: str, item: object, positive: tuple[str, ...], optional: tuple[str, ...]) -> list[str]:
-    problems = [f"{owner}: {name} must be a positive number, got {getattr(item, name)!r}"
-                for name in positive if not _positive(getattr(item, name))]
-    problems += [f"{owner}: {name} must be a positive number or unknown, got {getattr(item, name)!r}"
-                 for name in optional if getattr(item, name) is not None and not _positive(getattr(item, name))]
-    return problems
+def amplifier_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rule]:
+    """The ranges of an amplifier's figures ``values`` (by name; a None is of the wrong type, and
+    its rules are skipped), as ``(ok, message, value)``."""
+    rules = bound_rules(AMPLIFIER_BOUNDS, values, ops)
+    if known(values, "supply_max", "supply_min"):
+        rules.append((values["supply_max"] > values["supply_min"],
+                      "supply_max must exceed supply_min, got %.15g and %.15g V", (values["supply_max"],
+                                                                                    values["supply_min"])))
+    if known(values, "peak_current", "continuous_current"):
+        rules.append((values["peak_current"] >= values["continuous_current"],
+                      "peak_current must be at least continuous_current, got %.15g and %.15g A",
+                      (values["peak_current"], values["continuous_current"])))
+    if known(values, "voltage_drop", "max_duty", "supply_min"):
+        # the largest output is max_duty V_CC - voltage_drop (maxon's supply rule): at the lowest
+        # supply it must still be a positive voltage, or the amplifier drives nothing there
+        largest = values["max_duty"] * values["supply_min"]
+        rules.append((values["voltage_drop"] < largest,
+                      "voltage_drop must be below max_duty x supply_min, got %.15g and %.15g V",
+                      (values["voltage_drop"], largest)))
+    return rules
+
+
+def _checked(cls: type, values: Mapping[str, Any], rules) -> tuple[dict[str, Any], list[str]]:
+    """``values`` checked for part ``cls``: types, then ``rules`` on those of the right type."""
+    clean, problems = field_problems(cls, values)
+    return clean, problems + [message % value for ok, message, value in rules(clean) if not ok]
+
+
+def _accept(item: object, owner: str, check) -> None:
+    """Raise every problem of ``item``'s fields, each after ``owner``; else keep the checked values."""
+    values, problems = check(item.__dict__)
+    if problems:
+        raise ParameterError([f"{owner}: {problem}" for problem in problems])
+    for name, value in values.items():
+        object.__setattr__(item, name, value)  # an integer figure as the float it stands for
 
 
 @dataclass(frozen=True)
@@ -55,17 +117,14 @@ class Gearhead:
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        problems = _problems(f"gearhead {self.name}", self, ("ratio", "efficiency", "max_continuous_torque",
-                                                             "max_intermittent_torque"),
-                             ("max_input_speed", "max_axial_load"))
-        if not problems and not (MIN_GEAR_RATIO <= self.ratio <= MAX_GEAR_RATIO and self.efficiency <= 1.0
-                                 and self.inertia >= 0):
-            problems.append(f"gearhead {self.name}: ratio in [{MIN_GEAR_RATIO:g}, {MAX_GEAR_RATIO:g}], efficiency"
-                            " in (0, 1], inertia >= 0")
-        if not problems and self.max_intermittent_torque < self.max_continuous_torque:
-            problems.append(f"gearhead {self.name}: max_intermittent_torque is below max_continuous_torque")
-        if problems:
-            raise ParameterError(problems)
+        _accept(self, f"gearhead {self.name}", self.check)
+
+    @classmethod
+    def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        """The figures ``values`` (by field name; a required one may be missing) checked, every
+        problem at once: types, then :func:`gearhead_rules`. Returns the values to keep and the
+        problems; the catalog asks this of an entry."""
+        return _checked(cls, values, gearhead_rules)
 
     @property
     def gear(self) -> Gear:
@@ -95,17 +154,14 @@ class Amplifier:
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        problems = _problems(f"amplifier {self.name}", self, ("supply_min", "supply_max", "continuous_current",
-                                                              "peak_current", "peak_duration", "max_duty"), ())
-        if not problems:
-            if self.supply_max <= self.supply_min:
-                problems.append(f"amplifier {self.name}: supply_max must exceed supply_min")
-            if self.peak_current < self.continuous_current:
-                problems.append(f"amplifier {self.name}: peak_current is below continuous_current")
-            if not (self.max_duty <= 1.0 and 0.0 <= self.voltage_drop < self.supply_min):
-                problems.append(f"amplifier {self.name}: max_duty in (0, 1], voltage_drop in [0, supply_min)")
-        if problems:
-            raise ParameterError(problems)
+        _accept(self, f"amplifier {self.name}", self.check)
+
+    @classmethod
+    def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        """The figures ``values`` (by field name; a required one may be missing) checked, every
+        problem at once: types, then :func:`amplifier_rules`. Returns the values to keep and the
+        problems; the catalog asks this of an entry."""
+        return _checked(cls, values, amplifier_rules)
 
     def max_output_voltage(self, supply: float) -> float:
         """[V] the largest terminal voltage on a ``supply`` [V] bus: delta_max V_CC - drop (maxon's

@@ -3,34 +3,66 @@
 from __future__ import annotations
 
 import dataclasses
-import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from pupu3_model.errors import ParameterError
 from pupu3_model.scalar_ops import FLOAT_OPS
+
+from .validation import Bound, bound_rules, field_problems, known
 
 REFERENCE_TEMPERATURE = 25.0
 """[degC] the temperature at which data sheets give the terminal resistance."""
 
 
-MOTOR_POSITIVE = ("resistance", "inductance", "torque_constant", "rotor_inertia", "supply_voltage",
-                  "nominal_current", "nominal_torque")
-MOTOR_NONNEGATIVE = ("no_load_current", "viscous_friction", "copper_temperature_coefficient")
+MAX_WINDING_TEMPERATURE = 1000.0
+"""[degC] the hottest winding the models speak of: the winding would have burnt long before
+(insulation classes end near 200 degC), so beyond this the model is past its validity. A duty
+whose copper loss grows with the resistance faster than the motor sheds it (thermal runaway)
+is reported at this temperature."""
+
+MOTOR_BOUNDS: dict[str, Bound] = {
+    # the built-in catalog's range in the comments: each bound leaves it two decades or more
+    "resistance": Bound(1e-3, 1e3, "Ohm"),  # 0.299 .. 7.39
+    "inductance": Bound(1e-7, 1.0, "H"),  # 8.2e-5 .. 7.46e-4
+    "torque_constant": Bound(1e-4, 10.0, "N m/A"),  # 0.0234 .. 0.0603
+    "rotor_inertia": Bound(1e-10, 10.0, "kg m2"),  # 8.85e-7 .. 1.42e-5
+    "supply_voltage": Bound(0.01, 1e4, "V"),  # 12 .. 48
+    "nominal_current": Bound(1e-3, 1e3, "A"),  # 0.687 .. 6
+    "nominal_torque": Bound(1e-5, 1e3, "N m"),  # 0.0263 .. 0.187
+    "no_load_current": Bound(0.0, 100.0, "A"),  # 0 .. 0.165
+    "viscous_friction": Bound(0.0, 1.0, "N m s/rad"),  # 0 .. 6.33e-6
+    "copper_temperature_coefficient": Bound(0.0, 1.0, "1/K"),  # 3.92e-3 for copper
+    "coulomb_friction": Bound(0.0, 100.0, "N m"),  # 0 .. 8.9e-3 (k I0)
+    "max_speed": Bound(1.0, 1e6, "rad/s"),  # 1183 .. 1885
+    "r_th_winding_housing": Bound(1e-3, 1e4, "K/W"),  # 1.7 .. 3.1
+    "r_th_housing_ambient": Bound(1e-3, 1e4, "K/W"),  # 4.65 .. 14
+    "tau_winding": Bound(1e-2, 1e6, "s"),  # 12 .. 42.8
+    "tau_housing": Bound(1e-2, 1e6, "s"),  # 593 .. 809
+    "ambient_temperature": Bound(-100.0, 200.0, "degC"),  # 25 .. 40
+    "max_winding_temperature": Bound(-100.0, MAX_WINDING_TEMPERATURE, "degC"),  # 100 .. 155
+}
+"""The plausible range of each of a motor's figures (docs/refusals.md lists them)."""
 MOTOR_OPTIONAL = ("coulomb_friction", "max_speed", "r_th_winding_housing", "r_th_housing_ambient", "tau_winding",
                   "tau_housing", "max_winding_temperature")
+"""The figures a data sheet may not give (None: unknown; in the drive FMU, 0)."""
 THERMAL_FIGURES = ("r_th_winding_housing", "r_th_housing_ambient", "tau_winding", "tau_housing")
-"""The motor's figures by the check they get (positive, >= 0, >= 0 or unknown), and the thermal
-model's four, given all or none."""
+"""The thermal model's four figures, given all or none."""
 
 
 def motor_rules(values, ops=FLOAT_OPS) -> list[tuple]:
-    """The ranges of a motor's figures ``values`` (by name; an optional one may be None,
-    unknown), as ``(ok, message, value)``: ``message % value`` says what is wrong when ``ok``
-    is false. Floats, or the native build's symbols (which print the same messages)."""
-    rules = [(values[n] > 0.0, f"{n} must be a positive number, got %.15g", values[n]) for n in MOTOR_POSITIVE]
-    rules += [(values[n] >= 0.0, f"{n} must be >= 0, got %.15g", values[n]) for n in MOTOR_NONNEGATIVE]
-    rules += [(values[n] >= 0.0, f"{n} must be >= 0 or unknown, got %.15g", values[n]) for n in MOTOR_OPTIONAL
-              if values[n] is not None]
+    """The ranges of a motor's figures ``values`` (by name; one None is unknown, or of the wrong
+    type, and its rules are skipped), as ``(ok, message, value)``: ``message % value`` says what
+    is wrong when ``ok`` is false. Floats, or the native build's symbols (which print the same
+    messages; there 0 is an unknown optional figure)."""
+    rules = bound_rules(MOTOR_BOUNDS, values, ops, MOTOR_OPTIONAL)
+    if known(values, "no_load_current", "nominal_current"):  # no motor idles on more than it may carry
+        rules.append((values["no_load_current"] < values["nominal_current"],
+                      "no_load_current must be below nominal_current, got %.15g and %.15g A",
+                      (values["no_load_current"], values["nominal_current"])))
+    # no relation between max_winding_temperature and ambient_temperature: an ambient at or above
+    # a motor's limit (size --ambient 100) is a duty that motor fails, which sizing reports, not a typo
     return rules
 
 
@@ -83,22 +115,26 @@ class DCMotor:
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        problems = []
-        for name in (*MOTOR_POSITIVE, *MOTOR_NONNEGATIVE, *MOTOR_OPTIONAL, "ambient_temperature"):
-            value = getattr(self, name)
-            if not (value is None and name in MOTOR_OPTIONAL) and not (
-                    isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)):
-                problems.append(f"motor {self.name}: {name} must be a finite number, got {value!r}")
-        if not problems:
-            problems += [f"motor {self.name}: " + message % value
-                         for ok, message, value in motor_rules(self.__dict__) if not ok]
-        thermal = tuple(getattr(self, name) for name in THERMAL_FIGURES)
-        if any(v is None for v in thermal) and not all(v is None for v in thermal):
-            problems.append(f"motor {self.name}: give all four thermal figures or none")
+        values, problems = self.check(self.__dict__)
         if problems:
-            raise ParameterError(problems)
+            raise ParameterError([f"motor {self.name}: {problem}" for problem in problems])
+        for name, value in values.items():
+            object.__setattr__(self, name, value)  # an integer figure as the float it stands for
         if self.coulomb_friction is None:
             object.__setattr__(self, "coulomb_friction", self.torque_constant * self.no_load_current)
+
+    @classmethod
+    def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        """The figures ``values`` (by field name; a required one may be missing) checked, every
+        problem at once: types (:func:`~motor_models.validation.field_problems`), then
+        :func:`motor_rules` on those of the right type, then the thermal figures all or none.
+        Returns the values to keep and the problems; the catalog asks this of an entry."""
+        clean, problems = field_problems(cls, values)
+        problems += [message % value for ok, message, value in motor_rules(clean) if not ok]
+        given = [values.get(name) is not None for name in THERMAL_FIGURES]
+        if any(given) and not all(given):
+            problems.append("give all four thermal figures or none")
+        return clean, problems
 
     @property
     def thermal_known(self) -> bool:

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from pupu3_model.errors import ParameterError
+from pupu3_model.files import shown
 from pupu3_model.scalar_ops import FLOAT_OPS
 
 from .sampled import per_column, trapezoid
+from .validation import Bound, bound_rules, field_problems, known
 
 STEEL_DENSITY = 7800.0  # kg/m^3
 # end fixity -> (buckling factor f_k, critical-speed factor f_n), HIWIN catalogue
@@ -26,18 +30,58 @@ BUCKLING_USE = 0.5  # and at most half of the buckling load
 DN_LIMIT = 70000.0  # rolled screws: d [mm] * n [rpm] <= 70000
 
 
+SCREW_BOUNDS: dict[str, Bound] = {
+    # the built-in catalog's range in the comments: each bound leaves it two decades or more
+    "lead": Bound(1e-5, 1.0, "m"),  # 0.003 .. 0.01
+    "diameter": Bound(1e-5, 10.0, "m"),  # 0.012 .. 0.025
+    "core_diameter": Bound(1e-5, 10.0, "m"),  # 0.0085 .. 0.0218, below the diameter
+    "length": Bound(1e-3, 100.0, "m"),  # 0.4
+    "efficiency": Bound(0.0, 1.0, low_open=True),  # 0.36 .. 0.9
+    "back_efficiency": Bound(0.0, 1.0),  # 0 .. 0.8, at most the efficiency
+    "inertia": Bound(0.0, 100.0, "kg m2"),  # derived: 6.4e-6 .. 3.8e-5
+    "dynamic_load": Bound(0.1, 1e7, "N"),  # 5100 .. 16100
+    "static_load": Bound(0.1, 1e7, "N"),  # 10100 .. 44900
+    "thread_depth": Bound(1e-6, 1.0, "m"),  # 0.0015, at most the thread's (diameter - core_diameter) / 2
+    "nut_length": Bound(1e-4, 10.0, "m"),
+    "max_nut_pressure": Bound(1e3, 1e10, "Pa"),  # a sliding nut: some 1e7 (10 N/mm2)
+    "max_pv": Bound(1e2, 1e10, "Pa m/s"),  # some 1e6 to 1e7
+    "max_sliding_speed": Bound(1e-4, 100.0, "m/s"),  # some 0.1 to 1
+}
+"""The plausible range of each of a screw's figures (docs/refusals.md lists them)."""
+SCREW_OPTIONAL = ("inertia", "dynamic_load", "static_load", "thread_depth", "nut_length", "max_nut_pressure", "max_pv",
+                  "max_sliding_speed")
+"""The figures that may be unknown (None; in the drive FMU, 0) or, the inertia, derived."""
+MAX_STARTS = 10
+"""The most starts a thread has (pitch = lead / starts)."""
+
+
 def screw_rules(values, ops=FLOAT_OPS) -> list[tuple]:
-    """The ranges of a screw's figures ``values`` (by name; ``inertia`` may be None, derived), as
-    ``(ok, message, value)``, ``message % value`` saying what is wrong: floats, or the native
-    build's symbols."""
-    rules = [(values[n] > 0.0, f"{n} must be a positive length [m], got %.15g", values[n])
-             for n in ("lead", "diameter", "core_diameter", "length")]
-    efficiency, back = values["efficiency"], values["back_efficiency"]
-    rules.append((ops.all_of(efficiency > 0.0, efficiency <= 1.0), "efficiency must lie in (0, 1], got %.15g",
-                  efficiency))
-    rules.append((ops.all_of(back >= 0.0, back <= 1.0), "back_efficiency must lie in [0, 1], got %.15g", back))
-    if values["inertia"] is not None:
-        rules.append((values["inertia"] >= 0.0, "inertia must be >= 0, got %.15g", values["inertia"]))
+    """The ranges of a screw's figures ``values`` (by name; one None is unknown, derived or of the
+    wrong type, and its rules are skipped), as ``(ok, message, value)``, ``message % value``
+    saying what is wrong: floats, or the native build's symbols (there 0 is an unknown load
+    rating; the figures the drive FMU has no parameter for are absent)."""
+    rules = bound_rules(SCREW_BOUNDS, values, ops, SCREW_OPTIONAL)
+    if known(values, "core_diameter", "diameter"):  # the root of the thread lies inside its crest
+        rules.append((values["core_diameter"] < values["diameter"],
+                      "core_diameter must be below diameter, got %.15g and %.15g m",
+                      (values["core_diameter"], values["diameter"])))
+    if known(values, "back_efficiency", "efficiency"):  # friction takes from both ways: no screw gives back more
+        rules.append((values["back_efficiency"] <= values["efficiency"],
+                      "back_efficiency must be at most efficiency, got %.15g and %.15g",
+                      (values["back_efficiency"], values["efficiency"])))
+    if known(values, "back_efficiency", "lead", "diameter"):
+        # a self-locking screw's lowering torque takes its lead angle from d - lead / 2 (lowering_efficiency):
+        # a lead of two diameters would make it negative, and no such screw locks
+        back, lead, diameter = values["back_efficiency"], values["lead"], values["diameter"]
+        rules.append((ops.any_of(back != 0.0, lead < 2.0 * diameter),
+                      "a self-locking screw (back_efficiency 0) needs a lead below twice its diameter, got %.15g and"
+                      " %.15g m", (lead, diameter)))
+    if known(values, "thread_depth", "diameter", "core_diameter"):  # a nut engages no deeper than the thread is
+        depth, thread = values["thread_depth"], 0.5 * (values["diameter"] - values["core_diameter"])
+        # a depth written as exactly (d - d3) / 2 must pass whatever the subtraction rounds to
+        rules.append((depth <= thread * (1.0 + 1e-9),
+                      "thread_depth must be at most (diameter - core_diameter) / 2, got %.15g and %.15g m",
+                      (depth, thread)))
     return rules
 
 
@@ -83,28 +127,29 @@ class LeadScrew:
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        problems = []
-        for name in ("lead", "diameter", "core_diameter", "length", "efficiency", "back_efficiency"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)):
-                problems.append(f"screw {self.name}: {name} must be a finite number, got {value!r}")
-        if not problems:
-            problems += [f"screw {self.name}: " + message % value
-                         for ok, message, value in screw_rules(self.__dict__) if not ok]
-        if self.end_fixity not in END_FIXITY:
-            problems.append(f"screw {self.name}: end_fixity must be one of {', '.join(END_FIXITY)},"
-                            f" got {self.end_fixity!r}")
-        for name in ("thread_depth", "nut_length", "max_nut_pressure", "max_pv", "max_sliding_speed"):
-            value = getattr(self, name)
-            if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
-                                          and math.isfinite(value) and value > 0):
-                problems.append(f"screw {self.name}: {name} must be a positive number or unknown, got {value!r}")
-        if not (isinstance(self.starts, int) and not isinstance(self.starts, bool) and 1 <= self.starts <= 10):
-            problems.append(f"screw {self.name}: starts must be a whole number in [1, 10], got {self.starts!r}")
+        values, problems = self.check(self.__dict__)
         if problems:
-            raise ParameterError(problems)
+            raise ParameterError([f"screw {self.name}: {problem}" for problem in problems])
+        for name, value in values.items():
+            object.__setattr__(self, name, value)  # an integer figure as the float it stands for
         if self.inertia is None:
             object.__setattr__(self, "inertia", math.pi * STEEL_DENSITY * self.diameter**4 * self.length / 32.0)
+
+    @classmethod
+    def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        """The figures ``values`` (by field name; a required one may be missing) checked, every
+        problem at once: types (:func:`~motor_models.validation.field_problems`), then
+        :func:`screw_rules`, the end fixity and the starts. Returns the values to keep and the
+        problems; the catalog asks this of an entry."""
+        clean, problems = field_problems(cls, values)
+        problems += [message % value for ok, message, value in screw_rules(clean) if not ok]
+        fixity = clean.get("end_fixity")
+        if fixity is not None and fixity not in END_FIXITY:
+            problems.append(f"end_fixity must be one of {', '.join(END_FIXITY)}, got {shown(fixity)}")
+        starts = clean.get("starts")
+        if starts is not None and not 1 <= starts <= MAX_STARTS:
+            problems.append(f"starts must be a whole number in [1, {MAX_STARTS}], got {shown(starts)}")
+        return clean, problems
 
     @property
     def pitch_diameter(self) -> float:
@@ -195,15 +240,19 @@ MIN_GEAR_RATIO = 1.0 / MAX_GEAR_RATIO
 travel per motor radian overflow)."""
 
 
+GEAR_BOUNDS: dict[str, Bound] = {
+    "ratio": Bound(MIN_GEAR_RATIO, MAX_GEAR_RATIO),  # the gearheads: 3.5 .. 128
+    "efficiency": Bound(0.0, 1.0, low_open=True),  # 0.59 .. 0.9
+    "inertia": Bound(0.0, 1.0, "kg m2"),  # at the motor shaft; the gearheads: 4e-8 .. 1.5e-6
+}
+"""The plausible range of a gear's (and a gearhead's) figures (docs/refusals.md lists them)."""
+
+
 def gear_rules(values, ops=FLOAT_OPS) -> list[tuple]:
-    """The ranges of a gear's ``ratio``, ``efficiency`` and ``inertia`` (by name in ``values``), as
-    ``(ok, message, value)``: floats, or the native build's symbols."""
-    ratio, efficiency, inertia = values["ratio"], values["efficiency"], values["inertia"]
-    return [(ops.all_of(ratio >= MIN_GEAR_RATIO, ratio <= MAX_GEAR_RATIO),
-             f"gear ratio must lie in [{MIN_GEAR_RATIO:g}, {MAX_GEAR_RATIO:g}], got %.15g", ratio),
-            (ops.all_of(efficiency > 0.0, efficiency <= 1.0), "gear efficiency must lie in (0, 1], got %.15g",
-             efficiency),
-            (inertia >= 0.0, "gear inertia must be >= 0, got %.15g", inertia)]
+    """The ranges of a gear's ``ratio``, ``efficiency`` and ``inertia`` (by name in ``values``; a
+    None is of the wrong type and skipped), as ``(ok, message, value)``: floats, or the native
+    build's symbols."""
+    return bound_rules(GEAR_BOUNDS, values, ops, prefix="gear ")
 
 
 @dataclass(frozen=True)
@@ -216,9 +265,12 @@ class Gear:
     inertia: float = 0.0
 
     def __post_init__(self) -> None:
-        problems = [message % value for ok, message, value in gear_rules(self.__dict__) if not ok]
+        values, problems = field_problems(Gear, self.__dict__)
+        problems += [message % value for ok, message, value in gear_rules(values) if not ok]
         if problems:
             raise ParameterError(problems)
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
 
 
 def mean_cubic_load(force, screw_speed, t, dwell: float = 0.0):

@@ -9,14 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motor import REFERENCE_TEMPERATURE, DCMotor
+from .motor import MAX_WINDING_TEMPERATURE, REFERENCE_TEMPERATURE, DCMotor
 from .sampled import running_sum, trapezoid
-
-MAX_WINDING_TEMPERATURE = 1000.0
-"""[degC] the hottest winding the models speak of: the winding would have burnt long before
-(insulation classes end near 200 degC), so beyond this the model is past its validity. A duty
-whose copper loss grows with the resistance faster than the motor sheds it (thermal runaway)
-is reported at this temperature."""
 
 
 def thermal_matrix(motor: DCMotor) -> tuple[float, float, float, float, float]:

@@ -50,13 +50,13 @@ def test_published_amplifier_and_gearhead_figures():
 
 
 def test_component_mistakes_are_named():
-    with pytest.raises(ParameterError, match="peak_current is below continuous_current"):
+    with pytest.raises(ParameterError, match="peak_current must be at least continuous_current, got 4 and 5 A"):
         Amplifier("a", 8, 56, 5, 4, 10, 0.9)
     with pytest.raises(ParameterError, match="supply_max must exceed supply_min"):
         Amplifier("a", 56, 8, 5, 15, 10, 0.9)
-    with pytest.raises(ParameterError, match="max_intermittent_torque is below"):
+    with pytest.raises(ParameterError, match="max_intermittent_torque must be at least max_continuous_torque"):
         Gearhead("g", 4.0, 0.8, 1e-7, 1.0, 0.5)
-    with pytest.raises(ParameterError, match="ratio must be a positive number"):
+    with pytest.raises(ParameterError, match="ratio must be a finite number, got nan"):
         Gearhead("g", math.nan, 0.8, 1e-7, 1.0, 2.0)
 
 
@@ -124,5 +124,5 @@ def test_a_sliding_nut_pressure_and_pv_and_their_limits(paper):
     checks = {c.check: c for c in sized.checks}
     assert checks["nut pressure"].passed and checks["nut sliding speed"].passed and not checks["nut PV"].passed
     assert all(name not in {c.check for c in unknown.checks} for name in ("nut pressure", "nut PV"))
-    with pytest.raises(ParameterError, match="nut_length must be a positive number"):
+    with pytest.raises(ParameterError, match=r"nut_length must lie in \[1e-4, 10\] m, got -1"):
         CATALOG.screw("Tr12x3", nut_length=-1.0)

@@ -34,7 +34,7 @@ def test_no_load_speed_is_analytic(motor, screw):
 
 
 def test_stall_current_is_u_over_r(motor, screw):
-    locked = Drive(motor.replace(rotor_inertia=1e6), screw)  # a rotor that cannot turn in the time
+    locked = Drive(motor.replace(rotor_inertia=10.0), screw)  # the heaviest rotor taken: it hardly turns in 5 ms
     for _ in range(50):
         locked.step(motor.supply_voltage, 0.0, 1e-4)
     assert locked.current == pytest.approx(motor.supply_voltage / motor.resistance, rel=1e-6)

@@ -286,8 +286,8 @@ def mechanics(max_condition: float = DEFAULT_MAX_CONDITION) -> TracedModel:
 
 def _component_checks(values: dict) -> list[Check]:
     """The drive FMU's motor, screw and gear figures: the rules of motor_models (``motor_rules``,
-    ``screw_rules``, ``gear_rules``), 0 standing for an unknown optional figure, as in the
-    Python FMU."""
+    ``screw_rules``, ``gear_rules``: every plausibility bound and relation of docs/refusals.md
+    among the FMU's parameters), 0 standing for an unknown optional figure, as in the Python FMU."""
     from motor_models.motor import THERMAL_FIGURES, motor_rules
     from motor_models.screw import gear_rules, screw_rules
 
@@ -296,8 +296,9 @@ def _component_checks(values: dict) -> list[Check]:
     for prefix, owner, rules in (("motor", "motor motor: ", motor_rules), ("screw", "screw screw: ", screw_rules),
                                  ("gear", "", gear_rules)):
         part = {name.removeprefix(f"{prefix}."): v for name, v in values.items() if name.startswith(f"{prefix}.")}
-        for ok, message, value in rules(part, SYMBOLIC_OPS):
-            checks.append(Check(ok, f"invalid parameters: {owner}{message}", (value,), ERROR))
+        for ok, message, value in rules(part, SYMBOLIC_OPS):  # a relation's rule prints both its figures
+            values_printed = value if isinstance(value, tuple) else (value,)
+            checks.append(Check(ok, f"invalid parameters: {owner}{message}", values_printed, ERROR))
     thermal = [values[f"motor.{name}"] for name in THERMAL_FIGURES]
     none, every = (SYMBOLIC_OPS.all_of(*(v == 0.0 for v in thermal)),
                    SYMBOLIC_OPS.all_of(*(v != 0.0 for v in thermal)))
