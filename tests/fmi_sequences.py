@@ -236,6 +236,32 @@ def drive_parameter_recovery(raw: Raw) -> dict:
     return out
 
 
+IMPLAUSIBLE_DRIVE_PARAMETERS = (
+    ("motor.resistance", 1e300), ("motor.inductance", 1e-300), ("motor.torque_constant", 1e200),
+    ("motor.tau_winding", 1e-9), ("motor.ambient_temperature", -1e300), ("motor.max_speed", -1.0),
+    ("motor.no_load_current", 5.0), ("screw.lead", 1e300), ("screw.inertia", 1e3), ("screw.dynamic_load", -5500.0),
+    ("screw.static_load", -5.0), ("screw.core_diameter", 0.02), ("gear.inertia", 10.0))
+"""Drive parameters beyond their plausibility bounds (docs/refusals.md), or at odds with another
+(a no-load current above the nominal one, a core diameter above the diameter), one at a time."""
+
+
+def drive_implausible_parameters(raw: Raw) -> dict:
+    """Each of :data:`IMPLAUSIBLE_DRIVE_PARAMETERS` set alone, refused at fmi2ExitInitializationMode
+    with its message; put back, the next one is tried; all put back, the drive initializes."""
+    raw.setup()
+    raw.enter()
+    out = {}
+    for name, bad in IMPLAUSIBLE_DRIVE_PARAMETERS:
+        good = raw.get(name)[1][0]
+        raw.set(**{name: bad})
+        status = raw.exit()
+        messages = raw.messages()
+        out[name] = [status, messages[-1] if messages else ""]
+        raw.set(**{name: good})
+    out["exit_fixed"] = raw.exit()
+    return out
+
+
 def drive_coupling_step(raw: Raw) -> dict:
     """A coupling step of 0 refused at initialization; corrected, the interface Jacobian reads
     finite, and a step later still."""
