@@ -38,7 +38,6 @@ import math
 import os
 import threading
 import time
-import tomllib
 from dataclasses import dataclass, field
 from itertools import product
 from pathlib import Path
@@ -110,7 +109,10 @@ check_names(RESULT_FIELDS, "sweep results")
 
 
 def _number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite number as TOML gives it (not a bool, not an integer no float holds)."""
+    from pupu3_model.files import finite_number
+
+    return finite_number(value) is not None
 
 
 def _text(value: object) -> bool:
@@ -164,13 +166,10 @@ class SweepConfig:
         ``catalog`` (a user's catalog file) overrides the file's own ``catalog`` key.
         """
         from motor_models import load_catalog
-        from pupu3_model.files import MAX_TOML_BYTES, read_text
+        from pupu3_model.files import load_toml, shown
 
         path = Path(path)
-        try:
-            data = tomllib.loads(read_text(path, "sweep file", ParameterError, MAX_TOML_BYTES))
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"not valid TOML: {exc}", source=str(path)) from None
+        data = load_toml(path, "sweep file", ParameterError)
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
             raise ParameterError("needs a [sweep] section", source=str(path))
@@ -190,9 +189,9 @@ class SweepConfig:
                 continue
             bad = [item for item in items if not test(item)]
             if bad:
-                listed = ", ".join(map(repr, bad))
+                listed = ", ".join(map(shown, bad))
                 problems.append(f"{key}: {listed} {'is' if len(bad) == 1 else 'are'} not {wanted}" if kind == "list"
-                                else f"{key} = {value!r} is not {wanted}")
+                                else f"{key} = {shown(value)} is not {wanted}")
                 values.pop(key)  # checked no further; the other keys still are, so all problems show at once
         if catalog is not None:
             values["catalog"] = str(Path(catalog).resolve())

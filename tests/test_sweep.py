@@ -324,7 +324,7 @@ def test_the_results_csv_holds_the_parquet_rows_and_columns(tmp_path):
     tricky = next(r for r in from_csv if r["case"] == "0" * 16)
     assert tricky["failure"] == 'DriveError: "x", then\na second line' and tricky["rms_torque"] == 0.1 + 0.2
     assert tricky["peak_torque"] == 5e-324 and tricky["peak_speed"] is None
-    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet", "units.json"]
     written = (out / "results.csv").read_bytes()
     for name in ("results.csv", "results.parquet"):
         (out / name).unlink()
@@ -333,7 +333,8 @@ def test_the_results_csv_holds_the_parquet_rows_and_columns(tmp_path):
     assert done.returncode == 0 and "results.csv" in done.stdout, done.stderr
     assert (out / "results.csv").read_bytes() == written
     assert pq.read_table(out / "results.parquet").to_pylist() == table.to_pylist()
-    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet", "sweep_report.html"]
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet", "sweep_report.html",
+                                                    "units.json"]
 
 
 def test_a_results_csv_that_fails_midway_leaves_both_tables_as_they_were(tmp_path, monkeypatch):
@@ -364,7 +365,7 @@ def test_a_results_csv_that_fails_midway_leaves_both_tables_as_they_were(tmp_pat
     with pytest.raises(OSError, match="No space left"):
         write_tables(out, [*rows, {**rows[0], "case": "1" * 16}])
     assert {name: (out / name).read_bytes() for name in before} == before
-    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == ["results", "results.csv", "results.parquet", "units.json"]
 
 
 def test_a_row_interrupted_while_it_is_written_leaves_no_part_file(tmp_path, monkeypatch):

@@ -619,9 +619,6 @@ def test_a_sweep_reads_its_robot_and_catalog_files_by_the_same_reader(tmp_path, 
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.xfail(strict=True, raises=OverflowError,
-                   reason="sweep.py's own number test (_number) and TOML load are to use"
-                   " pupu3_model.files.finite_number and load_toml: wired outside this branch")
 @pytest.mark.parametrize("axis", ["gears = [VALUE]", "payloads = [VALUE]", "durations = [VALUE]", "dt = VALUE",
                                   "dwell = VALUE"])
 def test_a_sweep_axis_beyond_float_range_is_refused_in_one_line(tmp_path, capsys, axis):
