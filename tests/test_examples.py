@@ -87,3 +87,17 @@ def test_the_open_loop_voltages_move_the_robot_along_the_vertical_example(tmp_pa
     assert [f["role"] for f in summary["inputs"]["files"]] == ["voltages"]
     worst = max(leg["max_tracking_error"] for leg in summary["legs"].values())
     assert 1e-5 < worst < 5e-3
+
+
+def test_the_repository_ignores_what_the_tour_writes():
+    import shutil
+    import subprocess
+
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    written = re.findall(r"--(?:out|plots) (\S+)", _tour())
+    assert len(written) >= 10
+    for path in written:
+        done = subprocess.run(["git", "check-ignore", "-q", path.rstrip("/") + ("/x" if path.endswith("/") else "")],
+                              cwd=ROOT, check=False)
+        assert done.returncode == 0, f"{path} (written by the tour) is not ignored"
