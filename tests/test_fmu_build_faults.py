@@ -354,3 +354,17 @@ def test_a_failed_stage_removes_its_files_and_the_folders_it_made_only(tmp_path)
     (tmp_path / "a" / "other").write_text("written by someone else meanwhile")
     stage.abort()
     assert not (tmp_path / "a" / "b").exists() and (tmp_path / "a" / "other").exists()
+
+
+def test_a_compiler_that_hangs_is_given_up_on_in_words(tmp_path, monkeypatch):
+    """No hang: a compile past COMPILE_TIMEOUT (shortened here) is killed and the build refused."""
+    from fmu_src.native import build
+
+    env = _fake_compiler(tmp_path, "sleep 60 &\nsleep 60\n")  # a child of its own too, holding the pipes
+    monkeypatch.setenv("PATH", env["PATH"])
+    monkeypatch.setattr(build, "COMPILE_TIMEOUT", 1.0)
+    with pytest.raises(build.NativeBuildError, match=r"did not finish compiling .* within 1 s"):
+        build.compile_binary("linux64", tmp_path, 2, tmp_path / "Hung.so")
+    assert not (tmp_path / "Hung.so").exists()
+    left = subprocess.run(["pgrep", "-f", "sleep 60"], capture_output=True, text=True, check=False).stdout.split()
+    assert left == [], "the hung compiler's processes outlived the build"

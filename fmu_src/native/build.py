@@ -201,6 +201,34 @@ def _stderr_summary(stderr: str, limit: int = 300) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+def _run_compiler(command: list[str], folder: Path, unrunnable: str, hung: str) -> subprocess.CompletedProcess:
+    """Run the compiler in a process group of its own, so that a compiler that hangs (or the
+    cc1 it started) is killed whole after :data:`COMPILE_TIMEOUT`, and so is one left running
+    when the build is interrupted; NativeBuildError with ``unrunnable`` or ``hung`` otherwise."""
+    import signal
+
+    try:
+        process = subprocess.Popen(command, cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   errors="replace", start_new_session=hasattr(os, "killpg"))
+    except OSError as error:  # not executable, a script without its interpreter: not a file pupu3 writes
+        raise NativeBuildError(f"{unrunnable}: {error.strerror or error}") from None
+    try:
+        stdout, stderr = process.communicate(timeout=COMPILE_TIMEOUT)
+    except BaseException as exc:  # the timeout, or Ctrl-C: nothing of the compiler outlives the build
+        if hasattr(os, "killpg"):
+            try:
+                os.killpg(process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        else:
+            process.kill()
+        process.communicate()
+        if isinstance(exc, subprocess.TimeoutExpired):
+            raise NativeBuildError(hung) from None
+        raise
+    return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
+
+
 def compile_binary(platform: str, folder: Path, fmi_version: int, out: Path) -> None:
     """Compile the sources in ``folder`` into the shared library ``out`` for ``platform``, and
     check what the compiler wrote (``binary_check.py``): it loads (here, for this machine's
@@ -216,13 +244,8 @@ def compile_binary(platform: str, folder: Path, fmi_version: int, out: Path) -> 
     flags += ["-fPIC", "-fvisibility=hidden"] if platform == "linux64" else ["-static-libgcc"]
     out.parent.mkdir(parents=True, exist_ok=True)
     command = [cc, *flags, "-o", os.path.relpath(out, folder), *sources, "-lm"]
-    try:
-        done = subprocess.run(command, cwd=folder, capture_output=True, text=True, errors="replace", check=False,
-                              timeout=COMPILE_TIMEOUT)
-    except OSError as error:  # not executable, a script without its interpreter: not a file pupu3 writes
-        raise NativeBuildError(f"{cc} could not be run to compile {what}: {error.strerror or error}") from None
-    except subprocess.TimeoutExpired:  # a hung compiler must not hang the command (the child is killed)
-        raise NativeBuildError(f"{cc} did not finish compiling {what} within {COMPILE_TIMEOUT:g} s") from None
+    done = _run_compiler(command, folder, f"{cc} could not be run to compile {what}",
+                         f"{cc} did not finish compiling {what} within {COMPILE_TIMEOUT:g} s")
     if done.returncode != 0:
         raise NativeBuildError(f"{cc} failed to compile {what} ({exit_status(done.returncode)}):"
                                f" {_stderr_summary(done.stderr)}", done.stderr)
