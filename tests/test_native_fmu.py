@@ -445,13 +445,12 @@ def test_the_win64_dll_runs_the_same_host_under_wine(native_fmu_dir, tmp_path, m
     _run_host(native_fmu_dir, tmp_path, model, True, 6, "vertical", 0.1)
 
 
-def test_build_fmu_native_writes_both_versions(tmp_path):
+def test_build_fmu_native_writes_fmi_3(tmp_path):
+    """The command's FMI 3.0 build (its FMI 2.0 one is the build script's, below: the same call)."""
     from pupu3.cli import main
 
-    assert main(["build-fmu", "--native", "--platforms", "linux64", "--out", str(tmp_path / "two")]) == 0
     assert main(["build-fmu", "--native", "--fmi-version", "3", "--platforms", "linux64",
                  "--out", str(tmp_path / "three")]) == 0
-    assert _description(tmp_path / "two" / f"{MODEL}.fmu").get("fmiVersion") == "2.0"
     assert _description(tmp_path / "three" / f"{MODEL}.fmu").get("fmiVersion") == "3.0"
     assert not list(tmp_path.glob("*/.*part"))
 
