@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from test_hostile_input import pupu3, refused
 
 from motor_models import Amplifier, DCMotor, Gear, Gearhead, LeadScrew, load_catalog, load_motor
 from motor_models.components import AMPLIFIER_BOUNDS, GEARHEAD_BOUNDS
@@ -64,20 +65,6 @@ def refused_by_main(capsys, *arguments: str) -> str:
     lines = capsys.readouterr().err.strip().splitlines()
     assert status == 2, lines
     assert len(lines) == 1 and lines[0].startswith("pupu3: error: "), lines
-    return lines[0]
-
-
-def pupu3(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "pupu3", *arguments], capture_output=True, text=True, check=False,
-                          timeout=300, cwd=cwd)
-
-
-def refused(done: subprocess.CompletedProcess, *words: str) -> str:
-    lines = done.stderr.strip().splitlines()
-    assert done.returncode == 2, done.stderr[-3000:]
-    assert len(lines) == 1 and lines[0].startswith("pupu3: error: "), done.stderr[-3000:]
-    for word in words:
-        assert word in lines[0], lines[0]
     return lines[0]
 
 
