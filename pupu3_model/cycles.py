@@ -336,8 +336,10 @@ def _segment_samples(spec: object, dt: float) -> float:
     file, whose reader bounds its own rows, and for a spec :func:`_segment` will refuse)."""
     if not isinstance(spec, dict):
         return 0.0
+    if "csv" in spec:  # time-scaling a file keeps its rows: its count is its reader's, checked once it is read
+        return 0.0
     seconds = spec.get("dwell") if "dwell" in spec else spec.get("duration", PAPER_DURATION if "example" in spec else 0)
-    if ("csv" in spec and "duration" not in spec) or not _number(seconds) or not seconds > 0:
+    if not _number(seconds) or not seconds > 0:
         return 0.0
     return float(seconds) / dt + 1.0
 

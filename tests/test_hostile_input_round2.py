@@ -190,3 +190,13 @@ def test_an_unreadable_sweep_part_is_set_aside_and_its_case_runs_again(tmp_path,
     assert len(read_results(out)) == 1
     again = run_sweep(config, out, serial=True, progress=False)  # the resume runs the set-aside case again
     assert sorted(r["case"] for r in again) == sorted(r["case"] for r in rows)
+
+
+def test_a_long_time_scaled_file_segment_counts_its_rows_not_its_duration(tmp_path):
+    """A csv segment time-scaled to 3000 s keeps its six rows: the bound counts samples, so the
+    cycle is read (its rows are what dynamics writes), not refused for 3e6 samples it has not."""
+    (tmp_path / "slow.csv").write_text("t,x,y,z\n" + "".join(f"{k * 0.2:.1f},0,0,{0.4 + 0.002 * k}\n" for k in range(6)))
+    cycle = _cycle(tmp_path, 'csv = "slow.csv"\nduration = 3000.0')
+    done = pupu3("dynamics", "--cycle", str(cycle), "--dt", "0.001", "--out", str(tmp_path / "out.csv"))
+    assert done.returncode == 0, done.stderr
+    assert "(6 samples, 3000 s)" in done.stdout
