@@ -195,7 +195,8 @@ def test_an_unreadable_sweep_part_is_set_aside_and_its_case_runs_again(tmp_path,
 def test_a_long_time_scaled_file_segment_counts_its_rows_not_its_duration(tmp_path):
     """A csv segment time-scaled to 3000 s keeps its six rows: the bound counts samples, so the
     cycle is read (its rows are what dynamics writes), not refused for 3e6 samples it has not."""
-    (tmp_path / "slow.csv").write_text("t,x,y,z\n" + "".join(f"{k * 0.2:.1f},0,0,{0.4 + 0.002 * k}\n" for k in range(6)))
+    rows = "".join(f"{k * 0.2:.1f},0,0,{0.4 + 0.002 * k}\n" for k in range(6))
+    (tmp_path / "slow.csv").write_text("t,x,y,z\n" + rows)
     cycle = _cycle(tmp_path, 'csv = "slow.csv"\nduration = 3000.0')
     done = pupu3("dynamics", "--cycle", str(cycle), "--dt", "0.001", "--out", str(tmp_path / "out.csv"))
     assert done.returncode == 0, done.stderr
