@@ -203,9 +203,9 @@ def input_files(args: argparse.Namespace) -> list[tuple[str, Path]]:
 def _sweep_file(config: Path, key: str) -> Path | None:
     """The file a SWEEP.toml's ``key`` names (relative to it), for the run's record; None when
     absent (the file was read and checked already: this only looks the path up again)."""
-    import tomllib
+    from pupu3_model.files import load_toml
 
-    value = tomllib.loads(config.read_text()).get("sweep", {}).get(key)
+    value = load_toml(config, "sweep file", UserError).get("sweep", {}).get(key)
     return config.parent / value if isinstance(value, str) else None
 
 
@@ -439,9 +439,10 @@ def run_sweep_command(args: argparse.Namespace) -> None:
     from .sweep import SweepConfig, SweepSummary, read_results, run_sweep, write_tables
 
     if args.report:
-        page = render_sweep_report(args.report)  # refuses a folder without results first
+        rows = read_results(args.report)  # once: the page and the whole-table files show the same rows
+        page = render_sweep_report(args.report, rows)  # refuses a folder without results first
         # the whole table again, from the results the page shows: after an interrupted sweep too
-        tables = write_tables(args.report, read_results(args.report))
+        tables = write_tables(args.report, rows)
         print(f"wrote {page}, {', '.join(path.name for path in tables)}")
         return
     if args.out is None:

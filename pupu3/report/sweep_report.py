@@ -116,11 +116,12 @@ def _recorded_inputs(out_dir: str | Path) -> str:
         return ""
 
 
-def render_sweep_report(out_dir: str | Path) -> Path:
-    """``DIR/sweep_report.html`` from the results in ``DIR/results``."""
+def render_sweep_report(out_dir: str | Path, rows: list[dict] | None = None) -> Path:
+    """``DIR/sweep_report.html`` from the results in ``DIR/results`` (``rows``, when the caller
+    has read them already: :func:`pupu3.sweep.read_results`)."""
     from motor_models import load_catalog
 
-    rows = read_results(out_dir)
+    rows = read_results(out_dir) if rows is None else rows
     if not rows:
         raise ParameterError(f"no results in {results_dir(out_dir)}: run the sweep first")
     catalog = load_catalog(None)
