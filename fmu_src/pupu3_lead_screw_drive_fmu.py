@@ -2,15 +2,19 @@
 
 A thin adapter over ``motor_models.Drive`` (bundled in the FMU's resources). Inputs: terminal
 voltage ``u`` [V], ``f_load`` [N], the force the nut must receive (the inverse dynamics'
-``f10``), and ``load_mass`` [kg], a mass the nut carries that the drive integrates itself (the
-coupled co-simulation's diagonal entry of the robot's mass matrix; 0 otherwise). Outputs: nut
-position and velocity, motor current, torque and speed, electrical and mechanical power,
-winding temperature; and the drive's interface Jacobian for an implicit coupling:
-``lambda_ddot_next`` [m/s2], the nut's mean acceleration over a step of the parameter
-``coupling_step`` [s] from now with the inputs held as set, and its derivatives by ``u`` and
-``f_load`` (``Drive.coupling_prediction``; direct feedthrough, computed when read). Every numeric
-motor, screw and gear figure is a parameter (``motor.resistance``, ``screw.lead``, ``gear.ratio``,
-...); 0 marks an unknown optional figure.
+``f10``), ``load_mass`` [kg], a mass the nut carries that the drive integrates itself (the
+coupled co-simulation's diagonal entry of the robot's mass matrix; 0 otherwise), and the current
+set point ``current_ref`` [A]. With the parameter ``current_controlled`` = 1 the drive follows
+``current_ref`` through its amplifier's current loop (the ``current_loop.*`` parameters: gain,
+largest output voltage, continuous and peak current, the peak's duration, rate) and ignores
+``u``; with 0 it applies ``u`` and ignores ``current_ref``. Outputs: nut position and velocity,
+motor current, torque and speed, electrical and mechanical power, winding temperature, the mean
+voltage applied over the last step ``u_mean``; and the drive's interface Jacobian for an implicit
+coupling: ``lambda_ddot_next`` [m/s2], the nut's mean acceleration over a step of the parameter
+``coupling_step`` [s] from now with the inputs held as set, and its derivatives by ``u``,
+``f_load`` and ``current_ref`` (``Drive.coupling_prediction``; direct feedthrough, computed when
+read). Every numeric motor, screw and gear figure is a parameter (``motor.resistance``,
+``screw.lead``, ``gear.ratio``, ...); 0 marks an unknown optional figure.
 The screw's end fixity and rolled/ground kind only enter the sizing checks, not the dynamics,
 and are not parameters here.
 
@@ -21,7 +25,8 @@ state outputs have no direct feedthrough; ``power_electrical`` (u i) and ``power
 Refusals (each logged with its reason, whatever the host's logging settings; docs/fmus.md):
 - fmi2SetReal of a NaN or infinite parameter, of a parameter after initialization, or of an input
   out of range (|u| over ten times the supply voltage, |f_load| over the screw's static load
-  rating, load_mass outside [0, 1e6] kg): fmi2Error, the old value stays.
+  rating, load_mass outside [0, 1e6] kg, |current_ref| over ten times the peak current):
+  fmi2Error, the old value stays.
 - an invalid parameter set: fmi2Error from fmi2ExitInitializationMode and from every later call
   that needs the drive, until the parameters are corrected.
 - a step the drive cannot take (its end state past the model's validity: not finite, the nut over
@@ -45,9 +50,10 @@ from motor_models import (
     load_motor,
     load_screw,
 )
-from motor_models.drive import MAX_STEP, stops
+from motor_models.drive import MAX_STEP, CurrentLoop, stops
 from motor_models.quantities import (
     COUPLING_OUTPUTS,
+    CURRENT_LOOP_PARAMETERS,
     DRIVE_INPUTS,
     GEAR_PARAMETERS,
     MOTOR_PARAMETERS,
@@ -70,12 +76,12 @@ class LeadScrewDrive(Pupu3Slave):
         super().__init__(**kwargs)
         self._drive = None
         self._register(drive_parameters(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0),
-                       DRIVE_INPUTS, [0.0, 0.0, 0.0], (*OUTPUTS, *COUPLING_OUTPUTS), nested=False)
+                       DRIVE_INPUTS, [0.0] * len(DRIVE_INPUTS), (*OUTPUTS, *COUPLING_OUTPUTS), nested=False)
         self._state_vrs = self._output_vrs[:len(OUTPUTS)]
         self._last_prediction = (0.0,) * len(COUPLING_OUTPUTS)
 
     def set_real(self, vrs, values):
-        if vrs == self._input_vrs:  # u, f_load and load_mass at once: the master's usual call
+        if vrs == self._input_vrs:  # u, f_load, load_mass and current_ref at once: the master's usual call
             problem = self._input_problem(values)
             if problem is not None:
                 self._refuse(problem)
@@ -120,14 +126,15 @@ class LeadScrewDrive(Pupu3Slave):
         drive = self._build()
         if drive is None:
             return (0.0,) * len(OUTPUTS)  # the call fails: _build logged why
-        u, f_load, load_mass = self._inputs
+        u, f_load, load_mass, _ = self._inputs
         return drive.outputs(u, f_load + load_mass * drive.nut_acceleration)
 
     def _prediction(self):
         drive = self._build()
         if drive is None:
             return (0.0,) * len(COUPLING_OUTPUTS)
-        values = drive.coupling_prediction(*self._inputs, self._parameters["coupling_step"])
+        u, f_load, load_mass, current_ref = self._inputs
+        values = drive.coupling_prediction(u, f_load, load_mass, self._parameters["coupling_step"], current_ref)
         for name, value in zip(COUPLING_OUTPUTS, values, strict=True):
             if not math.isfinite(value):  # as the native glue: refused, the last valid values kept
                 self._refuse(f"output {name} would not be finite ({value:g})", Fmi2Status.discard)
@@ -151,7 +158,12 @@ class LeadScrewDrive(Pupu3Slave):
                 gear = Gear(**{n: v[f"gear.{n}"] for n in GEAR_PARAMETERS})
                 if not 0.0 < v["coupling_step"] <= MAX_STEP:
                     raise ParameterError(f"coupling_step must lie in (0, {MAX_STEP:g}] s, got {v['coupling_step']!r}")
-                self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"], **stops(v["stroke_min"], v["stroke_max"]))
+                if v["current_controlled"] not in (0.0, 1.0):
+                    raise ParameterError(f"current_controlled must be 0 or 1, got {v['current_controlled']!r}")
+                loop = (CurrentLoop(**{n: v[f"current_loop.{n}"] for n in CURRENT_LOOP_PARAMETERS})
+                        if v["current_controlled"] == 1.0 else None)
+                self._drive = Drive(motor, screw, gear, lambda0=v["lambda0"], **stops(v["stroke_min"], v["stroke_max"]),
+                                    current_loop=loop)
             except Pupu3Error as error:
                 self._failure = f"invalid parameters: {type(error).__name__}: {error}"
         if self._drive is None and report:
@@ -174,9 +186,9 @@ class LeadScrewDrive(Pupu3Slave):
         drive = self._build()
         if drive is None:
             return False
-        u, f_load, load_mass = self._inputs
+        u, f_load, load_mass, current_ref = self._inputs
         try:
-            drive.step(u, f_load, step_size, load_mass)
+            drive.step(u, f_load, step_size, load_mass, current_ref)
         except DriveError as error:
             self._refuse(str(error), Fmi2Status.discard)
             return False

@@ -29,7 +29,9 @@ from .screw import LeadScrew
 DEFAULT_MOTOR = "RE30-48V"
 """The drive of the built-in defaults: maxon RE 30, 48 V ..."""
 DEFAULT_SCREW = "R12-05"
-"""... on a HIWIN R12-05 ball screw (12 mm, 5 mm lead)."""
+"""... on a HIWIN R12-05 ball screw (12 mm, 5 mm lead) ..."""
+DEFAULT_AMPLIFIER = "EPOS4-50-5"
+"""... fed by a maxon EPOS4 50/5, whose current, speed and position loops control it."""
 
 _KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier}
 
@@ -172,3 +174,8 @@ def load_motor(motor_id: str, **overrides) -> DCMotor:
 def load_screw(screw_id: str, **overrides) -> LeadScrew:
     """The built-in catalog's screw ``screw_id``, validated; ``overrides`` change figures."""
     return _BUILTIN.screw(screw_id, **overrides)
+
+
+def load_amplifier(amplifier_id: str) -> Amplifier:
+    """The built-in catalog's amplifier ``amplifier_id``, validated."""
+    return _BUILTIN.amplifier(amplifier_id)

@@ -41,6 +41,9 @@ AMPLIFIER_BOUNDS: dict[str, Bound] = {
     "peak_duration": Bound(1e-3, 1e5, "s"),  # 15 .. 20
     "max_duty": Bound(0.0, 1.0, low_open=True),  # 0.9 .. 0.98
     "voltage_drop": Bound(0.0, 1e4, "V"),  # 0 .. 1, below supply_min
+    "current_loop_rate": Bound(100.0, 1e7, "Hz"),  # 25 000 .. 53 600
+    "speed_loop_rate": Bound(10.0, 1e6, "Hz"),  # 2 500 .. 5 360
+    "current_loop_bandwidth": Bound(1.0, 1e6, "Hz"),  # assumed: a twentieth of the current loop's rate
 }
 """The plausible range of each of an amplifier's figures (docs/refusals.md lists them)."""
 
@@ -61,7 +64,13 @@ def gearhead_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rule
 def amplifier_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rule]:
     """The ranges of an amplifier's figures ``values`` (by name; a None is of the wrong type, and
     its rules are skipped), as ``(ok, message, value)``."""
-    rules = bound_rules(AMPLIFIER_BOUNDS, values, ops)
+    rules = bound_rules(AMPLIFIER_BOUNDS, values, ops, ("current_loop_rate", "speed_loop_rate",
+                                                        "current_loop_bandwidth"))
+    if known(values, "current_loop_bandwidth", "current_loop_rate"):
+        # a loop sampled at f_s reaches at most a fraction of it; a quarter leaves no phase
+        rules.append((values["current_loop_bandwidth"] <= 0.25 * values["current_loop_rate"],
+                      "current_loop_bandwidth must be at most a quarter of current_loop_rate, got %.15g and %.15g Hz",
+                      (values["current_loop_bandwidth"], values["current_loop_rate"])))
     if known(values, "supply_max", "supply_min"):
         rules.append((values["supply_max"] > values["supply_min"],
                       "supply_max must exceed supply_min, got %.15g and %.15g V", (values["supply_max"],
@@ -141,6 +150,14 @@ class Amplifier:
     ``continuous_current`` [A]; ``peak_current`` [A] for at most ``peak_duration`` [s];
     ``max_duty``: the PWM's largest duty cycle, and ``voltage_drop`` [V] the output stage's drop,
     so the largest output voltage is ``max_duty V_CC - voltage_drop`` (maxon's supply rule).
+
+    Its control loops, as its maker structures them: ``current_loop_rate`` [Hz] the sampling rate
+    of its PI current controller, ``speed_loop_rate`` [Hz] that of its PI speed controller (and
+    of its position controller, ``position_loop``: "PID" for EPOS4, "" for a speed controller
+    such as ESCON, whose position loop runs in the host); ``current_loop_bandwidth`` [Hz] the
+    current loop's closed-loop bandwidth (no maker publishes it: None takes
+    :data:`CURRENT_BANDWIDTH_FRACTION` of the rate, pupu3's assumption, docs/drives.md).
+    ``assumed`` names the figures that are pupu3's assumptions, not the maker's.
     """
 
     name: str
@@ -151,10 +168,16 @@ class Amplifier:
     peak_duration: float
     max_duty: float
     voltage_drop: float = 0.0
+    current_loop_rate: float | None = None
+    speed_loop_rate: float | None = None
+    position_loop: str = ""
+    current_loop_bandwidth: float | None = None
+    assumed: tuple[str, ...] = ()
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         _accept(self, f"amplifier {self.name}", self.check)
+        object.__setattr__(self, "assumed", tuple(self.assumed))
 
     @classmethod
     def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
@@ -167,6 +190,30 @@ class Amplifier:
         """[V] the largest terminal voltage on a ``supply`` [V] bus: delta_max V_CC - drop (maxon's
         supply rule, ESCON 50/5 and EPOS4 50/5 hardware references, "Determination of power supply")."""
         return self.max_duty * supply - self.voltage_drop
+
+    @property
+    def current_bandwidth(self) -> float:
+        """[Hz] the current loop's closed-loop bandwidth: ``current_loop_bandwidth``, or
+        :data:`CURRENT_BANDWIDTH_FRACTION` of ``current_loop_rate`` (:data:`DEFAULT_CURRENT_LOOP_RATE`
+        when unknown): pupu3's assumption, as no maker publishes it."""
+        if self.current_loop_bandwidth is not None:
+            return self.current_loop_bandwidth
+        return CURRENT_BANDWIDTH_FRACTION * (self.current_loop_rate or DEFAULT_CURRENT_LOOP_RATE)
+
+    @property
+    def controller_rate(self) -> float:
+        """[Hz] the rate of its speed (and position) loop, :data:`DEFAULT_SPEED_LOOP_RATE` when unknown."""
+        return self.speed_loop_rate or DEFAULT_SPEED_LOOP_RATE
+
+
+CURRENT_BANDWIDTH_FRACTION = 0.05
+"""The current loop's closed-loop bandwidth over its sampling rate when the amplifier gives none
+(pupu3's assumption: at a twentieth of the rate, the hold and one sample of computing delay cost
+27 deg of the loop's 90, a loop a drive's auto-tuning would also give: docs/drives.md)."""
+DEFAULT_CURRENT_LOOP_RATE = 10e3
+"""[Hz] the current loop's rate of an amplifier that gives none (pupu3's assumption)."""
+DEFAULT_SPEED_LOOP_RATE = 1e3
+"""[Hz] the speed loop's rate of an amplifier that gives none (pupu3's assumption)."""
 
 
 def longest_stretch_above(t: np.ndarray, values: np.ndarray, limit) -> float | np.ndarray:

@@ -42,6 +42,24 @@ account closes to rounding:
 
 The two-node thermal model (winding-housing, housing-ambient) is stepped exactly too, driven by
 the step's mean copper loss; the winding's resistance follows its temperature.
+
+With a :class:`CurrentLoop` the drive is current-controlled, as a servo amplifier runs it: the
+input is the current set point ``current_ref`` [A] and the amplifier's PI current loop sets the
+voltage. Its PI is tuned as the amplifiers' auto-tuning does, its zero on the winding's pole
+(Ki / Kp = R / L), which makes the closed loop first order, i' = (i_ref - i) Kp / L; the
+integrator's share of the voltage, R i + k w, is taken as settled, with the back-EMF held at its
+value at the start of the step (its change within a step the loop corrects at the next). So the
+amplifier applies
+
+    u(t) = K (i_set - i(t)) + R i(t) + k w0,        L di/dt = K (i_set - i) - k (w - w0),
+
+the voltage-mode equations with u_c = K i_set + k w0 in place of u and K in place of R: the
+same exact step. i_set is i_ref within the amplifier's current limit (its peak current while
+its I^2 t allowance lasts, then its continuous current). K is the loop's gain Kp, lowered for a
+step whose first voltage would pass the amplifier's largest output so that it starts there (the
+loop in saturation, then following); a step whose settled voltage R i_set + k w0 passes it is
+run at that largest output (the voltage mode at the limit). The energy account holds with the
+applied voltage: electrical input = u_c int i + (R - K) int i^2.
 """
 
 from __future__ import annotations
@@ -72,8 +90,77 @@ MAX_NUT_SPEED = 100.0
 """[m/s] a step ending with the nut faster than this is refused (a runaway, beyond any screw)."""
 MAX_LOAD_MASS = 1e6
 """[kg] the largest mass the nut may carry (the robot's mass matrix near its condition limit)."""
+_TOTALS = 8  # a piece's integrals: int i, int w, int i^2, friction, screw loss, mechanical work, stop loss, int i w
 _SUBSTEP = 5e-4  # [s] the longest sub-step of a step whose mode changes, unless that makes more than _MAX_SUBSTEPS
 _EVENT_ITERATIONS = 10  # safeguarded Newton iterations that locate a mode change inside a piece (to rounding)
+
+
+EMF_SHARE = 1.0 / 16.0
+"""The share of the back-EMF's change within a step that the current loop leaves to the next step
+(:meth:`Drive._current_law`): small, so that the current follows its set point as a PI does
+within the step, and not 0, which would leave a motor without viscous friction no speed
+equilibrium in the step's exact solution."""
+INPUT_CURRENT_FACTOR = 10.0
+"""|current_ref| may reach this many times the amplifier's peak current (or, without one, the
+motor's stall current at its supply voltage): beyond, a set point is a typo."""
+
+
+@dataclass(frozen=True)
+class CurrentLoop:
+    """A servo amplifier's PI current loop, as the drive closes it inside its step.
+
+    ``gain`` Kp [V/A] (its integral gain is Kp R / L, the zero on the winding's pole: the closed
+    loop's bandwidth is Kp / (2 pi L)); ``voltage_max`` [V] the largest output voltage (max
+    duty x supply - drop); ``continuous_current`` and ``peak_current`` [A], the peak allowed for
+    ``peak_duration`` [s] above the continuous (an I^2 t account of (I_peak^2 - I_cont^2)
+    peak_duration); ``rate`` [Hz] the loop's sampling rate (its margins count the hold and one
+    sample of delay).
+    """
+
+    gain: float
+    voltage_max: float
+    continuous_current: float
+    peak_current: float
+    peak_duration: float
+    rate: float
+
+    def __post_init__(self) -> None:
+        for name in ("gain", "voltage_max", "continuous_current", "peak_current", "peak_duration", "rate"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+                raise DriveError(f"current loop: {name} must be a positive finite number, got {value!r}")
+        if self.peak_current < self.continuous_current:
+            raise DriveError(f"current loop: peak_current {self.peak_current!r} A is below continuous_current"
+                             f" {self.continuous_current!r} A")
+
+    @classmethod
+    def of(cls, amplifier, motor: DCMotor, supply: float | None = None,
+           current_limit: float | None = None) -> CurrentLoop:
+        """The loop of ``amplifier`` (a :class:`motor_models.Amplifier`) on ``motor`` at a
+        ``supply`` [V] (default the motor's supply voltage): its gain for the amplifier's current
+        bandwidth, Kp = 2 pi f_b L; its currents within ``current_limit`` [A] when given."""
+        supply = motor.supply_voltage if supply is None else supply
+        limit = math.inf if current_limit is None else current_limit
+        return cls(gain=2.0 * math.pi * amplifier.current_bandwidth * motor.inductance,
+                   voltage_max=amplifier.max_output_voltage(supply),
+                   continuous_current=min(amplifier.continuous_current, limit),
+                   peak_current=min(amplifier.peak_current, limit), peak_duration=amplifier.peak_duration,
+                   rate=amplifier.current_loop_rate or _default_current_rate())
+
+    @property
+    def overload_allowance(self) -> float:
+        """[A^2 s] the I^2 t above the continuous current the peak may use: (I_peak^2 - I_cont^2) t_peak."""
+        return (self.peak_current**2 - self.continuous_current**2) * self.peak_duration
+
+    def bandwidth(self, inductance: float) -> float:
+        """[Hz] the closed loop's bandwidth on a winding of ``inductance`` [H]: Kp / (2 pi L)."""
+        return self.gain / (2.0 * math.pi * inductance)
+
+
+def _default_current_rate() -> float:
+    from .components import DEFAULT_CURRENT_LOOP_RATE
+
+    return DEFAULT_CURRENT_LOOP_RATE
 
 
 def stops(stroke_min: float, stroke_max: float) -> dict[str, float]:
@@ -109,7 +196,7 @@ def efficiency_factor(force, direction, forward, backward):
 
 
 OUTPUTS = ("lambda", "lambda_dot", "current", "torque", "speed", "power_electrical", "power_mechanical",
-           "temperature_winding")
+           "temperature_winding", "u_mean")
 """The drive's outputs, in the order of :meth:`Drive.outputs` and of the FMU's outputs."""
 
 
@@ -151,6 +238,8 @@ class Drive:
     motor, screw, gear : the components.
     lambda0 : initial nut position [m] (the nut starts at rest there).
     stroke_min, stroke_max : the end stops [m] on the rail, lambda within them (default: none).
+    current_loop : the amplifier's current loop (:class:`CurrentLoop`): the drive is then
+        current-controlled (``step``'s ``current_ref``); None (default): voltage-controlled (``u``).
 
     The step's methods branch only through ``_ops`` (:data:`pupu3_model.scalar_ops.FLOAT_OPS`),
     so that the native FMUs' build runs these very lines on CasADi's symbols
@@ -160,7 +249,7 @@ class Drive:
     _ops = FLOAT_OPS
 
     def __init__(self, motor: DCMotor, screw: LeadScrew, gear: Gear | None = None, lambda0: float = 0.0,
-                 stroke_min: float = -math.inf, stroke_max: float = math.inf):
+                 stroke_min: float = -math.inf, stroke_max: float = math.inf, current_loop: CurrentLoop | None = None):
         if not stroke_min < stroke_max or math.isnan(lambda0) or not stroke_min <= lambda0 <= stroke_max:
             raise DriveError(f"the nut must start within its stops: stroke_min = {stroke_min!r} m <= lambda0 ="
                              f" {lambda0!r} m <= stroke_max = {stroke_max!r} m, stroke_min < stroke_max")
@@ -175,6 +264,18 @@ class Drive:
         self._voltage_limit = INPUT_VOLTAGE_FACTOR * motor.supply_voltage
         self._force_limit = self.force_limit
         self._rise_limit = MAX_WINDING_TEMPERATURE - motor.ambient_temperature
+        self.current_loop = current_loop
+        loop = current_loop
+        # the loop's figures as the step reads them (the native build sets them from parameters)
+        self._current_mode = 0.0 if loop is None else 1.0
+        self._loop_gain = 0.0 if loop is None else loop.gain
+        self._output_limit = 0.0 if loop is None else loop.voltage_max
+        self._continuous_current = 0.0 if loop is None else loop.continuous_current
+        self._peak_current = 0.0 if loop is None else loop.peak_current
+        self._overload_allowance = 0.0 if loop is None else loop.overload_allowance
+        self._emf_share = 1.0  # the share of k w in the step's electrical law (_current_law); 1 voltage-controlled
+        self._current_ref_limit = INPUT_CURRENT_FACTOR * (
+            motor.supply_voltage / motor.resistance if loop is None else loop.peak_current)
         self.reset(lambda0)
 
     def reset(self, lambda0: float = 0.0) -> None:
@@ -188,6 +289,7 @@ class Drive:
         self.voltage = 0.0
         self.force = 0.0  # the nut force of the last step, f_load + load_mass lambda_ddot [N]
         self.nut_acceleration = 0.0  # lambda_ddot averaged over the last step [m/s^2]
+        self.overload = 0.0  # [A^2 s] the current loop's I^2 t used above its continuous current
         self.energy = Energy()
         self._stored0 = self.stored_energy()
 
@@ -284,13 +386,15 @@ class Drive:
         the screw is damaged for good), or :data:`UNRATED_FORCE_LIMIT` when the rating is unknown."""
         return self.screw.static_load or UNRATED_FORCE_LIMIT
 
-    def input_problem(self, u: float, f_load: float, load_mass: float = 0.0) -> str | None:
+    def input_problem(self, u: float, f_load: float, load_mass: float = 0.0, current_ref: float = 0.0) -> str | None:
         """What makes these inputs unusable (which input, its value, the bound), or None.
 
         ``u`` must be finite with |u| <= :data:`INPUT_VOLTAGE_FACTOR` times the supply voltage,
-        ``f_load`` finite within :attr:`force_limit`, ``load_mass`` in [0, :data:`MAX_LOAD_MASS`] kg.
+        ``f_load`` finite within :attr:`force_limit`, ``load_mass`` in [0, :data:`MAX_LOAD_MASS`] kg,
+        ``current_ref`` finite within :data:`INPUT_CURRENT_FACTOR` times the amplifier's peak
+        current (without a current loop, the motor's stall current).
         """
-        for name, value in (("u", u), ("f_load", f_load), ("load_mass", load_mass)):
+        for name, value in (("u", u), ("f_load", f_load), ("load_mass", load_mass), ("current_ref", current_ref)):
             if not math.isfinite(value):
                 return f"input {name} is not finite ({value!r})"
         u_limit = self._voltage_limit
@@ -303,10 +407,15 @@ class Drive:
             return f"f_load = {f_load!r} N is beyond {self.force_limit:g} N ({rating})"
         if not 0.0 <= load_mass <= MAX_LOAD_MASS:
             return f"load_mass = {load_mass!r} kg is not in [0, {MAX_LOAD_MASS:g}] kg"
+        if not abs(current_ref) <= self._current_ref_limit:
+            return (f"current_ref = {current_ref!r} A is beyond {self._current_ref_limit:g} A"
+                    f" ({INPUT_CURRENT_FACTOR:g} times the current loop's peak current, or without one the stall"
+                    f" current of {self.motor.name} at its supply voltage)")
         return None
 
-    def step(self, u: float, f_load: float, h: float, load_mass: float = 0.0) -> None:
-        """Advance by ``h`` [s] with terminal voltage ``u`` [V] and nut force ``f_load`` [N] held.
+    def step(self, u: float, f_load: float, h: float, load_mass: float = 0.0, current_ref: float = 0.0) -> None:
+        """Advance by ``h`` [s] with terminal voltage ``u`` [V] (voltage-controlled) or the current
+        set point ``current_ref`` [A] (with a current loop) and nut force ``f_load`` [N] held.
 
         Raises :class:`DriveError`, with the state left as it was, for inputs that
         :meth:`input_problem` refuses, a step size that is not a positive number, or a step whose
@@ -314,15 +423,16 @@ class Drive:
         """
         # written out, not input_problem(): this is the per-step path, and a NaN fails every comparison
         if not (abs(u) <= self._voltage_limit and abs(f_load) <= self._force_limit
-                and 0.0 <= load_mass <= MAX_LOAD_MASS and 0.0 < h <= MAX_STEP):
-            raise DriveError(self.input_problem(u, f_load, load_mass)
+                and 0.0 <= load_mass <= MAX_LOAD_MASS and 0.0 < h <= MAX_STEP
+                and abs(current_ref) <= self._current_ref_limit):
+            raise DriveError(self.input_problem(u, f_load, load_mass, current_ref)
                              or f"the step size must lie in (0, {MAX_STEP:g}] s, got {h!r}")
         saved = (self.current, self.speed, self.angle, self.winding_rise, self.housing_rise, self.voltage, self.force,
-                 self.nut_acceleration)
+                 self.nut_acceleration, self.overload)
         energy = self.energy
         saved_energy = (energy.electrical, energy.copper, energy.friction, energy.screw, energy.mechanical)
         try:
-            self._step(u, f_load, h, load_mass)
+            self._step(u, f_load, h, load_mass, current_ref)
             finite = math.isfinite(self.current + self.speed + self.angle + self.winding_rise + self.housing_rise)
         except (OverflowError, ZeroDivisionError, ValueError):
             finite = False
@@ -336,12 +446,13 @@ class Drive:
         else:
             what = "the drive's state would not be finite"
         (self.current, self.speed, self.angle, self.winding_rise, self.housing_rise, self.voltage, self.force,
-         self.nut_acceleration) = saved
+         self.nut_acceleration, self.overload) = saved
         self.energy = Energy(*saved_energy)
-        raise DriveError(f"{what} after a step of {h!r} s with u = {u!r} V, f_load = {f_load!r} N: the"
+        command = f"current_ref = {current_ref!r} A" if self.current_loop is not None else f"u = {u!r} V"
+        raise DriveError(f"{what} after a step of {h!r} s with {command}, f_load = {f_load!r} N: the"
                          " step is refused and the drive stays where it was")
 
-    def _step(self, u: float, f_load: float, h: float, load_mass: float) -> None:
+    def _step(self, u: float, f_load: float, h: float, load_mass: float, current_ref: float = 0.0) -> None:
         """:meth:`step` without its checks.
 
         ``load_mass`` [kg] is a mass the nut carries that the drive integrates itself: the nut
@@ -350,52 +461,108 @@ class Drive:
         coupled co-simulation gives each drive the mass its nut carries when the three nuts
         accelerate alike here, and the rest of the robot's force as ``f_load``.
         """
-        resistance, flow, state, totals, pieces = self._step_start(u, f_load, h, load_mass)
+        terms, state, totals, pieces = self._step_start(u, f_load, h, load_mass, current_ref)
+        resistance, flow, applied, pole = terms
         if pieces:
-            state, totals = self._pieces(u, f_load, flow, load_mass, resistance, h, pieces)
-        self._step_end(u, f_load, h, load_mass, resistance, state, totals)
+            state, totals = self._pieces(applied, f_load, flow, load_mass, pole, h, pieces)
+        self._step_end(f_load, h, load_mass, terms, state, totals)
 
     def _pieces(self, u, f_load, flow, load_mass, resistance, h, pieces):
         """The step from the present state as ``pieces`` sub-steps of h / pieces: the end (current,
-        speed, angle) and the summed integrals (floats only: the native build loops in its C)."""
-        state, totals = (self.current, self.speed, self.angle), (0.0,) * 7
+        speed, angle) and the summed integrals (floats only: the native build loops in its C).
+        ``u`` and ``resistance`` are the step's electrical law (:meth:`_step_terms`' applied
+        voltage and pole), as in every piece."""
+        state, totals = (self.current, self.speed, self.angle), (0.0,) * _TOTALS
         for _ in range(pieces):
             state, part = self._piece(u, f_load, flow, load_mass, resistance, state, h / pieces)
             totals = tuple(x + y for x, y in zip(totals, part, strict=True))
         return state, totals
 
-    def _step_start(self, u, f_load, h, load_mass):
+    def _step_start(self, u, f_load, h, load_mass, current_ref=0.0):
         """The step as one stretch in one mode (:meth:`_quick`), and into how many sub-steps it
         must be cut instead (0: none): a step in which the mode changes runs as :meth:`_piece`
         sub-steps of at most :data:`_SUBSTEP`, each locating up to three changes of mode exactly
-        (leaving rest, stopping, leaving rest again). Returns (the winding's resistance [Ohm],
-        the nut force the power flow follows [N], the end (current, speed, angle), the
-        integrals, the number of sub-steps)."""
+        (leaving rest, stopping, leaving rest again). Returns (:meth:`_step_terms`, the end
+        (current, speed, angle), the integrals, the number of sub-steps)."""
         ops = self._ops
-        resistance, flow = self._step_terms(f_load, load_mass)
-        state, totals, one = self._quick(u, f_load, flow, load_mass, resistance, h)
+        terms = self._step_terms(f_load, load_mass, u, current_ref, h)
+        _, flow, applied, pole = terms
+        state, totals, one = self._quick(applied, f_load, flow, load_mass, pole, h)
         # h a rounding above a multiple of _SUBSTEP (a host stepping by differences of its time
         # points) takes as many pieces as the multiple: the same numbers whoever computed h
         pieces = ops.where(one, 0, ops.fmin(ops.fmax(ops.ceil(h / _SUBSTEP - 1e-9), 1), _MAX_SUBSTEPS))
-        return resistance, flow, state, totals, pieces
+        return terms, state, totals, pieces
 
-    def _step_terms(self, f_load, load_mass):
-        """What every piece of a step holds: the winding's resistance [Ohm] at its temperature, and
+    def _step_terms(self, f_load, load_mass, u, current_ref=0.0, h=0.0):
+        """What every piece of a step holds: (the winding's resistance R [Ohm] at its temperature,
         the nut force [N] whose sign with the speed sets the power flow (the last step's
-        acceleration of the carried mass included while the nut moves)."""
-        motor = self.motor
+        acceleration of the carried mass included while the nut moves), the electrical law of
+        the step: u_c [V] and K [Ohm] of an applied voltage u_c + (R - K) i(t), so that
+        L di/dt = u_c - K i - k w). Voltage-controlled, u_c = u and K = R; with the current loop,
+        :meth:`_current_law` over the step of ``h`` [s]."""
+        motor, ops = self.motor, self._ops
         resistance = motor.resistance * (1.0 + motor.copper_temperature_coefficient
                                          * (motor.ambient_temperature + self.winding_rise - REFERENCE_TEMPERATURE))
-        return resistance, self._ops.where(self.speed != 0.0, f_load + load_mass * self.nut_acceleration, f_load)
+        flow = ops.where(self.speed != 0.0, f_load + load_mass * self.nut_acceleration, f_load)
+        if not ops.symbolic and not self._current_mode:  # the voltage-controlled float path stays lean
+            return resistance, flow, u, resistance
+        applied, pole, share = self._current_law(resistance, current_ref, h)
+        current_mode = self._current_mode != 0.0
+        self._emf_share = ops.where(current_mode, share, 1.0)  # read by every piece's _moving_system
+        return resistance, flow, ops.where(current_mode, applied, u), ops.where(current_mode, pole, resistance)
 
-    def _step_end(self, u, f_load, h, load_mass, resistance, state, totals) -> None:
+    def current_set(self, current_ref):
+        """[A] the set point the current loop follows: ``current_ref`` within the amplifier's limit,
+        its peak current while the I^2 t allowance lasts, else its continuous current."""
+        ops = self._ops
+        limit = ops.where(self.overload >= self._overload_allowance, self._continuous_current, self._peak_current)
+        return ops.fmin(ops.fmax(current_ref, -limit), limit)
+
+    def _current_law(self, resistance, current_ref, h):
+        """The current loop's electrical law for a step of ``h`` [s] (module docstring): (u_c [V],
+        K [Ohm], the back-EMF's share a) such that L di/dt = u_c - K i - a k w and the applied
+        voltage is u_c + (R - K) i + (1 - a) k w.
+
+        Following: L di/dt = K (i_set - i) - k (lag + a (w - w_mid)). The PI's integrator, of
+        integral time L / R, follows the back-EMF's ramp that much late: ``lag`` is L / R of the
+        last step's acceleration; its change within the step is taken at :data:`EMF_SHARE` about
+        its value w_mid at the step's middle (the share keeps the moving mode's speed an
+        equilibrium when the motor has no viscous friction, so the step stays the exact one).
+        K is the loop's gain, or lower so that the step starts at the largest output; where the
+        settled voltage R i_set + k (w_mid - lag) passes it, the step is at the largest output
+        (the voltage mode: K = R, a = 1)."""
+        ops, k = self._ops, self.motor.torque_constant
+        i_set, i0 = self.current_set(current_ref), self.current
+        acceleration = self.nut_acceleration / self.travel_per_radian
+        middle = self.speed + 0.5 * h * acceleration
+        lag = self.motor.inductance / resistance * acceleration
+        limit, gain = self._output_limit, self._loop_gain
+        settled = resistance * i_set + k * (middle - lag)
+        offset = k * (EMF_SHARE * (middle - self.speed) - lag)  # u_c - K i_set - a k w0
+        first = gain * (i_set - i0) + resistance * i0 + k * self.speed + offset
+        edge = ops.where(first > 0.0, limit, -limit)
+        step = i_set - i0
+        # K between R and Kp that puts the first voltage on the limit (u is monotone in i within a step)
+        lowered = (edge - resistance * i0 - k * self.speed - offset) / ops.where(step == 0.0, 1.0, step)
+        starts_over = ops.all_of(ops.fabs(first) > limit, step != 0.0)
+        gain = ops.where(starts_over, ops.fmin(ops.fmax(lowered, resistance), gain), gain)
+        saturated = ops.fabs(settled) > limit
+        following = gain * i_set + EMF_SHARE * k * self.speed + offset
+        return (ops.where(saturated, ops.where(settled > 0.0, limit, -limit), following),
+                ops.where(saturated, resistance, gain), ops.where(saturated, 1.0, EMF_SHARE))
+
+    def _step_end(self, f_load, h, load_mass, terms, state, totals) -> None:
         """Take the step's end (current, speed, angle) and its integrals: the energies, the nut's
-        mean acceleration and force, and the winding's temperature."""
+        mean acceleration and force, the mean applied voltage, the current loop's I^2 t, and the
+        winding's temperature. ``terms`` are :meth:`_step_terms`' of the step."""
+        resistance, _, applied, pole = terms
         i1, w1, angle = state
-        int_i, _, int_ii, friction, screw_loss, mechanical, stop = totals
+        int_i, int_w, int_ii, friction, screw_loss, mechanical, stop, int_iw = totals
         e = self.energy
         copper = resistance * int_ii
-        e.electrical += u * int_i
+        # the applied voltage is u_c + (R - K) i + (1 - a) k w: both terms exactly 0 voltage-controlled
+        emf = (1.0 - self._emf_share) * self.motor.torque_constant
+        e.electrical += applied * int_i + (resistance - pole) * int_ii + emf * int_iw
         e.copper += copper
         e.friction += friction
         e.mechanical += mechanical
@@ -404,8 +571,12 @@ class Drive:
 
         self.nut_acceleration = self.travel_per_radian * (w1 - self.speed) / h
         self.current, self.speed, self.angle = i1, w1, angle
-        self.voltage = u
+        self.voltage = applied + ((resistance - pole) * int_i + emf * int_w) / h  # the mean applied voltage
         self.force = f_load + load_mass * self.nut_acceleration
+        ops = self._ops
+        if ops.symbolic or self._current_mode:
+            self.overload = ops.where(self._current_mode != 0.0, ops.fmin(ops.fmax(
+                self.overload + int_ii - self._continuous_current**2 * h, 0.0), self._overload_allowance), 0.0)
         if self._thermal is not None:
             self._thermal_step(copper / h, h)
 
@@ -416,11 +587,11 @@ class Drive:
         speed reaches zero or the nut a stop (:meth:`_moving`), held again, moving again, and held
         for the rest of the piece (a third departure from rest, or a stretch it cannot be sure
         of, is not resolved: the nut is held to the piece's end). Returns (the end state, the
-        integrals (int i, int w, int i^2, friction, screw loss, mechanical work, stop loss))."""
+        integrals (int i, int w, int i^2, friction, screw loss, mechanical work, stop loss, int i w))."""
         ops = self._ops
         current, speed, angle = state
         left = h
-        totals = (0.0 * current,) * 7
+        totals = (0.0 * current,) * _TOTALS
         unsure = []
         for _ in range(2):  # unrolled where traced
             held, current, direction, part = self._rest(u, f_load, resistance, current, speed, angle, left)
@@ -480,7 +651,7 @@ class Drive:
 
     def _not_held(self, u, f_load, resistance, current, speed, angle, duration):
         zero = 0.0 * current
-        return zero, current, self._ops.where(speed > 0.0, 1.0, -1.0), (zero,) * 7
+        return zero, current, self._ops.where(speed > 0.0, 1.0, -1.0), (zero,) * _TOTALS
 
     def _held(self, u, f_load, resistance, current, speed, angle, duration):
         """:meth:`_rest` of a nut at rest. While held, k i(t) is monotone (L di/dt = u - R i): it
@@ -502,7 +673,7 @@ class Drive:
                                 self._rest_current(u, resistance, current, held))
         int_i, int_ii = self._rest_integrals(u, resistance, current, held)
         zero = 0.0 * int_i
-        return held, end_current, direction, (int_i, zero, int_ii, zero, zero, zero, zero)
+        return held, end_current, direction, (int_i, zero, int_ii, zero, zero, zero, zero, zero)
 
     # -- moving
     def _moving_system(self, u, f_load, factor, load_mass, resistance, direction):
@@ -514,7 +685,7 @@ class Drive:
         inertia = self.inertia + factor * load_mass * self.travel_per_radian  # J + the carried mass through the screw
         safe = ops.where(inertia > 0.0, inertia, self.inertia)
         k, inductance = motor.torque_constant, motor.inductance
-        matrix = (-resistance / inductance, -k / inductance, k / safe, -motor.viscous_friction / safe)
+        matrix = (-resistance / inductance, -self._emf_share * k / inductance, k / safe, -motor.viscous_friction / safe)
         drive = (u / inductance, -(f_load * factor + motor.coulomb_friction * direction) / safe)
         return matrix, drive, inertia
 
@@ -564,7 +735,7 @@ class Drive:
         turns, unsure, bracket = _turning(matrix, drive, start, direction, duration, whole, ops)
         turned = ops.branch(turns, _speed_zero, _no_root, matrix, drive, start, direction, *bracket, ops)
         turned = ops.where(turns, turned, duration)  # no zero: the whole stretch
-        (_, _), (_, int_w_turn, _, _) = ops.branch(turns, _exact, _as_computed, matrix, drive, start, turned, ops,
+        (_, _), (_, int_w_turn, _, _, _) = ops.branch(turns, _exact, _as_computed, matrix, drive, start, turned, ops,
                                                     whole)
         # the stop, reached while the nut still moves along direction (its angle monotone there)
         stop_angle, to_stop = self._stop_ahead(angle, direction)
@@ -592,7 +763,7 @@ class Drive:
         of it into friction)."""
         ops, c, motor = self._ops, self.travel_per_radian, self.motor
         speed, angle = state[1], state[2]
-        (i1, w1), (int_i, int_w, int_ii, int_ww) = end
+        (i1, w1), (int_i, int_w, int_ii, int_ww, int_iw) = end
         carried = load_mass * c * c * 0.5 * (w1 * w1 - speed * speed)  # kinetic energy given to the carried mass
         mechanical = f_load * c * int_w + carried
         friction = motor.viscous_friction * int_ww + motor.coulomb_friction * direction * int_w
@@ -605,7 +776,7 @@ class Drive:
         friction = friction + ops.where(ops.all_of(event, ops.negate(at_stop)), rotor + mass, 0.0)
         mechanical = mechanical - ops.where(event, mass, 0.0)
         return ((i1, ops.where(event, 0.0, w1), ops.where(stopped, stop_angle, angle + int_w)),
-                (int_i, int_w, int_ii, friction, screw_loss, mechanical, stop), flows)
+                (int_i, int_w, int_ii, friction, screw_loss, mechanical, stop, int_iw), flows)
 
     # -- the step's quick path
     def _quick(self, u, f_load, flow, load_mass, resistance, h):
@@ -641,37 +812,45 @@ class Drive:
         return end, totals, one
 
     # ------------------------------------------------------------------ coupling
-    def coupling_prediction(self, u, f_load, load_mass: float, h):
+    def coupling_prediction(self, u, f_load, load_mass: float, h, current_ref: float = 0.0):
         """What a co-simulation master needs to couple this drive implicitly with others: the nut's
         mean acceleration over the next step of h [s] with these inputs held, ``lambda_ddot_next``
-        [m/s^2], and its derivatives per volt of ``u`` [m/s^2/V] and per newton of ``f_load``
-        [m/s^2/N] (the drive's interface Jacobian). Changes nothing.
+        [m/s^2], and its derivatives per volt of ``u`` [m/s^2/V], per newton of ``f_load``
+        [m/s^2/N] and per ampere of ``current_ref`` [m/s^2/A] (the drive's interface Jacobian;
+        per volt is 0 with a current loop, per ampere 0 without, or while the loop is saturated
+        or at its current limit). Changes nothing.
 
         The acceleration is that of :meth:`step` itself. The derivatives are those of the mode
         the step ends in, over the whole step: exact where the step stays in one mode; 0 for a
         nut the screw holds (a small change of the inputs keeps it held).
         """
-        resistance, flow, state, _, pieces = self._step_start(u, f_load, h, load_mass)
+        terms, state, _, pieces = self._step_start(u, f_load, h, load_mass, current_ref)
         if pieces:
-            state, _ = self._pieces(u, f_load, flow, load_mass, resistance, h, pieces)
-        return self._coupling_terms(u, f_load, load_mass, h, state)
+            state, _ = self._pieces(terms[2], f_load, terms[1], load_mass, terms[3], h, pieces)
+        return self._coupling_terms(u, f_load, load_mass, h, state, current_ref)
 
-    def _coupling_terms(self, u, f_load, load_mass, h, end):
+    def _coupling_terms(self, u, f_load, load_mass, h, end, current_ref=0.0):
         """:meth:`coupling_prediction` from the step's end (current, speed, angle) ``end``."""
         ops, travel, speed = self._ops, self.travel_per_radian, self.speed
-        resistance, flow = self._step_terms(f_load, load_mass)
+        resistance, flow, applied, pole = self._step_terms(f_load, load_mass, u, current_ref, h)
         w1 = end[1]
         direction = ops.where(w1 > 0.0, 1.0, ops.where(w1 < 0.0, -1.0, 0.0))
         factor = ops.where(flow * direction > 0.0, self._forward, self._backward)
-        (a, b, c, d), _, inertia = self._moving_system(u, f_load, factor, load_mass, resistance, direction)
+        (a, b, c, d), _, inertia = self._moving_system(applied, f_load, factor, load_mass, pole, direction)
         phi = expm2(a, b, c, d, h, ops)
         # the end state of x' = A x + g with g held is phi x0 + (phi - I) A^-1 g: linear in g,
-        # which takes u / L in its current row and -factor f_load / inertia in its speed row
-        per_volt = solve2(a, b, c, d, 1.0 / self.motor.inductance, 0.0)
+        # which takes u_c / L in its current row and -factor f_load / inertia in its speed row
+        per_applied = solve2(a, b, c, d, 1.0 / self.motor.inductance, 0.0)
         per_newton = solve2(a, b, c, d, 0.0, -factor / inertia)
         moving = ops.where(direction == 0.0, 0.0, travel / h)
-        return (travel * (w1 - speed) / h, moving * (phi[2] * per_volt[0] + phi[3] * per_volt[1] - per_volt[1]),
-                moving * (phi[2] * per_newton[0] + phi[3] * per_newton[1] - per_newton[1]))
+        by_applied = moving * (phi[2] * per_applied[0] + phi[3] * per_applied[1] - per_applied[1])
+        # u_c = K i_set + k w0 follows current_ref by K where the loop follows it (K = Kp, within the limit)
+        current_mode = self._current_mode != 0.0
+        i_set = self.current_set(current_ref)
+        follows = ops.all_of(current_mode, pole != resistance, i_set == current_ref)
+        return (travel * (w1 - speed) / h, ops.where(current_mode, 0.0, by_applied),
+                moving * (phi[2] * per_newton[0] + phi[3] * per_newton[1] - per_newton[1]),
+                ops.where(follows, pole * by_applied, 0.0))
 
     def _thermal_step(self, power: float, h: float) -> None:
         if self._ops.symbolic or self._thermal_h != h:  # floats: exp(A h) once per step size
@@ -684,16 +863,18 @@ class Drive:
     def outputs(self, u: float | None = None, f_load: float | None = None) -> tuple[float, ...]:
         """Values of :data:`OUTPUTS`: nut position [m] and speed [m/s], current [A], motor torque
         k i [N m], motor speed [rad/s], electrical power u i [W], mechanical power to the nut
-        f_load lambda_dot [W], winding temperature [degC].
+        f_load lambda_dot [W], winding temperature [degC], the mean terminal voltage applied over
+        the last step ``u_mean`` [V].
 
         The powers use the last step's voltage and nut force (``f_load``, plus the carried mass's
-        share when a ``load_mass`` is given), or ``u`` and ``f_load`` when given.
+        share when a ``load_mass`` is given), or ``u`` (voltage-controlled only: with a current
+        loop the voltage is the loop's) and ``f_load`` when given.
         """
-        u = self.voltage if u is None else u
+        u = self.voltage if u is None else self._ops.where(self._current_mode != 0.0, self.voltage, u)
         f_load = self.force if f_load is None else f_load
         lambda_dot = self.travel_per_radian * self.speed
         return (self.position, lambda_dot, self.current, self.motor.torque_constant * self.current, self.speed,
-                u * self.current, f_load * lambda_dot, self.temperature_winding)
+                u * self.current, f_load * lambda_dot, self.temperature_winding, self.voltage)
 
     # ------------------------------------------------------------------ linear model
     def linear_model(self, load_mass: float = 0.0):
@@ -752,18 +933,18 @@ def _as_held(u, resistance, current, left, end_current, part):
 
 def _no_move(u, f_load, flow, load_mass, resistance, state, direction, duration):
     zero = 0.0 * state[0]
-    return state, (zero,) * 7, zero, zero != zero
+    return state, (zero,) * _TOTALS, zero, zero != zero
 
 
 def _exact(matrix, drive, start, duration, ops, _=None):
     """The exact step of d(i, w)/dt = A (i, w) + drive over ``duration`` [s] from ``start``: the
-    end (i, w) and (int i, int w, int i^2, int w^2)."""
+    end (i, w) and (int i, int w, int i^2, int w^2, int i w)."""
     a, b, c, d = matrix
     phi = expm2(a, b, c, d, duration, ops)
     end, equilibrium, y0, y1 = step_affine(a, b, c, d, phi, start, drive)
-    (int_i, int_w), (int_ii, _, int_ww) = step_integrals(a, b, c, d, duration, equilibrium, y0, y1)
+    (int_i, int_w), (int_ii, int_iw, int_ww) = step_integrals(a, b, c, d, duration, equilibrium, y0, y1)
     # integrals of squares, >= 0: not a rounding below on the scale of the equilibrium
-    return end, (int_i, int_w, ops.fmax(int_ii, 0.0), ops.fmax(int_ww, 0.0))
+    return end, (int_i, int_w, ops.fmax(int_ii, 0.0), ops.fmax(int_ww, 0.0), int_iw)
 
 
 

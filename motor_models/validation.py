@@ -123,6 +123,15 @@ def field_problems(cls: type, values: Mapping[str, Any]) -> tuple[dict[str, Any]
                        else f"{item.name} must be a whole number, got {shown(value)}")
         elif kind == "str":
             problem = None if isinstance(value, str) else f"{item.name} must be a text, got {shown(value)}"
+        elif kind == "tuple[str, ...]":  # names of the part's own fields (its assumed figures, say)
+            names = {f.name for f in dataclasses.fields(cls)}
+            if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+                problem = f"{item.name} must be a list of field names, got {shown(value)}"
+            else:
+                unknown = [v for v in value if v not in names]
+                problem = (f"{item.name} names no field {', '.join(map(repr, unknown))} (fields: {', '.join(sorted(names))})"
+                           if unknown else None)
+                value = tuple(value)
         else:  # a field added with a type this check does not know: the programmer's to add here
             raise TypeError(f"{cls.__name__}.{item.name}: no check for its type {declared}")
         if problem is None:

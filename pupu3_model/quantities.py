@@ -92,7 +92,8 @@ _SECTIONS: dict[str, list[tuple]] = {
          " configuration", True),
     ],
     "Drive signals (per leg; the drive FMU's inputs and outputs, the co-simulation's time series)": [
-        ("u", "V", "terminal voltage of the motor of {leg}", True),
+        ("u", "V", "terminal voltage of the motor of {leg} (in the time series: applied over the step before t, the"
+         " drive's u_mean; as the drive's input: the voltage to apply, voltage-controlled)", True),
         ("f_load", "N", "axial force the nut of {leg} must receive along +z1 beyond its load_mass (the inverse"
          " dynamics' f10; in the coupled co-simulation the robot's force over the coming step less the carried"
          " mass's)", True),
@@ -116,6 +117,23 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("lambda_ddot_per_volt", "m/(s2.V)", "derivative of lambda_ddot_next of {leg} by the voltage u", True),
         ("lambda_ddot_per_newton", "m/(s2.N)", "derivative of lambda_ddot_next of {leg} by the force f_load (negative:"
          " a nut pushed back accelerates less)", True),
+        ("lambda_ddot_per_ampere", "m/(s2.A)", "derivative of lambda_ddot_next of {leg} by the current set point"
+         " current_ref (0 voltage-controlled, and where the current loop is saturated or at its current limit)", True),
+        ("current_ref", "A", "current set point of {leg}: the amplifier's current loop follows it (a current-controlled"
+         " drive; a voltage-controlled one ignores it)", True),
+        ("u_mean", "V", "mean terminal voltage the drive of {leg} applied over its last step: its input u held"
+         " (voltage-controlled) or what its current loop applied", True),
+        ("current_controlled", "", "1: the drive follows current_ref through its current loop (the current_loop.*"
+         " figures); 0: it applies the voltage u"),
+        ("current_loop.gain", "V/A", "proportional gain Kp of the amplifier's PI current loop (its integral gain is"
+         " Kp R / L: the closed loop's bandwidth is Kp / (2 pi L))"),
+        ("current_loop.voltage_max", "V", "largest output voltage of the amplifier: max duty x supply - its drop"),
+        ("current_loop.continuous_current", "A", "continuous current limit of the current loop"),
+        ("current_loop.peak_current", "A", "peak current limit of the current loop, allowed for peak_duration"),
+        ("current_loop.peak_duration", "s", "how long the peak current is allowed: the I2t allowance above the"
+         " continuous current is (I_peak^2 - I_cont^2) peak_duration"),
+        ("current_loop.rate", "Hz", "sampling rate of the amplifier's current loop (its margins count the hold and"
+         " one sample of delay)"),
         ("lambda_ref", "m", "reference nut position of {leg} (the inverse dynamics' lambda of the motion)", True),
         ("error", "m", "tracking error of {leg}: lambda_ref - lambda", True),
     ],

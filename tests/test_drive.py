@@ -377,7 +377,7 @@ def test_the_interface_jacobian_is_the_next_step_and_its_derivatives():
                 stepped.step(volts, newtons, h, 2.0)
                 return stepped
 
-            next_acc, per_volt, per_newton = drive.coupling_prediction(u, f_load, 2.0, h)
+            next_acc, per_volt, per_newton, _ = drive.coupling_prediction(u, f_load, 2.0, h)
             plain = after(u, f_load)
             assert next_acc == plain.nut_acceleration
             ends = [after(u + du, f_load + df) for du, df in ((1e-3, 0), (-1e-3, 0), (0, 1e-2), (0, -1e-2))]

@@ -307,7 +307,29 @@ def _component_checks(values: dict) -> list[Check]:
     return checks
 
 
-DRIVE_STATE = ("current", "speed", "angle", "winding_rise", "housing_rise", "voltage", "force", "nut_acceleration")
+def _current_loop_checks(values: dict) -> list[Check]:
+    """The drive FMU's ``current_controlled`` and ``current_loop.*`` figures, as the Python FMU
+    checks them (``motor_models.drive.CurrentLoop``): 0 or 1, and with 1 every figure positive and
+    the peak at least the continuous current."""
+    from motor_models.quantities import CURRENT_LOOP_PARAMETERS
+
+    mode = values["current_controlled"]
+    checks = [Check(ca.logic_or(mode == 0.0, mode == 1.0),
+                    "invalid parameters: ParameterError: current_controlled must be 0 or 1, got %.15g", (mode,), ERROR)]
+    for name in CURRENT_LOOP_PARAMETERS:
+        value = values[f"current_loop.{name}"]
+        checks.append(Check(ca.logic_or(mode != 1.0, value > 0.0),
+                            f"invalid parameters: DriveError: current loop: {name} must be a positive finite number,"
+                            " got %.15g", (value,), ERROR))
+    peak, continuous = values["current_loop.peak_current"], values["current_loop.continuous_current"]
+    checks.append(Check(ca.logic_or(mode != 1.0, peak >= continuous),
+                        "invalid parameters: DriveError: current loop: peak_current %.15g A is below"
+                        " continuous_current %.15g A", (peak, continuous), ERROR))
+    return checks
+
+
+DRIVE_STATE = ("current", "speed", "angle", "winding_rise", "housing_rise", "voltage", "force", "nut_acceleration",
+               "overload")
 """The drive's state, as the attributes of ``motor_models.Drive`` that a step carries over."""
 
 
@@ -319,11 +341,13 @@ def lead_screw_drive() -> TracedModel:
 
     from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, OUTPUTS, Gear, load_motor, load_screw
     from motor_models.drive import (
+        INPUT_CURRENT_FACTOR,
         INPUT_VOLTAGE_FACTOR,
         MAX_LOAD_MASS,
         MAX_NUT_SPEED,
         MAX_STEP,
         UNRATED_FORCE_LIMIT,
+        _TOTALS,
         Drive,
         Energy,
         _drive_constants,
@@ -342,9 +366,11 @@ def lead_screw_drive() -> TracedModel:
     names = tuple(parameter_values(load_motor(DEFAULT_MOTOR), load_screw(DEFAULT_SCREW), Gear(), 0.0))
     p, u, x = ca.SX.sym("p", len(names)), ca.SX.sym("u", len(DRIVE_INPUTS)), ca.SX.sym("x", len(DRIVE_STATE))
     h, hp = ca.SX.sym("h"), ca.SX.sym("h_piece")
-    s_in, t_in = ca.SX.sym("s", 3), ca.SX.sym("T", 7)
+    s_in, t_in = ca.SX.sym("s", 3), ca.SX.sym("T", _TOTALS)
     values = dict(zip(names, ca.vertsplit(p), strict=True))
-    voltage, f_load, load_mass = ca.vertsplit(u)
+    voltage, f_load, load_mass, current_ref = ca.vertsplit(u)
+    current_mode = values["current_controlled"]
+    peak, continuous = values["current_loop.peak_current"], values["current_loop.continuous_current"]
 
     def drive_at(state):
         """A Drive whose figures and state are symbols."""
@@ -360,6 +386,11 @@ def lead_screw_drive() -> TracedModel:
         drive._thermal, drive._thermal_h = thermal_matrix(motor), None
         drive.lambda0, drive.energy = values["lambda0"], Energy()
         drive.stroke_min, drive.stroke_max = values["stroke_min"], values["stroke_max"]
+        # the current loop's figures as Drive.__init__ sets them from a CurrentLoop
+        drive._current_mode, drive._emf_share = current_mode, 1.0
+        drive._loop_gain, drive._output_limit = values["current_loop.gain"], values["current_loop.voltage_max"]
+        drive._continuous_current, drive._peak_current = continuous, peak
+        drive._overload_allowance = (peak * peak - continuous * continuous) * values["current_loop.peak_duration"]
         for name, value in zip(DRIVE_STATE, ca.vertsplit(state), strict=True):
             setattr(drive, name, value)
         return drive
@@ -373,12 +404,13 @@ def lead_screw_drive() -> TracedModel:
     # the interface Jacobian from the end (current, speed) of a step of coupling_step, which the
     # glue takes as step_start and the pieces give it (Drive.coupling_prediction)
     coupling = ca.Function("coupling", [p, u, x, s_in], [ca.vertcat(*drive_at(x)._coupling_terms(
-        voltage, f_load, load_mass, values["coupling_step"], tuple(ca.vertsplit(s_in))))])
+        voltage, f_load, load_mass, values["coupling_step"], tuple(ca.vertsplit(s_in)), current_ref))])
 
     supply = values["motor.supply_voltage"]
     static_load = values["screw.static_load"]
     input_checks = [Check(ca.fabs(v) < math.inf, f"input {n} is not finite (%g)", (v,), ERROR)
-                    for n, v in zip(DRIVE_INPUTS, (voltage, f_load, load_mass), strict=True)]
+                    for n, v in zip(DRIVE_INPUTS, (voltage, f_load, load_mass, current_ref), strict=True)]
+    current_ref_limit = INPUT_CURRENT_FACTOR * ca.if_else(current_mode != 0.0, peak, supply / values["motor.resistance"])
     input_checks += [
         Check(ca.fabs(voltage) <= INPUT_VOLTAGE_FACTOR * supply, f"u = %.15g V is beyond %g V"
               f" ({INPUT_VOLTAGE_FACTOR:g} times the supply voltage of motor)",
@@ -389,29 +421,32 @@ def lead_screw_drive() -> TracedModel:
               "f_load = %.15g N is beyond %g N (the limit for a screw without a static load rating)",
               (f_load, UNRATED_FORCE_LIMIT), ERROR),
         Check(ca.logic_and(load_mass >= 0.0, load_mass <= MAX_LOAD_MASS),
-              f"load_mass = %.15g kg is not in [0, {MAX_LOAD_MASS:g}] kg", (load_mass,), ERROR)]
+              f"load_mass = %.15g kg is not in [0, {MAX_LOAD_MASS:g}] kg", (load_mass,), ERROR),
+        Check(ca.fabs(current_ref) <= current_ref_limit, f"current_ref = %.15g A is beyond %g A"
+              f" ({INPUT_CURRENT_FACTOR:g} times the current loop's peak current, or without one the stall current"
+              " of motor at its supply voltage)", (current_ref, current_ref_limit), ERROR)]
     inputs = _check_function("inputs", [p, u], tuple(input_checks), [])
 
     start_drive = drive_at(x)
-    resistance, flow, state, totals, pieces = start_drive._step_start(voltage, f_load, h, load_mass)
+    _, state, totals, pieces = start_drive._step_start(voltage, f_load, h, load_mass, current_ref)
     step_start = ca.Function("step_start", [p, u, x, h], [ca.vertcat(*state), ca.vertcat(*totals), pieces])
 
+    # a piece and the step's end hold the electrical law of the whole step of h (Drive._step_terms)
     piece_drive = drive_at(x)
-    resistance, flow = piece_drive._step_terms(f_load, load_mass)
-    state, part = piece_drive._piece(voltage, f_load, flow, load_mass, resistance, tuple(ca.vertsplit(s_in)), hp)
-    piece = ca.Function("piece", [p, u, x, s_in, hp], [ca.vertcat(*state), ca.vertcat(*part)])
+    _, flow, applied, pole = piece_drive._step_terms(f_load, load_mass, voltage, current_ref, h)
+    state, part = piece_drive._piece(applied, f_load, flow, load_mass, pole, tuple(ca.vertsplit(s_in)), hp)
+    piece = ca.Function("piece", [p, u, x, s_in, hp, h], [ca.vertcat(*state), ca.vertcat(*part)])
 
     end_drive = drive_at(x)
-    resistance, _ = end_drive._step_terms(f_load, load_mass)
-    end_drive._step_end(voltage, f_load, h, load_mass, resistance, tuple(ca.vertsplit(s_in)),
-                        tuple(ca.vertsplit(t_in)))
+    terms = end_drive._step_terms(f_load, load_mass, voltage, current_ref, h)
+    end_drive._step_end(f_load, h, load_mass, terms, tuple(ca.vertsplit(s_in)), tuple(ca.vertsplit(t_in)))
     known = values["motor.r_th_winding_housing"] != 0.0  # else the winding stays at ambient (no thermal model)
     end_drive.winding_rise = ca.if_else(known, end_drive.winding_rise, 0.0)
     end_drive.housing_rise = ca.if_else(known, end_drive.housing_rise, 0.0)
     x_new = state_of(end_drive)
     nut_speed = ca.fabs(end_drive.speed * end_drive.travel_per_radian)
-    after = (" after a step of %.6g s with u = %.6g V, f_load = %.6g N: the step is refused and the drive stays where"
-             " it was")
+    after = (" after a step of %.6g s with u = %.6g V (current_controlled: current_ref), f_load = %.6g N: the step is"
+             " refused and the drive stays where it was")
     state_sum = sum(x_new[:5], ca.SX(0.0))
     step_checks = (
         Check(h <= MAX_STEP, f"the step size must lie in (0, {MAX_STEP:g}] s, got %.15g", (h,)),
@@ -431,7 +466,8 @@ def lead_screw_drive() -> TracedModel:
     parameter_checks = (*_component_checks(values), Check(
         ca.logic_and(lowest < highest, ca.logic_and(lowest <= initial, initial <= highest)),
         "invalid parameters: DriveError: the nut must start within its stops: stroke_min = %.15g m <= lambda0 ="
-        " %.15g m <= stroke_max = %.15g m, stroke_min < stroke_max", (lowest, initial, highest), ERROR), Check(
+        " %.15g m <= stroke_max = %.15g m, stroke_min < stroke_max", (lowest, initial, highest), ERROR),
+        *_current_loop_checks(values), Check(
         ca.logic_and(coupling_step > 0.0, coupling_step <= MAX_STEP),
         f"invalid parameters: ParameterError: coupling_step must lie in (0, {MAX_STEP:g}] s, got %.15g",
         (coupling_step,), ERROR))

@@ -1,4 +1,4 @@
-"""The fixed-step co-simulation master: the robot, a PID loop per leg, three lead-screw drives.
+"""The fixed-step co-simulation master: the robot, the controller of each leg, three lead-screw drives.
 
 At each communication point t_k = t0 + k h:
 
@@ -6,8 +6,12 @@ At each communication point t_k = t0 + k h:
    robot the controller believes in), which returns (direct feedthrough, same instant) the
    reference nut motion lambda_ref, lambda_dot_ref, lambda_ddot_ref and the force f10 it
    expects each nut to need;
-2. each leg's PID compares lambda_ref(t_k) with its drive's nut position at t_k (its state, no
-   delay), adds the feedforward voltage of that expected force and returns u_k;
+2. each leg's controller compares lambda_ref(t_k) with its drive's nut position at t_k (its state,
+   no delay): with ``control="cascade"`` (the default) the amplifier's position and speed loops
+   (``motor_models.cascade``) return the current set point i_ref,k, with the velocity and current
+   feedforward of the reference, and the drive's amplifier closes its current loop within the
+   step (``motor_models.drive.CurrentLoop``); with ``control="voltage"`` one voltage-mode PID adds
+   the feedforward voltage of that expected force and returns u_k;
 3. the load each drive feels: with ``load="coupled"`` (the default) the robot itself at the
    drives' actual nut motion (forward kinematics, then the actuator-space dynamics f10 =
    M lambda_ddot + h, docs/drives.md): each drive integrates the mass its nut carries when the
@@ -18,11 +22,13 @@ At each communication point t_k = t0 + k h:
    followed the reference exactly;
 4. every component steps from t_k to t_{k+1} with u_k and its load held.
 
-So u and the load are held over the step (zero-order hold); the measurement is not delayed. A
+So the command and the load are held over the step (zero-order hold); the measurement is not delayed. A
 row of the time series at t holds the drives' state at t, the forces of the actual motion at t
 (f10 and the joint forces, with the nut accelerations of the step just finished, zero at the
 start from rest) and the voltage applied just before t, so power_electrical = u current there;
-the first row has the drives at rest with no voltage applied yet.
+the first row has the drives at rest with no voltage applied yet. With the cascade, u is the mean
+voltage the current loop applied over the step (the drive's ``u_mean``) and current_ref the set
+point held over the step that starts at t.
 
 Two backends run the same loop: ``"fmu"`` through the FMUs and fmpy, ``"python"`` with the
 packages stepped directly (no FMI). They give the same numbers.
@@ -39,7 +45,21 @@ from pathlib import Path
 
 import numpy as np
 
-from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, DCMotor, Drive, Gear, LeadScrew, load_motor, load_screw
+from motor_models import (
+    DEFAULT_AMPLIFIER,
+    DEFAULT_MOTOR,
+    DEFAULT_SCREW,
+    Amplifier,
+    CurrentLoop,
+    DCMotor,
+    Drive,
+    Gear,
+    LeadScrew,
+    load_amplifier,
+    load_motor,
+    load_screw,
+)
+from motor_models.cascade import CascadeController, CascadeDesign, design_cascade
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
 from motor_models.control_design import LoopMargins, PidController, PidDesign, design_pid, loop_margins
 from motor_models.quantities import COUPLING_OUTPUTS, DRIVE_INPUTS, drive_parameters
@@ -69,12 +89,21 @@ from pupu3_model.mechanics import (
 from pupu3_model.trajectories import time_grid
 
 from ..record import entry, run_inputs
-from .summary import SETTLING_TIME, ControllerSummary, CosimSummary, run_warnings, stop_contacts, summarize
+from .summary import (
+    SETTLING_TIME,
+    CascadeSummary,
+    ControllerSummary,
+    CosimSummary,
+    run_warnings,
+    stop_contacts,
+    summarize,
+)
 from .voltages import VoltageSchedule
 
 LOADS = ("coupled", "reference")
+CONTROLS = ("cascade", "voltage")
 PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "f21", "f32", "f43", "f54", "u", "current", "torque",
-                   "speed", "power_electrical", "power_mechanical", "temperature_winding")
+                   "speed", "power_electrical", "power_mechanical", "temperature_winding", "current_ref")
 """Per-leg columns of the time series (each with the leg's suffix), in order."""
 
 
@@ -82,8 +111,13 @@ PER_LEG_COLUMNS = ("lambda_ref", "lambda", "error", "f10", "f21", "f32", "f43", 
 class CosimConfig:
     """What to simulate besides the robot and the trajectory.
 
-    ``dt`` [s] is the communication step and the controller period. ``crossover_hz`` None picks
-    the highest crossover the drive allows (see ``design_pid``). ``current_limit`` [A] or None.
+    ``dt`` [s] is the communication step and the controller period. ``control`` is
+    ``"cascade"`` (the amplifier's current loop in the drive, its speed and position loops in
+    the controller: ``amplifier``, default :data:`motor_models.DEFAULT_AMPLIFIER`, supplied at the
+    motor's supply voltage) or ``"voltage"`` (one voltage-mode PID per leg, no amplifier).
+    ``crossover_hz`` is the position loop's; None picks the highest the drive allows (see
+    ``design_cascade``, ``design_pid``). ``current_limit`` [A] or None (the cascade's current
+    loop also keeps within the amplifier's own limits).
     ``load`` is ``"coupled"`` (the robot's mechanics at the actual motion) or ``"reference"``
     (the reference's forces). ``controller_params`` is the robot the controller believes in
     (its reference forces and feedforward; default: the plant's). ``voltages`` drives the
@@ -101,10 +135,26 @@ class CosimConfig:
     load: str = "coupled"
     controller_params: RobotParameters | None = None
     voltages: VoltageSchedule | None = None
+    control: str = "cascade"
+    amplifier: Amplifier | None = None
 
     def __post_init__(self) -> None:
         if self.load not in LOADS:
             raise ValueError(f"load must be one of {', '.join(LOADS)}, got {self.load!r}")
+        if self.control not in CONTROLS:
+            raise ValueError(f"control must be one of {', '.join(CONTROLS)}, got {self.control!r}")
+
+    @property
+    def cascaded(self) -> bool:
+        """Whether the amplifier's cascade controls the drives (not open loop, not voltage mode)."""
+        return self.control == "cascade" and self.voltages is None
+
+    def current_loop(self) -> CurrentLoop | None:
+        """The drives' current loop: the amplifier's on the motor (None voltage-controlled)."""
+        if not self.cascaded:
+            return None
+        amplifier = self.amplifier or load_amplifier(DEFAULT_AMPLIFIER)
+        return CurrentLoop.of(amplifier, self.motor, current_limit=self.current_limit)
 
 
 @dataclass
@@ -113,7 +163,7 @@ class CosimResult:
 
     columns: dict[str, np.ndarray]
     summary: CosimSummary
-    design: PidDesign | None  # None: driven open loop
+    design: PidDesign | CascadeDesign | None  # None: driven open loop
     config: CosimConfig
 
 
@@ -221,23 +271,32 @@ class _FmuMechanics:
         self.slave.close()
 
 
+def _inputs(command: float, current_controlled: bool) -> tuple[float, float]:
+    """(u, current_ref) of a leg's ``command``: its current set point or its voltage."""
+    return (0.0, command) if current_controlled else (command, 0.0)
+
+
 class _PythonDrive:
     """A drive stepped in Python; in the coupled mode ``outputs`` ends with its interface
-    Jacobian (COUPLING_OUTPUTS), as the FMU's do."""
+    Jacobian (COUPLING_OUTPUTS), as the FMU's do. ``step`` takes the leg's command: its current
+    set point with a ``current_loop``, else its voltage."""
 
-    def __init__(self, motor, screw, gear, lambda0, load_mass: float, coupled: bool, h: float, stops=(-inf, inf)):
-        self.drive = Drive(motor, screw, gear, lambda0, *stops)
+    def __init__(self, motor, screw, gear, lambda0, load_mass: float, coupled: bool, h: float, stops=(-inf, inf),
+                 current_loop: CurrentLoop | None = None):
+        self.drive = Drive(motor, screw, gear, lambda0, *stops, current_loop=current_loop)
         self._h = h
+        self._current = current_loop is not None
         self._prediction = self.drive.coupling_prediction(0.0, 0.0, load_mass, h) if coupled else ()
 
     def outputs(self):
         return (*self.drive.outputs(), *self._prediction)
 
-    def step(self, u, f_load, load_mass, time, h):
+    def step(self, command, f_load, load_mass, time, h):
         drive = self.drive
-        drive.step(u, f_load, h, load_mass)
+        u, current_ref = _inputs(command, self._current)
+        drive.step(u, f_load, h, load_mass, current_ref)
         if self._prediction:
-            self._prediction = drive.coupling_prediction(u, f_load, load_mass, self._h)
+            self._prediction = drive.coupling_prediction(u, f_load, load_mass, self._h, current_ref)
 
     def close(self):
         pass
@@ -247,17 +306,19 @@ class _FmuDrive:
     """A drive FMU; in the coupled mode ``outputs`` reads its interface Jacobian in the same call."""
 
     def __init__(self, path: Path, motor, screw, gear, lambda0, name: str, load_mass: float, coupled: bool,
-                 h: float, stops=(-inf, inf)):
+                 h: float, stops=(-inf, inf), current_loop: CurrentLoop | None = None):
         from pupu3.fmi import Slave
 
-        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0, h, *stops))
+        self._current = current_loop is not None
+        self.slave = Slave(path, name, drive_parameters(motor, screw, gear, lambda0, h, *stops, current_loop))
         self.slave.initialize(0.0, {"load_mass": load_mass})
         self._set = self.slave.real_setter(DRIVE_INPUTS)
         self._step = self.slave.stepper()
         self.outputs = self.slave.real_getter((*DRIVE_OUTPUTS, *COUPLING_OUTPUTS) if coupled else DRIVE_OUTPUTS)
 
-    def step(self, u, f_load, load_mass, time, h):
-        self._set((u, f_load, load_mass))
+    def step(self, command, f_load, load_mass, time, h):
+        u, current_ref = _inputs(command, self._current)
+        self._set((u, f_load, load_mass, current_ref))
         self._step(time, h)
 
     def close(self):
@@ -329,12 +390,19 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     # the plant the controller believes in: with the robot in the loop, each drive carries its
     # diagonal mass of M; designed at the start pose, checked at the middle and end poses
     motor = config.motor
-    if config.voltages is None:
+    current_loop = config.current_loop()
+    pose_margins = None
+    if current_loop is not None:
+        design = design_cascade(design_drive, current_loop, _design_mass_matrices(believed, motion, coupled), h,
+                                config.crossover_hz, config.phase_margin_deg)
+        controllers = [CascadeController(design, design_drive.travel_per_radian, current_loop.peak_current)
+                       for _ in LEGS]
+    elif config.voltages is None:
         design, pose_margins = _designed_loop(config, design_drive, believed, motion, coupled, h)
         controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
                                      motor.torque_constant) for _ in LEGS]
     else:  # open loop: no controller runs, so none is designed (a drive no PID suits may still be driven)
-        design, pose_margins, controllers = None, None, None
+        design, controllers = None, None
 
     if config.voltages is not None:
         config.voltages.check(float(times[0]), motor.supply_voltage)
@@ -358,15 +426,16 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
             drives = []
             for j, leg in enumerate(LEGS):
                 drives.append(_FmuDrive(drive_path, config.motor, config.screw, config.gear, lambda0[j],
-                                        f"drive_{leg}", carried[j], coupled, h, stops))
+                                        f"drive_{leg}", carried[j], coupled, h, stops, current_loop))
                 components.append(drives[-1])
         else:
             if coupled:
                 plant = _PythonMechanics(params, tuple(motion.position[0]), carried)
             reference = _PythonInverseDynamics(believed)
             drives = [_PythonDrive(config.motor, config.screw, config.gear, lambda0[j], carried[j], coupled, h,
-                                   stops) for j in range(3)]
-        table = _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress)
+                                   stops, current_loop) for j in range(3)]
+        table = _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress,
+                      current_loop is not None)
     finally:
         for component in reversed(components):
             component.close()
@@ -386,9 +455,12 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     summary = CosimSummary(
         trajectory=motion.name, models=models, motor=config.motor.name, screw=config.screw.name, gear=config.gear,
         dt=config.dt, settling_time=SETTLING_TIME,
-        controller=None if config.voltages is not None else ControllerSummary.of(
-            design, config.feedforward, config.current_limit, *pose_margins),
-        legs=summarize(columns, config.motor.supply_voltage),
+        controller=(None if design is None
+                    else CascadeSummary.of(design, config.amplifier or load_amplifier(DEFAULT_AMPLIFIER),
+                                           config.feedforward, config.current_limit, config.motor.inductance)
+                    if isinstance(design, CascadeDesign)
+                    else ControllerSummary.of(design, config.feedforward, config.current_limit, *pose_margins)),
+        legs=summarize(columns, config.motor.supply_voltage if current_loop is None else current_loop.voltage_max),
         end_stops=stop_contacts(columns, design_drive, *stops),
         warnings=run_warnings(columns, config.motor, config.current_limit, actual.condition),
         inputs=run_inputs(None, params, config.controller_params, (), config.dt,
@@ -414,7 +486,16 @@ def _designed_loop(config: CosimConfig, drive: Drive, believed: RobotParameters,
     return design, [min((known[distinct(m)] for m in pose), key=lambda lm: lm.phase_margin_deg) for pose in masses]
 
 
-def _design_masses(params: RobotParameters, motion: Trajectory, k: int) -> tuple[float, float, float]:
+def _design_mass_matrices(params: RobotParameters, motion: Trajectory, coupled: bool) -> list:
+    """The believed robot's actuator-space mass matrix M [kg] at the motion's start, middle and
+    end poses (at rest); zero without the robot in the loop (the drives then carry no mass)."""
+    poses = (0, len(motion.time) // 2, len(motion.time) - 1)
+    if not coupled:
+        return [np.zeros((3, 3))] * 3
+    return [_design_masses(params, motion, k, full=True) for k in poses]
+
+
+def _design_masses(params: RobotParameters, motion: Trajectory, k: int, full: bool = False):
     """:func:`_believed_masses` at sample ``k`` of the reference ``motion``. A pose the reference
     refuses there (a U-joint bent past max_joint_angle, out of the workspace) is refused at the
     first sample up to ``k`` that the reference refuses, not at ``k``: the design looks at a few
@@ -422,7 +503,7 @@ def _design_masses(params: RobotParameters, motion: Trajectory, k: int) -> tuple
     first goes wrong."""
     sample = motion.samples()[k]
     try:
-        return _believed_masses(params, sample, float(motion.time[k]))
+        return _believed_masses(params, sample, float(motion.time[k]), full)
     except (WorkspaceError, SingularityError):
         head = Trajectory(motion.time[:k + 1], motion.position[:k + 1], motion.velocity[:k + 1],
                           motion.acceleration[:k + 1], name=motion.name)
@@ -430,18 +511,25 @@ def _design_masses(params: RobotParameters, motion: Trajectory, k: int) -> tuple
         raise
 
 
-def _believed_masses(params: RobotParameters, sample, time: float) -> tuple[float, float, float]:
-    """The diagonal of M [kg] at the reference's pose ``sample`` (x .. az), at rest."""
+def _believed_masses(params: RobotParameters, sample, time: float, full: bool = False):
+    """The diagonal of M [kg] at the reference's pose ``sample`` (x .. az), at rest; ``full``: M itself."""
     lam = InverseDynamicsModel(params).evaluate_tuple(sample[0:3], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), time)[:3]
     mass = ActuatorSpaceModel(params).state(lam, (0.0, 0.0, 0.0), guess=sample[0:3], time=time).mass_matrix
+    if full:
+        return np.array(mass, dtype=float)
     return (mass[0][0], mass[1][1], mass[2][2])
 
 
-def _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress):
+def _loop(times, inputs, h, reference, plant, drives, controllers, carried, config, progress, cascaded=False):
     n = len(times)
     rows = []  # one tuple per step: the per-leg columns of A, then B, then C
     feedforward = config.feedforward
-    voltage_demand = Drive(config.motor, config.screw, config.gear).voltage_demand  # the feedforward's inverse model
+    inverse = Drive(config.motor, config.screw, config.gear)  # the feedforward's inverse model
+    voltage_demand, torque_demand = inverse.voltage_demand, inverse.torque_demand
+    torque_constant = config.motor.torque_constant
+    # the coupling outputs after the drive's own (COUPLING_OUTPUTS): next, per volt, per newton, per ampere
+    nxt = len(DRIVE_OUTPUTS)
+    per_command = nxt + (3 if cascaded else 1)
     states = [d.outputs() for d in drives]
     applied = [0.0, 0.0, 0.0]
     loads = [0.0, 0.0, 0.0]  # the forces the drives received over the step just finished
@@ -457,17 +545,22 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, carried, conf
         lam, lam_dot = (a[0], b[0], c[0]), (a[1], b[1], c[1])
         if open_loop is not None:
             commands = list(open_loop)
+        elif cascaded:
+            commands = [updates[j](ref[j], ref[3 + j], states[j][0], states[j][4],
+                                   torque_demand(ref[9 + j], ref[3 + j], ref[6 + j]) / torque_constant
+                                   if feedforward else 0.0) for j in range(3)]
         else:
             commands = [updates[j](ref[j], states[j][0],
                                    voltage_demand(ref[9 + j], ref[3 + j], ref[6 + j]) if feedforward else 0.0,
                                    states[j][4]) for j in range(3)]
         if coupled:
             # each drive's mean nut acceleration over the coming step, to first order about its last
-            # inputs (lambda_ddot_next, per volt, per newton: its outputs after the eight, COUPLING_OUTPUTS)
-            free = (a[8] + a[9] * (commands[0] - applied[0]) - a[10] * loads[0],
-                    b[8] + b[9] * (commands[1] - applied[1]) - b[10] * loads[1],
-                    c[8] + c[9] * (commands[2] - applied[2]) - c[10] * loads[2])
-            per_newton = (a[10], b[10], c[10])
+            # inputs (lambda_ddot_next and its derivatives by the command and the force)
+            pn = nxt + 2
+            free = (a[nxt] + a[per_command] * (commands[0] - applied[0]) - a[pn] * loads[0],
+                    b[nxt] + b[per_command] * (commands[1] - applied[1]) - b[pn] * loads[1],
+                    c[nxt] + c[per_command] * (commands[2] - applied[2]) - c[pn] * loads[2])
+            per_newton = (a[pn], b[pn], c[pn])
         else:
             free = per_newton = None
         # f10, f21, f32, f43, f54 of A, B, C of the actual motion; coupled, then the coming step's f_load
@@ -476,7 +569,7 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, carried, conf
         for j in range(3):
             state = states[j]
             row.extend((ref[j], state[0], ref[j] - state[0], forces[j], forces[3 + j], forces[6 + j],
-                        forces[9 + j], forces[12 + j], applied[j], *state[2:8]))
+                        forces[9 + j], forces[12 + j], state[8], *state[2:8], commands[j] if cascaded else 0.0))
         rows.append(row)
         if k + 1 == n:
             break

@@ -110,6 +110,69 @@ def _finite(value: float) -> float | None:
 
 
 @dataclass(frozen=True)
+class LoopModeMargins:
+    """One loop of the cascade on its worst mode of the robot (``motor_models.cascade``): the
+    ``loop`` (current, speed, position), its ``crossover_hz`` [Hz], ``phase_margin_deg`` [deg] and
+    ``gain_margin`` (None: the phase never reaches -180 deg below |L| = 1), and where they come
+    from: ``pose`` (start, middle, end of the motion), ``mode`` (1 the lightest of the robot's
+    three modes) and its ``mass_mode`` [kg] (the eigenvalue of M)."""
+
+    loop: str
+    crossover_hz: float | None
+    phase_margin_deg: float | None
+    gain_margin: float | None
+    pose: str
+    mode: int
+    mass_mode: float
+
+
+@dataclass(frozen=True)
+class CascadeSummary:
+    """The amplifier's cascade as designed: its ``structure``; the speed PI (``speed_gain`` [A s/rad],
+    ``speed_integral_time`` [s]) and position P (``position_gain`` [1/s]) at the controller
+    ``period`` [s]; the targets; the current loop (``current_loop_gain`` [V/A], its bandwidth
+    ``current_loop_bandwidth_hz`` [Hz], ``current_loop_rate`` [Hz], ``voltage_max`` [V]); and the
+    margins of each loop on its worst mode (``loops``)."""
+
+    structure: str
+    amplifier: str
+    speed_gain: float
+    speed_integral_time: float
+    position_gain: float
+    period: float
+    speed_crossover_hz_target: float
+    position_crossover_hz_target: float
+    phase_margin_deg_target: float
+    current_loop_gain: float
+    current_loop_bandwidth_hz: float
+    current_loop_rate: float
+    voltage_max: float
+    assumed: tuple[str, ...]
+    feedforward: bool
+    current_limit: float | None
+    loops: tuple[LoopModeMargins, ...]
+
+    @classmethod
+    def of(cls, design, amplifier, feedforward: bool, current_limit: float | None, inductance: float
+           ) -> CascadeSummary:
+        loop = design.current_loop
+        where = "in the amplifier" if amplifier.position_loop else "in the host (the amplifier has none)"
+        return cls(structure=f"PI current loop in the drive; PI speed loop; P position loop {where}; velocity and"
+                   " current feedforward",
+                   amplifier=amplifier.name, speed_gain=design.speed_gain,
+                   speed_integral_time=design.speed_integral_time, position_gain=design.position_gain,
+                   period=design.period, speed_crossover_hz_target=design.speed_crossover_hz,
+                   position_crossover_hz_target=design.position_crossover_hz,
+                   phase_margin_deg_target=design.phase_margin_deg, current_loop_gain=loop.gain,
+                   current_loop_bandwidth_hz=loop.bandwidth(inductance), current_loop_rate=loop.rate,
+                   voltage_max=loop.voltage_max, assumed=tuple(amplifier.assumed), feedforward=feedforward,
+                   current_limit=current_limit,
+                   loops=tuple(LoopModeMargins(c.loop, _finite(c.crossover_hz), _finite(c.phase_margin_deg),
+                                               _finite(c.gain_margin), c.pose, c.mode, c.mass)
+                               for c in design.checks))
+
+
+@dataclass(frozen=True)
 class PoseMargins:
     """The sampled loop's margins at one pose of the motion (the worst leg's, by phase margin),
     the robot's reflected mass there in the plant; None where infinite or undefined."""
@@ -259,7 +322,7 @@ class CosimSummary:
     gear: Gear
     dt: float
     settling_time: float
-    controller: ControllerSummary | None  # None: driven open loop by given voltages
+    controller: CascadeSummary | ControllerSummary | None  # None: driven open loop by given voltages
     legs: Mapping[str, LegSummary]
     end_stops: tuple[StopContact, ...] = ()
     warnings: tuple[RunWarning, ...] = ()

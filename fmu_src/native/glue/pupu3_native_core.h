@@ -384,6 +384,7 @@ static int p3_pieces(P3Core *c, double h)
             c->arg[2] = c->x;
             c->arg[3] = c->piece;
             c->arg[4] = &piece_h;
+            c->arg[5] = &h; /* the whole step's: its electrical law holds in every piece */
             c->res[0] = c->piece_new;
             c->res[1] = c->part;
             if (MODEL_PIECE(c->arg, c->res, c->iw, c->w, 0) != 0) {
