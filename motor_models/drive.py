@@ -462,7 +462,7 @@ class Drive:
         accelerate alike here, and the rest of the robot's force as ``f_load``.
         """
         terms, state, totals, pieces = self._step_start(u, f_load, h, load_mass, current_ref)
-        resistance, flow, applied, pole = terms
+        _, flow, applied, pole = terms
         if pieces:
             state, totals = self._pieces(applied, f_load, flow, load_mass, pole, h, pieces)
         self._step_end(f_load, h, load_mass, terms, state, totals)

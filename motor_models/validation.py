@@ -129,8 +129,8 @@ def field_problems(cls: type, values: Mapping[str, Any]) -> tuple[dict[str, Any]
                 problem = f"{item.name} must be a list of field names, got {shown(value)}"
             else:
                 unknown = [v for v in value if v not in names]
-                problem = (f"{item.name} names no field {', '.join(map(repr, unknown))} (fields: {', '.join(sorted(names))})"
-                           if unknown else None)
+                problem = (f"{item.name} names no field {', '.join(map(repr, unknown))}"
+                           f" (fields: {', '.join(sorted(names))})" if unknown else None)
                 value = tuple(value)
         else:  # a field added with a type this check does not know: the programmer's to add here
             raise TypeError(f"{cls.__name__}.{item.name}: no check for its type {declared}")

@@ -225,9 +225,11 @@ def build_parser() -> argparse.ArgumentParser:
     dynamics.set_defaults(run=run_dynamics)
 
     cosim = commands.add_parser(
-        "cosim", help="co-simulate the three lead-screw drives with their PID loops (fmpy, FMUs)",
-        description="Fixed-step co-simulation through the FMUs: the robot's mechanics, a PID loop per leg, three"
-                    " drives (docs/drives.md). Writes DIR/timeseries.csv, DIR/summary.json and PNG plots.")
+        "cosim", help="co-simulate the three lead-screw drives under their amplifiers' loops (fmpy, FMUs)",
+        description="Fixed-step co-simulation through the FMUs: the robot's mechanics, three drives and their"
+                    " controllers: by default each amplifier's cascade (its current loop in the drive, its speed and"
+                    " position loops at --dt), or one voltage-mode PID per leg (docs/drives.md). Writes"
+                    " DIR/timeseries.csv, DIR/summary.json and PNG plots.")
     _add_motion_arguments(cosim)
     cosim.add_argument("--motor", default=None, metavar="ID", help="catalog motor (default RE30-48V)")
     cosim.add_argument("--screw", default=None, metavar="ID", help="catalog screw (default R12-05)")
@@ -247,9 +249,16 @@ def build_parser() -> argparse.ArgumentParser:
     cosim.add_argument("--controller-params", type=Path, metavar="FILE.toml",
                        help="the robot the controller believes in, for its reference forces and feedforward"
                             " (default: the robot of --params)")
+    cosim.add_argument("--control", choices=("cascade", "voltage"), default="cascade",
+                       help="the amplifier's cascade: its current loop in the drive, PI speed and P position loops"
+                            " (default), or one voltage-mode PID per leg without an amplifier")
+    cosim.add_argument("--amplifier", default=None, metavar="ID",
+                       help="catalog amplifier whose loops and limits the cascade has (default EPOS4-50-5)")
+    cosim.add_argument("--current-limit", type=_positive_float, default=None, metavar="AMPS",
+                       help="a current limit below the amplifier's own, kept by its current loop (voltage mode: by"
+                            " the PID's output)")
     cosim.add_argument("--crossover-hz", type=_positive_float, default=None, metavar="HZ",
-                       help="the position loop's gain crossover (default: the highest of 25, 20, 16 ... 0.5 Hz that"
-                            " the drive and --dt allow)")
+                       help="the position loop's gain crossover (default: the highest the drive and --dt allow)")
     cosim.add_argument("--phase-margin", type=_phase_margin, default=None, metavar="DEG",
                        help="the position loop's phase margin target (default 60 deg)")
     _add_catalog_argument(cosim)
@@ -359,11 +368,16 @@ def run_cosim(args: argparse.Namespace) -> None:
                          screw=catalog.screw(args.screw or DEFAULT_SCREW),
                          gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
                          voltages=voltages, crossover_hz=args.crossover_hz,
-                         phase_margin_deg=args.phase_margin or CosimConfig.phase_margin_deg)
+                         phase_margin_deg=args.phase_margin or CosimConfig.phase_margin_deg,
+                         control=args.control, current_limit=args.current_limit,
+                         amplifier=catalog.amplifier(args.amplifier) if args.amplifier else None)
+    if args.amplifier is not None and args.control != "cascade":
+        raise UserError("--amplifier chooses the cascade's amplifier; --control voltage runs a PID without one")
     if args.voltages is not None:  # open loop: what configures a controller has nothing to configure
         given = [option for option, value in (("--controller-params", args.controller_params),
                                               ("--crossover-hz", args.crossover_hz),
-                                              ("--phase-margin", args.phase_margin))
+                                              ("--phase-margin", args.phase_margin),
+                                              ("--amplifier", args.amplifier), ("--current-limit", args.current_limit))
                  if value is not None]
         if given:
             raise UserError(f"{', '.join(given)} configure the controller; with --voltages no controller runs"

@@ -123,7 +123,7 @@ _SECTIONS: dict[str, list[tuple]] = {
          " drive; a voltage-controlled one ignores it)", True),
         ("u_mean", "V", "mean terminal voltage the drive of {leg} applied over its last step: its input u held"
          " (voltage-controlled) or what its current loop applied", True),
-        ("current_controlled", "", "1: the drive follows current_ref through its current loop (the current_loop.*"
+        ("current_controlled", "1", "1: the drive follows current_ref through its current loop (the current_loop.*"
          " figures); 0: it applies the voltage u"),
         ("current_loop.gain", "V/A", "proportional gain Kp of the amplifier's PI current loop (its integral gain is"
          " Kp R / L: the closed loop's bandwidth is Kp / (2 pi L))"),
@@ -238,8 +238,27 @@ _SECTIONS: dict[str, list[tuple]] = {
          " reflected mass there in the plant"),
         ("margins_middle", "", "the same at the middle pose of the motion"),
         ("margins_end", "", "the same at the last pose of the motion"),
-        ("feedforward", "", "whether the controller adds the drive's inverse-model voltage"),
+        ("feedforward", "", "whether the controller adds the drive's inverse model: its voltage (voltage mode), its"
+         " speed and current (cascade)"),
         ("current_limit", "A", "current limit of the controller (null: none)"),
+        ("structure", "", "the cascade's loops and where each runs, as the amplifier's maker structures them"),
+        ("speed_gain", "A.s/rad", "proportional gain Kw of the cascade's PI speed loop"),
+        ("speed_integral_time", "s", "integral time Ti of the PI speed loop (its integral gain is Kw / Ti)"),
+        ("position_gain", "1/s", "gain Kv of the P position loop: nut speed per metre of tracking error"),
+        ("speed_crossover_hz_target", "Hz", "the speed loop's gain crossover the design aimed at, on the robot's"
+         " heaviest mode (lighter modes cross over higher)"),
+        ("position_crossover_hz_target", "Hz", "the position loop's gain crossover the design aimed at"),
+        ("current_loop", "", "the amplifier's current loop the drives close inside their step (CurrentLoop)"),
+        ("current_loop.bandwidth_hz", "Hz", "closed-loop bandwidth of the current loop, Kp / (2 pi L)"),
+        ("assumed", "", "figures that are pupu3's assumptions, not the maker's (set them in a catalog to override)"),
+        ("loops", "", "each loop of the cascade (current, speed, position) on its worst mode of the robot: the"
+         " mode of least phase margin over the start, middle and end poses"),
+        ("loop", "", "which loop: current, speed or position"),
+        ("pose", "", "the pose of the motion a loop's margins come from: start, middle or end"),
+        ("mode", "1", "the robot's mode a loop's margins come from: 1, 2, 3 from the lightest (eigenvectors of"
+         " the actuator-space mass matrix M)"),
+        ("mass_mode", "kg", "the mass of that mode: the eigenvalue of M (the drive's model reflects it to the"
+         " motor through the screw's efficiency when the motor drives)"),
         ("legs", "", "figures per leg, by leg name"),
         ("end_stops", "", "every contact of a nut with an end stop of its rail (stroke_min, stroke_max): the nut"
          " is stopped there inelastically and the run goes on; empty when none was reached"),

@@ -23,7 +23,7 @@ import pytest
 from conftest import random_reachable_move
 
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
-from motor_models import Drive, Gear, load_motor, load_screw
+from motor_models import Catalog, CurrentLoop, Drive, Gear, load_amplifier, load_motor, load_screw
 from motor_models.catalog import motor_ids, screw_ids
 from motor_models.quantities import COUPLING_OUTPUTS, DEFAULT_COUPLING_STEP, DRIVE_INPUTS, drive_parameters
 from pupu3_model import (
@@ -115,24 +115,36 @@ def nut_motion(rng: np.random.Generator, params: RobotParameters, dt: float = 0.
 
 def random_drive(rng: np.random.Generator):
     """A catalog motor and screw (ball or trapezoidal) with a random gear, some motors without
-    their thermal figures."""
+    their thermal figures; half of them current-controlled by a catalog amplifier's loop, some
+    with a current limit (motor, screw, gear, current loop or None)."""
     motor = load_motor(str(rng.choice(motor_ids())))
     if rng.uniform() < 0.25:
         motor = motor.replace(r_th_winding_housing=None, r_th_housing_ambient=None, tau_winding=None, tau_housing=None)
     gear = Gear(ratio=float(rng.choice([1.0, 3.5, 12.0])), efficiency=float(rng.uniform(0.7, 1.0)),
                 inertia=float(rng.uniform(0.0, 1e-6)))
-    return motor, load_screw(str(rng.choice(screw_ids()))), gear
+    loop = None
+    if rng.uniform() < 0.5:
+        amplifier = load_amplifier(str(rng.choice(Catalog().amplifier_ids())))
+        limit = float(rng.choice([0.0, rng.uniform(0.5, 5.0)])) or None  # a small one reaches its I2t limit
+        loop = CurrentLoop.of(amplifier, motor, current_limit=limit)
+        loop = CurrentLoop(**{**loop.__dict__, "peak_duration": float(rng.choice([loop.peak_duration, 0.01]))})
+    return motor, load_screw(str(rng.choice(screw_ids()))), gear, loop
+
+
+def _drive(case) -> Drive:
+    return Drive(*case[:3], current_loop=case[3])
 
 
 def drive_rows(rng: np.random.Generator, case, count: int = 400) -> np.ndarray:
-    """Inputs (u, f_load, load_mass) held over random stretches, and a step size per row from
-    0.1 to 10 ms: rows of four."""
-    motor, screw, _ = case
+    """Inputs (u, f_load, load_mass, current_ref) held over random stretches, and a step size per
+    row from 0.1 to 10 ms: rows of five (set points up to twice the peak current: into the limit)."""
+    motor, screw, _, loop = case
     rating = min(screw.static_load or 1e4, 1e4)
+    peak = loop.peak_current if loop is not None else motor.supply_voltage / motor.resistance
     rows = []
     while len(rows) < count:
         held = [float(rng.uniform(-1.0, 1.0) * motor.supply_voltage), float(rng.uniform(-0.05, 0.05) * rating),
-                float(rng.choice([0.0, rng.uniform(0.0, 5.0)]))]
+                float(rng.choice([0.0, rng.uniform(0.0, 5.0)])), float(rng.uniform(-2.0, 2.0) * peak)]
         for _ in range(int(rng.integers(1, 40))):
             rows.append([*held, float(rng.choice([1e-4, 5e-4, 1e-3, 2e-3, 1e-2]))])
     return np.array(rows[:count])
@@ -141,12 +153,12 @@ def drive_rows(rng: np.random.Generator, case, count: int = 400) -> np.ndarray:
 def python_drive(case, rows: np.ndarray) -> list[np.ndarray | None]:
     """``motor_models.Drive`` fed as the FMU is: the outputs before each step (the interface
     Jacobian for the default coupling_step last), then the step."""
-    drive, out = Drive(*case), []
-    for u, f_load, load_mass, h in rows:
+    drive, out = _drive(case), []
+    for u, f_load, load_mass, current_ref, h in rows:
         out.append(np.array([*drive.outputs(u, f_load + load_mass * drive.nut_acceleration),
-                             *drive.coupling_prediction(u, f_load, load_mass, DEFAULT_COUPLING_STEP)]))
+                             *drive.coupling_prediction(u, f_load, load_mass, DEFAULT_COUPLING_STEP, current_ref)]))
         try:
-            drive.step(u, f_load, h, load_mass)
+            drive.step(u, f_load, h, load_mass, current_ref)
         except Pupu3Error:
             pass
     return out
@@ -158,7 +170,7 @@ MODELS = {
     "PUPU3Mechanics": (MECHANICS_INPUTS, MECHANICS_OUTPUTS, random_scalar_robot, lambda case: case.scalars(),
                        python_mechanics, nut_motion),
     "LeadScrewDrive": (DRIVE_INPUTS, (*DRIVE_OUTPUTS, *COUPLING_OUTPUTS), random_drive,
-                       lambda case: drive_parameters(*case, 0.0), python_drive, drive_rows),
+                       lambda case: drive_parameters(*case[:3], 0.0, current_loop=case[3]), python_drive, drive_rows),
 }
 """Native model -> (its inputs, its outputs, a random case, the case's FMU parameters, the Python
 model's outputs for rows of the case, random rows). A row is the inputs, and for the drive the
@@ -289,11 +301,11 @@ def test_native_outputs_equal_the_python_model_on_random_cases(native_fmu_dir, v
 
 def python_drive_after_each_step(case, rows: np.ndarray) -> list[np.ndarray]:
     """``motor_models.Drive`` as libcosim observes the FMU: the outputs after each step."""
-    drive, out = Drive(*case), []
-    for u, f_load, load_mass, h in rows:
-        drive.step(u, f_load, h, load_mass)
+    drive, out = _drive(case), []
+    for u, f_load, load_mass, current_ref, h in rows:
+        drive.step(u, f_load, h, load_mass, current_ref)
         out.append(np.array([*drive.outputs(u, f_load + load_mass * drive.nut_acceleration),
-                             *drive.coupling_prediction(u, f_load, load_mass, DEFAULT_COUPLING_STEP)]))
+                             *drive.coupling_prediction(u, f_load, load_mass, DEFAULT_COUPLING_STEP, current_ref)]))
     return out
 
 
@@ -325,7 +337,7 @@ def _example_rows(model: str, case, name: str, dt: float) -> np.ndarray:
         t = np.arange(0.0, 1.0, dt)
         motor = case[0]
         return np.column_stack([0.5 * motor.supply_voltage * np.sin(2 * np.pi * t), 20.0 * np.cos(np.pi * t),
-                                np.full_like(t, 1.5), np.full_like(t, 1e-3)])
+                                np.full_like(t, 1.5), 0.5 * np.sin(3 * np.pi * t), np.full_like(t, 1e-3)])
     motion = example(name, case, dt=dt)
     if model == "PUPU3InverseDynamics":
         return motion.samples()

@@ -341,13 +341,13 @@ def lead_screw_drive() -> TracedModel:
 
     from motor_models import DEFAULT_MOTOR, DEFAULT_SCREW, OUTPUTS, Gear, load_motor, load_screw
     from motor_models.drive import (
+        _TOTALS,
         INPUT_CURRENT_FACTOR,
         INPUT_VOLTAGE_FACTOR,
         MAX_LOAD_MASS,
         MAX_NUT_SPEED,
         MAX_STEP,
         UNRATED_FORCE_LIMIT,
-        _TOTALS,
         Drive,
         Energy,
         _drive_constants,
@@ -410,7 +410,8 @@ def lead_screw_drive() -> TracedModel:
     static_load = values["screw.static_load"]
     input_checks = [Check(ca.fabs(v) < math.inf, f"input {n} is not finite (%g)", (v,), ERROR)
                     for n, v in zip(DRIVE_INPUTS, (voltage, f_load, load_mass, current_ref), strict=True)]
-    current_ref_limit = INPUT_CURRENT_FACTOR * ca.if_else(current_mode != 0.0, peak, supply / values["motor.resistance"])
+    stall = supply / values["motor.resistance"]
+    current_ref_limit = INPUT_CURRENT_FACTOR * ca.if_else(current_mode != 0.0, peak, stall)
     input_checks += [
         Check(ca.fabs(voltage) <= INPUT_VOLTAGE_FACTOR * supply, f"u = %.15g V is beyond %g V"
               f" ({INPUT_VOLTAGE_FACTOR:g} times the supply voltage of motor)",

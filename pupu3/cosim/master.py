@@ -59,8 +59,8 @@ from motor_models import (
     load_motor,
     load_screw,
 )
-from motor_models.cascade import CascadeController, CascadeDesign, design_cascade
 from motor_models import OUTPUTS as DRIVE_OUTPUTS
+from motor_models.cascade import CascadeController, CascadeDesign, design_cascade
 from motor_models.control_design import LoopMargins, PidController, PidDesign, design_pid, loop_margins
 from motor_models.quantities import COUPLING_OUTPUTS, DRIVE_INPUTS, drive_parameters
 from pupu3_model import (
@@ -464,7 +464,9 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         end_stops=stop_contacts(columns, design_drive, *stops),
         warnings=run_warnings(columns, config.motor, config.current_limit, actual.condition),
         inputs=run_inputs(None, params, config.controller_params, (), config.dt,
-                          drive={part: entry(getattr(config, part)) for part in ("motor", "screw", "gear")},
+                          drive={part: entry(getattr(config, part)) for part in ("motor", "screw", "gear")}
+                          | ({"amplifier": entry(config.amplifier or load_amplifier(DEFAULT_AMPLIFIER))}
+                             if current_loop is not None else {}),
                           fallback_label=f"{motion.name}: motor {config.motor.name}, screw {config.screw.name}"))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
 

@@ -127,12 +127,25 @@ class LoopModeMargins:
 
 
 @dataclass(frozen=True)
+class CurrentLoopSummary:
+    """The amplifier's current loop as the drives close it (``motor_models.drive.CurrentLoop``),
+    and its closed-loop ``bandwidth_hz`` [Hz] on the motor."""
+
+    gain: float
+    voltage_max: float
+    continuous_current: float
+    peak_current: float
+    peak_duration: float
+    rate: float
+    bandwidth_hz: float
+
+
+@dataclass(frozen=True)
 class CascadeSummary:
     """The amplifier's cascade as designed: its ``structure``; the speed PI (``speed_gain`` [A s/rad],
     ``speed_integral_time`` [s]) and position P (``position_gain`` [1/s]) at the controller
-    ``period`` [s]; the targets; the current loop (``current_loop_gain`` [V/A], its bandwidth
-    ``current_loop_bandwidth_hz`` [Hz], ``current_loop_rate`` [Hz], ``voltage_max`` [V]); and the
-    margins of each loop on its worst mode (``loops``)."""
+    ``period`` [s]; the targets; the ``current_loop``; the amplifier's ``assumed`` figures; and
+    the margins of each loop on its worst mode (``loops``)."""
 
     structure: str
     amplifier: str
@@ -143,10 +156,7 @@ class CascadeSummary:
     speed_crossover_hz_target: float
     position_crossover_hz_target: float
     phase_margin_deg_target: float
-    current_loop_gain: float
-    current_loop_bandwidth_hz: float
-    current_loop_rate: float
-    voltage_max: float
+    current_loop: CurrentLoopSummary
     assumed: tuple[str, ...]
     feedforward: bool
     current_limit: float | None
@@ -163,9 +173,9 @@ class CascadeSummary:
                    speed_integral_time=design.speed_integral_time, position_gain=design.position_gain,
                    period=design.period, speed_crossover_hz_target=design.speed_crossover_hz,
                    position_crossover_hz_target=design.position_crossover_hz,
-                   phase_margin_deg_target=design.phase_margin_deg, current_loop_gain=loop.gain,
-                   current_loop_bandwidth_hz=loop.bandwidth(inductance), current_loop_rate=loop.rate,
-                   voltage_max=loop.voltage_max, assumed=tuple(amplifier.assumed), feedforward=feedforward,
+                   phase_margin_deg_target=design.phase_margin_deg,
+                   current_loop=CurrentLoopSummary(**loop.__dict__, bandwidth_hz=loop.bandwidth(inductance)),
+                   assumed=tuple(amplifier.assumed), feedforward=feedforward,
                    current_limit=current_limit,
                    loops=tuple(LoopModeMargins(c.loop, _finite(c.crossover_hz), _finite(c.phase_margin_deg),
                                                _finite(c.gain_margin), c.pose, c.mode, c.mass)

@@ -156,7 +156,7 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
                             key=OBJECTIVES[objective][1]))
     confirmed: dict[str, Confirmation] = {}
     undesignable: dict[str, str] = {}
-    runs: dict[tuple, CosimResult | DesignError] = {}  # one co-simulation per drive, whatever its amplifier
+    runs: dict[tuple, CosimResult | DesignError] = {}  # one co-simulation per drive and amplifier
     recommended = None
     for sizing in screened:
         if not sizing.passed:
@@ -164,9 +164,11 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
         if len(confirmed) >= confirm and recommended is not None:
             break
         candidate = sizing.candidate
-        drive = (candidate.motor, candidate.screw, candidate.gear)
+        # the amplifier's cascade controls the drive: its loops and limits belong to the run
+        drive = (candidate.motor, candidate.screw, candidate.gear, candidate.amplifier)
         if drive not in runs:
-            config = CosimConfig(motor=candidate.motor, screw=candidate.screw, gear=candidate.gear, dt=dt)
+            config = CosimConfig(motor=candidate.motor, screw=candidate.screw, gear=candidate.gear, dt=dt,
+                                 amplifier=candidate.amplifier)
             try:
                 runs[drive] = run_cosimulation(params, motion, config, backend=backend, fmu_dir=fmu_dir,
                                                progress=progress)
