@@ -30,7 +30,6 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -115,43 +114,45 @@ def modal_plants(drive: Drive, mass_matrices) -> tuple[ModalPlant, ...]:
     return tuple(plants)
 
 
-def _s():
+@functools.lru_cache(maxsize=512)
+def _held_plant(kind: str, figures: tuple, inertia: float, period: float):
+    """A modal plant sampled with a zero-order hold by python-control, as (numerator of each
+    output, their common denominator) in z: ``kind`` "current" (u -> i) or "speed" (i_ref -> w
+    and -> the nut position over c, sharing one state space). Cached: the same few modes are
+    checked for every crossover the design tries."""
     import control
+    from scipy.signal import ss2tf
 
-    return control.tf("s")
-
-
-def current_plant(drive: Drive, inertia: float):
-    """i / u [A/V] of the motor carrying ``inertia`` [kg m^2] at its shaft, at 25 degC."""
-    m, s = drive.motor, _s()
-    mech = inertia * s + m.viscous_friction
-    return mech / ((m.inductance * s + m.resistance) * mech + m.torque_constant**2)
-
-
-def speed_plant(drive: Drive, loop: CurrentLoop, inertia: float):
-    """w / i_ref [rad/(s A)]: the closed current loop (first order, L / Kp) and the motor's inertia."""
-    m, s = drive.motor, _s()
-    return m.torque_constant / (inertia * s + m.viscous_friction) / (m.inductance / loop.gain * s + 1)
+    k, inductance, resistance, viscous, gain = figures
+    if kind == "current":  # states (i, w): L i' = u - R i - k w, J w' = k i - b w
+        a = [[-resistance / inductance, -k / inductance], [k / inertia, -viscous / inertia]]
+        b, c = [[1.0 / inductance], [0.0]], [[1.0, 0.0]]
+    else:  # states (i, w, angle): the closed current loop, i' = (i_ref - i) Kp / L
+        a = [[-gain / inductance, 0.0, 0.0], [k / inertia, -viscous / inertia, 0.0], [0.0, 1.0, 0.0]]
+        b, c = [[gain / inductance], [0.0], [0.0]], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    held = control.sample_system(control.ss(a, b, c, np.zeros((len(c), 1))), period, method="zoh")
+    numerators, denominator = ss2tf(np.asarray(held.A), np.asarray(held.B), np.asarray(held.C), np.asarray(held.D))
+    return numerators, denominator
 
 
-def _response(system, z: np.ndarray) -> np.ndarray:
-    """A SISO python-control transfer function's frequency response at the points ``z``."""
-    num, den = np.squeeze(system.num[0][0]), np.squeeze(system.den[0][0])
-    return np.polyval(np.atleast_1d(num), z) / np.polyval(np.atleast_1d(den), z)
+def _figures(drive: Drive, loop: CurrentLoop) -> tuple:
+    m = drive.motor
+    return (m.torque_constant, m.inductance, m.resistance, m.viscous_friction, loop.gain)
 
 
-def frequency_margins(response, period: float, stable: bool) -> LoopMargins:
+def frequency_margins(response, period: float, poles: np.ndarray) -> LoopMargins:
     """Margins of a sampled loop from its frequency response ``response(z)`` on the unit circle up
-    to the Nyquist frequency of ``period`` [s] (a product of factors, each evaluated on its own,
-    so that no polynomial of the whole loop loses digits to near-cancellations at z = 1): the
-    least phase margin over its gain crossovers [deg], the least gain margin over its phase
-    crossovers below |L| = 1 (how much the gain may rise; inf where the phase never reaches
-    -180 deg there), the highest gain crossover and the first such phase crossover [Hz].
-    ``stable``: whether the closed loop is (its poles, computed apart); an unstable one has no margin."""
+    to the Nyquist frequency of ``period`` [s] (factors evaluated apart, so that no polynomial of
+    the whole loop loses digits to near-cancellations at z = 1): the least phase margin over its
+    gain crossovers [deg], the least gain margin over its phase crossovers below |L| = 1 (how
+    much the gain may rise: a type-2 loop's low-frequency phase is not a margin; inf where there
+    is none), the highest gain crossover and that phase crossover [Hz]. ``poles``: the closed
+    loop's; one outside the unit circle leaves no margin (a pole on z = 1 within rounding is the
+    free rotor's, which the current loop leaves free)."""
     from scipy.optimize import brentq
 
     nyquist = math.pi / period
-    w = np.logspace(math.log10(nyquist) - 6.0, math.log10(nyquist * (1.0 - 1e-6)), 4000)
+    w = np.logspace(math.log10(nyquist) - 5.0, math.log10(nyquist * (1.0 - 1e-6)), 600)
     values = response(np.exp(1j * w * period))
     log_gain = np.log(np.abs(values))
     phase = np.unwrap(np.angle(values))
@@ -167,8 +168,7 @@ def frequency_margins(response, period: float, stable: bool) -> LoopMargins:
     gain_crossovers = [brentq(lambda x: math.log(abs(at(x))), w[k], w[k + 1], xtol=1e-12 * w[k]) for k in crossings]
     phase_margins = [math.degrees(math.remainder(phase_near(x, phase[k]) + math.pi, 2.0 * math.pi))
                      for x, k in zip(gain_crossovers, crossings, strict=True)]
-    # -180 deg crossings (mod 360) where the loop gain is below 1: how far the gain may rise
-    shifted = (phase + math.pi) / (2.0 * math.pi)
+    shifted = (phase + math.pi) / (2.0 * math.pi)  # -180 deg crossings, mod 360
     turns = np.nonzero(np.floor(shifted[:-1]) != np.floor(shifted[1:]))[0]
     gain_margins, phase_crossovers = [], []
     for k in turns:
@@ -178,97 +178,64 @@ def frequency_margins(response, period: float, stable: bool) -> LoopMargins:
         if magnitude < 1.0:
             gain_margins.append(1.0 / magnitude)
             phase_crossovers.append(x)
-    if not stable or not gain_crossovers:
-        return LoopMargins(0.0 if not stable else math.inf, -math.inf if not stable else math.inf,
-                           max(gain_crossovers, default=math.nan) / (2 * math.pi), math.nan)
+    stable = bool(np.all(np.abs(poles) < 1.0 + 1e-7))
+    if not stable:
+        return LoopMargins(0.0, -math.inf, max(gain_crossovers, default=math.nan) / (2 * math.pi), math.nan)
+    if not gain_crossovers:
+        return LoopMargins(math.inf, math.inf, math.nan, math.nan)
     k = int(np.argmin(gain_margins)) if gain_margins else -1
     return LoopMargins(min(gain_margins, default=math.inf), min(phase_margins), max(gain_crossovers) / (2 * math.pi),
                        phase_crossovers[k] / (2 * math.pi) if gain_margins else math.nan)
 
 
-def _closed_loop_stable(plant_d, controller_d) -> bool:
-    """Whether the sampled loop of ``controller_d`` (1 x p) on ``plant_d`` (p x 1), negative
-    feedback, has every pole inside the unit circle (state space: no polynomial cancellation)."""
-    import control
-
-    closed = control.feedback(control.ss(plant_d), control.ss(controller_d))
-    # a pole on z = 1 within rounding is the free rotor's (the current loop leaves its speed free)
-    return bool(np.all(np.abs(closed.poles()) < 1.0 + 1e-9))
+def _pi(gain: float, integral_gain: float, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """A PI Kp + Ki / s with its integral by Tustin, (numerator, denominator) in z:
+    (Kp (z - 1) + Ki T / 2 (z + 1)) / (z - 1)."""
+    half = 0.5 * integral_gain * period
+    return np.array([gain + half, half - gain]), np.array([1.0, -1.0])
 
 
 def current_margins(drive: Drive, loop: CurrentLoop, inertia: float) -> LoopMargins:
-    """The amplifier's current loop on the motor carrying ``inertia``: its PI Kp (1 + R / (L s)),
-    Tustin at its rate, one sample of computing delay, the plant held."""
-    import control
-
+    """The amplifier's current loop on the motor carrying ``inertia`` [kg m^2]: its PI
+    Kp (1 + R / (L s)), Tustin at its rate, one sample of computing delay, the plant held."""
     m, period = drive.motor, 1.0 / loop.rate
-    integral = control.sample_system(control.tf([loop.gain * m.resistance / m.inductance], [1.0, 0.0]), period,
-                                     method="tustin")
-    controller = (control.tf([loop.gain], [1.0], period) + integral) * control.tf([1.0], [1.0, 0.0], period)
-    plant = control.sample_system(current_plant(drive, inertia), period, method="zoh")
-    return frequency_margins(lambda z: _response(controller, z) * _response(plant, z), period,
-                             _closed_loop_stable(plant, controller))
+    (plant,), den = _held_plant("current", _figures(drive, loop), inertia, period)
+    num_c, den_c = _pi(loop.gain, loop.gain * m.resistance / m.inductance, period)
+    den_c = np.polymul(den_c, [1.0, 0.0])  # the sample of computing delay
 
+    def response(z):
+        return np.polyval(num_c, z) / np.polyval(den_c, z) * np.polyval(plant, z) / np.polyval(den, z)
 
-def _speed_controller(gain: float, integral_time: float, period: float):
-    import control
-
-    integral = control.sample_system(control.tf([gain / integral_time], [1.0, 0.0]), period, method="tustin")
-    return control.tf([gain], [1.0], period) + integral, integral
-
-
-@functools.lru_cache(maxsize=256)
-def _held_speed_plant(torque_constant, viscous_friction, inductance, gain, inertia, period, with_position=False):
-    """The speed plant (and, ``with_position``, the plant to the nut position over c = 1) sampled
-    with a hold: the same few modes are checked for every crossover the design tries."""
-    import control
-
-    motor = SimpleNamespace(torque_constant=torque_constant, viscous_friction=viscous_friction, inductance=inductance)
-    plant = speed_plant(SimpleNamespace(motor=motor), SimpleNamespace(gain=gain), inertia)
-    if with_position:
-        plant = plant * control.tf([1.0], [1.0, 0.0])
-    return control.sample_system(plant, period, method="zoh")
-
-
-def _held(drive: Drive, loop: CurrentLoop, inertia: float, period: float, with_position: bool = False):
-    m = drive.motor
-    return _held_speed_plant(m.torque_constant, m.viscous_friction, m.inductance, loop.gain, inertia, period,
-                             with_position)
+    return frequency_margins(response, period, np.roots(np.polyadd(np.polymul(den_c, den), np.polymul(num_c, plant))))
 
 
 def speed_margins(drive: Drive, loop: CurrentLoop, inertia: float, controller, period: float) -> LoopMargins:
-    """The sampled speed loop of a mode: the PI ``controller`` on the held speed plant."""
-    plant = _held(drive, loop, inertia, period)
-    return frequency_margins(lambda z: _response(controller, z) * _response(plant, z), period,
-                             _closed_loop_stable(plant, controller))
+    """The sampled speed loop of a mode: the PI ``controller`` (numerator, denominator in z) on
+    the held speed plant (through the closed current loop)."""
+    (speed, _), den = _held_plant("speed", _figures(drive, loop), inertia, period)
+    num_c, den_c = controller
+
+    def response(z):
+        return np.polyval(num_c, z) / np.polyval(den_c, z) * np.polyval(speed, z) / np.polyval(den, z)
+
+    return frequency_margins(response, period, np.roots(np.polyadd(np.polymul(den_c, den), np.polymul(num_c, speed))))
 
 
 def position_margins(drive: Drive, loop: CurrentLoop, inertia: float, controller, position_gain: float,
                      period: float) -> LoopMargins:
-    """The sampled position loop of a mode: (Kv / c) C_w P_lambda / (1 + C_w P_w), with P_w and
-    P_lambda = c P_w / s the plants from the held current set point to the sampled speed and
-    nut position; stable when the whole cascade is."""
-    import control
+    """The sampled position loop of a mode: (Kv / c) C P_lambda / (1 + C P_w), P_w and P_lambda =
+    c P_w / s the held plants from the current set point to the speed and to the nut position
+    (one state space: one denominator); the whole cascade's closed-loop poles decide stability."""
+    (speed, angle), den = _held_plant("speed", _figures(drive, loop), inertia, period)
+    num_c, den_c = controller  # lambda / c is the motor's angle: Kv lambda / c = Kv angle
 
-    c = drive.travel_per_radian
-    plant = speed_plant(drive, loop, inertia)
-    inner = control.ss(plant)  # i_ref -> w; its integral c w is the nut position
-    a, b, cm, d = (np.asarray(inner.A), np.asarray(inner.B), np.asarray(inner.C), np.asarray(inner.D))
-    n = a.shape[0]
-    both = control.sample_system(control.ss(
-        np.block([[a, np.zeros((n, 1))], [c * cm, np.zeros((1, 1))]]), np.vstack([b, c * d]),
-        np.block([[cm, np.zeros((1, 1))], [np.zeros((1, n)), np.ones((1, 1))]]), np.vstack([d, [[0.0]]])),
-        period, method="zoh")
-    speed, position = _held(drive, loop, inertia, period), _held(drive, loop, inertia, period, True)
+    def response(z):
+        c_z = np.polyval(num_c, z) / np.polyval(den_c, z)
+        d_z = np.polyval(den, z)
+        return position_gain * c_z * np.polyval(angle, z) / d_z / (1.0 + c_z * np.polyval(speed, z) / d_z)
 
-    def response(z):  # the position plant's c cancels Kv / c
-        cw = _response(controller, z)
-        return position_gain * cw * _response(position, z) / (1.0 + cw * _response(speed, z))
-
-    pi = control.ss(controller)
-    weights = np.array([[1.0, position_gain / c]])  # the speed loop's error: w_ref - w, w_ref = Kv lambda_error / c
-    outer = control.ss(pi.A, np.asarray(pi.B) @ weights, pi.C, np.asarray(pi.D) @ weights, period)
-    return frequency_margins(response, period, _closed_loop_stable(both, outer))
+    closed = np.polyadd(np.polymul(den_c, den), np.polymul(num_c, np.polyadd(speed, position_gain * angle)))
+    return frequency_margins(response, period, np.roots(closed))
 
 
 def _worst(name: str, plants, margins: list[LoopMargins]) -> LoopCheck:
@@ -315,6 +282,11 @@ def design_cascade(drive: Drive, loop: CurrentLoop, mass_matrices, period: float
             last = (f"speed crossover {speed_hz:g} Hz is too close to the Nyquist frequency of the"
                     f" {period * 1e3:g} ms controller period")
             continue
+        estimate = _lightest_phase_margin(drive, loop, kept, period, speed_hz)
+        if position_crossover_hz is None and estimate < phase_margin_deg - 3.0:
+            last = (f"at a speed crossover of {speed_hz:g} Hz the lightest mode would keep about {estimate:.0f} deg"
+                    " (continuous estimate with the hold's delay)")
+            continue
         try:
             return _design_at(drive, loop, plants, kept, index, period, speed_hz, phase_margin_deg, current_check)
         except DesignError as error:
@@ -332,8 +304,9 @@ def _design_at(drive, loop, plants, kept, index, period, speed_hz, phase_margin_
     checked on every mode (a lighter mode's speed loop crosses over higher, with less phase)."""
     w_c = 2.0 * math.pi * speed_hz
     heaviest = max(kept, key=lambda p: p.inertia)
-    plant = speed_plant(drive, loop, heaviest.inertia)
-    response = complex(plant(1j * w_c))
+    m = drive.motor  # w / i_ref = k / (J s + b) / (s L / Kp + 1): the closed current loop's lag
+    response = m.torque_constant / ((heaviest.inertia * 1j * w_c + m.viscous_friction)
+                                    * (1j * w_c * m.inductance / loop.gain + 1.0))
     phase = math.atan2(response.imag, response.real) - w_c * period / 2.0
     failure = None
     for ratio in INTEGRAL_RATIOS:
@@ -345,7 +318,7 @@ def _design_at(drive, loop, plants, kept, index, period, speed_hz, phase_margin_
         integral_time = 1.0 / (ratio * w_c)
         shape = abs(complex(1.0 + 1.0 / (integral_time * 1j * w_c)))
         gain = 1.0 / (abs(response) * shape)
-        controller, integral = _speed_controller(gain, integral_time, period)
+        controller = _pi(gain, gain / integral_time, period)
         speed = [speed_margins(drive, loop, p.inertia, controller, period) for p in kept]
         speed_check = _worst("speed", plants, [speed[i] for i in index])
         if not _meets(speed_check, phase_margin_deg):
@@ -361,14 +334,35 @@ def _design_at(drive, loop, plants, kept, index, period, speed_hz, phase_margin_
             failure = (f"at a position crossover of {position_hz:g} Hz the worst mode (pose {position_check.pose},"
                        f" mode {position_check.mode}) keeps {position_check.phase_margin_deg:.1f} deg")
             continue
-        from .control_design import _first_order
-
+        half = 0.5 * gain / integral_time * period  # the Tustin integral y_k = y_(k-1) + T/2 Ki (e_k + e_(k-1))
         return CascadeDesign(speed_gain=gain, speed_integral_time=integral_time, position_gain=position_gain,
                              period=period, speed_crossover_hz=speed_hz, position_crossover_hz=position_hz,
                              phase_margin_deg=phase_margin_deg, current_loop=loop,
                              checks=(current_check, speed_check, position_check), modes=plants,
-                             integral=_first_order(integral))
+                             integral=(half, half, -1.0))
     raise DesignError(failure or f"no speed PI at {speed_hz:g} Hz")
+
+
+def _lightest_phase_margin(drive: Drive, loop: CurrentLoop, kept, period: float, speed_hz: float) -> float:
+    """[deg] about the phase margin the lightest mode's speed loop keeps when the heaviest crosses
+    over at ``speed_hz`` (continuous plants, the hold's half-period delay, the PI's smallest
+    integral ratio): a cheap bound that spares the sampled checks of a hopeless crossover."""
+    from scipy.optimize import brentq
+
+    m = drive.motor
+    light, heavy = min(p.inertia for p in kept), max(p.inertia for p in kept)
+    w_c, tau = 2.0 * math.pi * speed_hz, m.inductance / loop.gain
+
+    def plant(w: float, inertia: float) -> complex:
+        return m.torque_constant / ((inertia * 1j * w + m.viscous_friction) * (1j * w * tau + 1.0))
+
+    gain = 1.0 / abs(plant(w_c, heavy))  # the PI's proportional part dominates above its zero
+    top = math.pi / period
+    if abs(gain * plant(top, light)) >= 1.0:
+        return -math.inf
+    w = brentq(lambda x: math.log(abs(gain * plant(x, light))), w_c, top)
+    return 180.0 + math.degrees(math.atan2(plant(w, light).imag, plant(w, light).real) - w * period / 2.0
+                                - math.atan(INTEGRAL_RATIOS[-1] * w_c / w))
 
 
 def _meets(check: LoopCheck, target: float) -> bool:
