@@ -129,6 +129,16 @@ def _ambient(text: str) -> float:
     return value
 
 
+def _reserve(text: str) -> float:
+    from .sizing.reserves import MAX_RESERVE
+
+    value = _number(text)
+    if not 0.0 <= value <= MAX_RESERVE:
+        raise argparse.ArgumentTypeError(f"must be a fraction in [0, {MAX_RESERVE:g}] (0.1: 10 % below each limit),"
+                                         f" got {text}")
+    return value
+
+
 def _id_list(text: str) -> list[str]:
     ids = [part.strip() for part in text.split(",") if part.strip()]
     if not ids:
@@ -291,7 +301,11 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--life", type=_positive_float, default=20000.0, metavar="HOURS",
                       help="L10 life a ball screw must reach at this duty (default 20000 h; docs/sizing.md)")
     size.add_argument("--ambient", type=_ambient, default=None, metavar="DEGC",
-                      help="ambient temperature of the motors (default: each catalog entry's, 25 degC)")
+                      help="ambient temperature of the motors (default 40 degC, IEC 60034-1's usual service"
+                           " conditions; a user's catalog entry that gives ambient_temperature keeps it)")
+    size.add_argument("--reserve", type=_reserve, default=None, metavar="FRACTION",
+                      help="one reserve on every check's maker's limit (default: each check's own, docs/sizing.md;"
+                           " a cycle file's [reserves] table sets them per check on top)")
     size.add_argument("--objective", choices=("size", "energy", "margin"), default="size",
                       help="feasible first, then: size (smallest motor, then lowest energy per cycle; the default),"
                            " energy (lowest energy per cycle), margin (largest worst margin) (docs/sizing.md)")
@@ -390,6 +404,28 @@ def run_cosim(args: argparse.Namespace) -> None:
         print(f"pupu3: warning: {warning.message}", file=sys.stderr)
 
 
+DEFAULT_AMBIENT = 40.0
+"""[degC] the ambient pupu3 size sizes for unless told (``--ambient``): the upper end of the usual
+service conditions of IEC 60034-1 (rotating electrical machines), a warm cabinet; the sheets'
+25 degC is their reference, not a site."""
+
+
+def size_reserves(args: argparse.Namespace):
+    """The reserves of ``pupu3 size``: the defaults, ``--reserve`` on every check, then a cycle
+    file's ``[reserves]`` table per check."""
+    from pupu3_model.files import load_toml
+
+    from .sizing.reserves import Reserves
+
+    reserves = Reserves() if args.reserve is None else Reserves.every(args.reserve)
+    cycle = getattr(args, "cycle", None)
+    if cycle is not None and str(cycle).endswith(".toml"):  # read and checked as a cycle already
+        table = load_toml(Path(cycle), "cycle file", UserError).get("reserves")
+        if table is not None:
+            reserves = reserves.with_table(table, str(cycle))
+    return reserves
+
+
 def run_size(args: argparse.Namespace) -> int:
     from motor_models import Gear, load_catalog
 
@@ -405,9 +441,13 @@ def run_size(args: argparse.Namespace) -> int:
     if args.repeat is not None:
         duty = dataclasses.replace(duty, repeat=None if args.repeat == "continuous" else args.repeat)
     catalog = load_catalog(args.catalog)
-    motors = [catalog.motor(i) for i in (args.motors or catalog.motor_ids())]
-    if args.ambient is not None:
-        motors = [dataclasses.replace(motor, ambient_temperature=args.ambient) for motor in motors]
+    motors = []
+    for motor_id in args.motors or catalog.motor_ids():
+        # a built-in entry's 25 degC is its sheet's reference, not a site: the default ambient replaces it
+        own = "ambient_temperature" in catalog.motors.get(motor_id, {})
+        ambient = args.ambient if args.ambient is not None or own else DEFAULT_AMBIENT
+        motor = catalog.motor(motor_id)
+        motors.append(motor if ambient is None else dataclasses.replace(motor, ambient_temperature=ambient))
     screws = [catalog.screw(i) for i in (args.screws or catalog.screw_ids())]
     gears = [(Gear(ratio=g), None) for g in args.gears]
     gearheads = catalog.gearhead_ids() if args.gearheads == ["all"] else args.gearheads
@@ -417,7 +457,8 @@ def run_size(args: argparse.Namespace) -> int:
     candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a) for m in motors for s in screws
                   for gear, head in gears for a in amplifiers]
     thresholds = Thresholds(limit_screw_life=args.life, bus_capacitance=args.bus_capacitance,
-                            brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing)
+                            brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing,
+                            reserves=size_reserves(args))
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
                        confirm=args.confirm, objective=args.objective)
     write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt))

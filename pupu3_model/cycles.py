@@ -282,9 +282,11 @@ def read_cycle(path: str | Path, params: RobotParameters | None = None, dt: floa
 
 
 def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCycle:
-    unknown_tables = sorted(set(data) - {"cycle"})
+    # [reserves] belongs to the sizing of the cycle (pupu3.sizing.reserves reads it), not to its motion
+    unknown_tables = sorted(set(data) - {"cycle", "reserves"})
     if unknown_tables or not isinstance(data.get("cycle"), dict):
-        raise TrajectoryError("a cycle file has one table, [cycle], with [[cycle.segment]] entries"
+        raise TrajectoryError("a cycle file has the table [cycle], with [[cycle.segment]] entries, and optionally"
+                              " [reserves] (pupu3 size)"
                               + (f" (found {', '.join(unknown_tables)})" if unknown_tables else ""))
     cycle = data["cycle"]
     unknown = sorted(set(cycle) - {"name", "start", "repeat", "one_way", "segment"})

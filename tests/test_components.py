@@ -81,7 +81,9 @@ def test_a_gearhead_scales_speed_not_the_screw_torque_and_its_limits_judge(paper
                            Thresholds(thrust_bearing=True))[0]
     assert all(c.check != "gearhead output bearing axial load" for c in supported.checks)
     pwm = next(c for c in a.checks if c.check == "amplifier output voltage (PWM duty)")
-    assert pwm.limit == pytest.approx(1.15 * 42.2)  # screening's tolerance on maxon's supply rule
+    # maxon's supply rule, 0.9 x 48 V - 1 V = 42.2 V, with its 5 % reserve; screening's tolerance is no limit
+    assert pwm.limit_maker == pytest.approx(42.2) and pwm.limit == pytest.approx(42.2 / 1.05)
+    assert pwm.margin == pytest.approx(1.0 - pwm.value / (42.2 / 1.05))
 
 
 def test_the_bus_when_braking(paper):

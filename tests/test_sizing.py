@@ -254,7 +254,7 @@ def test_life_and_static_safety_are_checked_for_ball_screws_and_the_worst_leg_is
     forces = inverse_dynamics(paper, example("horizontal", paper, dt=1e-3))
     ball = screen(Candidate(load_motor("RE30-48V"), load_screw("R12-05")), paper, forces)
     life = ball.check("screw_life")
-    assert life is not None and life.bound == "at least" and life.limit == pytest.approx(20000.0 / 1.15)
+    assert life is not None and life.bound == "at least" and life.limit == pytest.approx(20000.0)  # no widening
     assert ball.worst.screw_life == min(f.screw_life for f in ball.legs.values())
     safety = ball.check("static_safety_factor")
     assert safety.value == pytest.approx(12000.0 / ball.worst.peak_axial_force, rel=1e-12)
@@ -293,5 +293,8 @@ def test_required_life_and_ambient_reach_the_checks(tmp_path):
 
     summary = json.loads((out / "summary.json").read_text())
     checks = {c["quantity"]: c for c in summary["recommended"]["checks"]}
-    assert checks["screw_life"]["limit"] == 50000.0 and checks["screw_life"]["bound"] == "at least"
-    assert checks["temperature_rise_winding"]["limit"] == pytest.approx(125.0 - 60.0)  # the published 125 degC
+    assert checks["screw_life"]["limit_maker"] == 50000.0 and checks["screw_life"]["bound"] == "at least"
+    # the published 125 degC, less the ambient, with the winding's reserve
+    rise = checks["temperature_rise_winding"]
+    assert rise["limit_maker"] == pytest.approx(125.0 - 60.0)
+    assert rise["limit"] == pytest.approx((125.0 - 60.0) / (1.0 + rise["reserve"]))

@@ -21,7 +21,7 @@ from ..sizing.selection import Confirmation, energy_per_cycle, runaway, worst_ma
 from .plots import FAMILY_TITLES, LEG_STYLES, plot_legs, png_data_uri
 
 CANDIDATE_COLUMNS = ("rank", "candidate", "motor", "screw", "gear.ratio", "source", "check", "quantity", "value",
-                     "limit", "unit", "margin", "passed", "recommended")
+                     "limit", "unit", "margin", "passed", "recommended", "limit_maker", "reserve")
 """Columns of candidates.csv: every check of every candidate, screening and co-simulation."""
 
 
@@ -38,7 +38,7 @@ def candidate_rows(selection: Selection) -> list[list]:
             for c in sizing.checks:
                 rows.append([rank, label, sizing.candidate.motor.name, sizing.candidate.screw.name,
                              sizing.candidate.gear.ratio, sizing.source, c.check, c.quantity, c.value, c.limit, c.unit,
-                             round(c.margin, 6), c.passed, label == recommended])
+                             round(c.margin, 6), c.passed, label == recommended, c.limit_maker, c.reserve])
     return rows
 
 
@@ -305,9 +305,25 @@ def _candidates_table(selection: Selection) -> str:
             " ran, else of the screening.</p>")
 
 
+def _reserves_table(thresholds: Thresholds) -> str:
+    """Each check's reserve and where its default comes from."""
+    from ..sizing.reserves import RESERVES, Reserves
+
+    default = Reserves()
+    rows = "".join(
+        f"<tr><td><code>{html.escape(key)}</code></td><td class='n'>{100 * value:g} %</td>"
+        f"<td>{html.escape(RESERVES[key][1]) if value == getattr(default, key) else 'set for this run'}</td></tr>"
+        for key, value in vars(thresholds.reserves).items())
+    return ("<p>Each limit is the maker's with a reserve: a value must stay below limit / (1 + reserve), or, for an at-"
+            "least check, above limit x (1 + reserve). Margins are against that limit.</p>"
+            f"<table><tr><th>reserve</th><th>value</th><th>source of the default</th></tr>{rows}</table>")
+
+
 def _thresholds_table(thresholds: Thresholds) -> str:
     rows = []
     for name, value in vars(thresholds).items():
+        if name == "reserves":
+            continue
         shown = ("continuous" if value is None else ("yes" if value else "no") if isinstance(value, bool)
                  else f"{value:g}")
         unit = quantity(name).unit
@@ -374,8 +390,8 @@ vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}t
 <h1>Actuator sizing: {html.escape(selection.trajectory.name)}</h1>
 {html_line(inputs)}
 <p>Duty: {_duty_text(selection)}. Ranked feasible first, then by the objective {objective}. Screening from the force
-profile (limits widened by {100 * thresholds.screening_tolerance:g} %), then co-simulation of the best, with the
-robot's mechanics in the loop.</p>
+profile, then co-simulation of the best, with the robot's mechanics in the loop. Every limit below is the maker's
+with its reserve (Settings).</p>
 <h2>Recommendation</h2>{verdict}
 {"".join(finalists)}
 {comparison}
@@ -384,6 +400,6 @@ robot's mechanics in the loop.</p>
 <h2>Trajectory and forces</h2><div class='figures'><img alt="trajectory" src="{_figure_trajectory(selection)}">
 <img alt="actuator and joint forces" src="{_figure_forces(selection)}"></div>
 <h2>All candidates</h2>{_candidates_table(selection)}
-<h2>Settings</h2>{_thresholds_table(thresholds)}
+<h2>Settings</h2>{_thresholds_table(thresholds)}{_reserves_table(thresholds)}
 </body></html>
 """

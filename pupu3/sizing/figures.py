@@ -30,6 +30,7 @@ from motor_models.thermal import periodic_winding_temperatures
 from pupu3_model import LEGS, RobotParameters
 
 from ..cosim.summary import StopContact, cycle_rms, held_power, max_settled, stop_contacts
+from .reserves import Reserves, reserved
 
 LIFE_CAP = 1e9
 """[h] a screw life or safety factor beyond this is reported as this: the screw hardly turns or
@@ -44,8 +45,8 @@ class Thresholds:
       of the nominal (max continuous) figures;
     - ``limit_peak_torque``: peak torque at most this multiple of the nominal torque (the
       intermittent area), and never above the stall torque at the supply;
-    - ``limit_voltage``: peak terminal voltage at most this fraction of the supply (headroom for
-      the loop);
+    - ``limit_voltage``: peak terminal voltage at most this fraction of the supply (the loop's
+      headroom is the ``peak_voltage`` reserve);
     - ``limit_speed``: peak motor speed at most this fraction of the max permissible speed (the
       no-load speed at the supply when the sheet gives none);
     - ``limit_inertia_ratio``: load-to-motor inertia ratio at most this (about 10; under 5 for
@@ -68,14 +69,16 @@ class Thresholds:
       closed cycle's rests are its own segments);
     - ``repeat``: how many cycles the thermal figures cover from ambient (None: continuous duty,
       the periodic steady state);
-    - ``screening_tolerance``: screening passes a candidate whose figures exceed a limit by at most
-      this fraction, so that it never rejects one the co-simulation would pass.
+    - ``screening_tolerance``: screening keeps for the co-simulation a candidate whose figures
+      exceed a limit by at most this fraction, so that it never rejects one the co-simulation
+      would pass; never shown as a limit or a margin (:meth:`Check.within`);
+    - ``reserves``: each check's reserve on its maker's limit (:class:`~pupu3.sizing.reserves.Reserves`).
     """
 
     limit_rms_torque: float = 1.0
     limit_rms_current: float = 1.0
     limit_peak_torque: float = 3.0
-    limit_voltage: float = 0.95
+    limit_voltage: float = 1.0
     limit_speed: float = 1.0
     limit_inertia_ratio: float = 10.0
     limit_tracking_error: float = 1e-4
@@ -89,32 +92,46 @@ class Thresholds:
     dwell: float = 0.0
     repeat: int | None = None
     screening_tolerance: float = 0.15
+    reserves: Reserves = field(default_factory=Reserves)
 
 
 @dataclass(slots=True)  # not frozen: screening makes tens of thousands, and frozen ones cost twice as much
 class Check:
-    """One sizing check: ``value`` of ``quantity`` against ``limit`` (same ``unit``). ``bound`` "at
-    most": ``margin`` = 1 - value / limit, ``passed`` = value <= limit; "at least" (a life, a
-    safety factor): ``margin`` = 1 - limit / value, ``passed`` = value >= limit."""
+    """One sizing check: ``value`` of ``quantity`` against ``limit``, the maker's ``limit_maker``
+    with the check's ``reserve`` (:func:`~pupu3.sizing.reserves.reserved`; same ``unit``), the
+    reserve's key in ``[reserves]`` being ``reserve_key``. ``bound`` "at most": ``margin`` =
+    1 - value / limit, ``passed`` = value <= limit; "at least" (a life, a safety factor): ``margin``
+    = 1 - limit / value, ``passed`` = value >= limit. Margins are always against ``limit``."""
 
     check: str
     quantity: str
     value: float
-    limit: float
+    limit_maker: float
     unit: str
     bound: str = "at most"
+    reserve: float = 0.0
+    reserve_key: str = ""
+    limit: float = field(init=False)
     margin: float = field(init=False)
     passed: bool = field(init=False)
 
     def __post_init__(self) -> None:
+        self.limit = limit = reserved(self.limit_maker, self.reserve, self.bound)
         if self.bound == "at least":  # a minimum (a life, a safety factor): margin = 1 - limit / value
-            margin = 1.0 - self.limit / self.value if self.value > 0 else -1.0
+            margin = 1.0 - limit / self.value if self.value > 0 else -1.0
             self.margin = margin if math.isfinite(margin) else 1.0
-            self.passed = bool(self.value >= self.limit)
+            self.passed = bool(self.value >= limit)
             return
         # a limit of zero or less (an ambient at the winding's limit) leaves no margin to speak of
-        self.margin = 1.0 - self.value / self.limit if self.limit > 0 else (0.0 if self.value <= self.limit else -1.0)
-        self.passed = bool(self.value <= self.limit)
+        self.margin = 1.0 - self.value / limit if limit > 0 else (0.0 if self.value <= limit else -1.0)
+        self.passed = bool(self.value <= limit)
+
+    def within(self, tolerance: float) -> bool:
+        """Whether the value is within ``limit`` widened by ``tolerance`` (a fraction): what
+        screening keeps for the co-simulation. Never shown as a limit."""
+        if self.bound == "at least":
+            return bool(self.value * (1.0 + tolerance) >= self.limit)
+        return bool(self.value <= self.limit * (1.0 + tolerance)) if self.limit > 0 else self.passed
 
 
 @dataclass(frozen=True)
@@ -280,10 +297,17 @@ class Sizing:
     holding: str  # how the screw holds the end pose
     bus: BusFigures | None = None
     end_stops: tuple[StopContact, ...] = ()  # a co-simulation's contacts with the rails' end stops
+    tolerance: float = 0.0  # screening's: how far past a limit a candidate is still co-simulated
     passed: bool = field(init=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "passed", all(check.passed for check in self.checks))
+
+    @property
+    def screened_in(self) -> bool:
+        """Whether every check is within its limit widened by ``tolerance``: a screening kept for
+        the co-simulation (for a co-simulation, :attr:`passed`)."""
+        return all(check.within(self.tolerance) for check in self.checks)
 
     @property
     def failed(self) -> list[Check]:
@@ -478,97 +502,111 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
 
 
 def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
-           tolerance: float, tracking: bool, bus: BusFigures | None = None,
+           tracking: bool, bus: BusFigures | None = None,
            drive: tuple[Check, ...] | None = None) -> tuple[Check, ...]:
-    """Every sizing check of the worst leg's figures; limits widened by ``tolerance`` (screening).
-    ``drive``: the :func:`drive_checks` when known (candidates that differ in the amplifier only
-    share them)."""
-    drive = drive if drive is not None else drive_checks(candidate, params, worst, thresholds, tolerance)
-    out = list(drive) + amplifier_checks(candidate, worst, thresholds, tolerance, bus)
+    """Every sizing check of the worst leg's figures, each against its maker's limit with its
+    reserve. ``drive``: the :func:`drive_checks` when known (candidates that differ in the
+    amplifier only share them)."""
+    drive = drive if drive is not None else drive_checks(candidate, params, worst, thresholds)
+    out = list(drive) + amplifier_checks(candidate, worst, thresholds, bus)
     if tracking and worst.max_tracking_error_settled is not None:
-        out.append(Check("tracking error after settling", "max_tracking_error_settled",
-                         worst.max_tracking_error_settled, thresholds.limit_tracking_error, "m"))
+        out.append(_check(thresholds, "tracking_error", "tracking error after settling", "max_tracking_error_settled",
+                          worst.max_tracking_error_settled, thresholds.limit_tracking_error, "m"))
     return tuple(out)
 
 
-def drive_checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
-                 tolerance: float) -> tuple[Check, ...]:
+def _check(thresholds: Thresholds, key: str, name: str, quantity: str, value: float, limit_maker: float, unit: str,
+           bound: str = "at most") -> Check:
+    """A :class:`Check` with the reserve ``key`` of ``thresholds``."""
+    return Check(name, quantity, value, limit_maker, unit, bound, getattr(thresholds.reserves, key), key)
+
+
+def drive_checks(candidate: Candidate, params: RobotParameters, worst: LegFigures,
+                 thresholds: Thresholds) -> tuple[Check, ...]:
     """The checks of the motor, screw, gearhead and winding, which no amplifier changes."""
     motor, screw = candidate.motor, candidate.screw
-    grace = 1.0 + tolerance
     max_speed = motor.max_speed if motor.max_speed is not None else motor.no_load_speed
+
+    def check(key, *rest, **bound):
+        return _check(thresholds, key, *rest, **bound)
+
     out = [
-        Check("RMS torque (continuous)", "rms_torque", worst.rms_torque,
-              grace * thresholds.limit_rms_torque * motor.nominal_torque, "N.m"),
-        Check("RMS current (continuous)", "rms_current", worst.rms_current,
-              grace * thresholds.limit_rms_current * motor.nominal_current, "A"),
-        Check("peak torque (intermittent)", "peak_torque", worst.peak_torque,
-              grace * min(thresholds.limit_peak_torque * motor.nominal_torque, motor.stall_torque), "N.m"),
-        Check("peak voltage (supply)", "peak_voltage", worst.peak_voltage,
-              grace * thresholds.limit_voltage * motor.supply_voltage, "V"),
-        Check("peak speed", "peak_speed", worst.peak_speed, grace * thresholds.limit_speed * max_speed, "rad/s"),
-        Check("load/motor inertia ratio", "inertia_ratio", load_inertia_ratio(candidate, params),
+        check("rms_torque", "RMS torque (continuous)", "rms_torque", worst.rms_torque,
+              thresholds.limit_rms_torque * motor.nominal_torque, "N.m"),
+        check("rms_current", "RMS current (continuous)", "rms_current", worst.rms_current,
+              thresholds.limit_rms_current * motor.nominal_current, "A"),
+        check("peak_torque", "peak torque (intermittent)", "peak_torque", worst.peak_torque,
+              min(thresholds.limit_peak_torque * motor.nominal_torque, motor.stall_torque), "N.m"),
+        check("peak_voltage", "peak voltage (motor's nominal)", "peak_voltage", worst.peak_voltage,
+              thresholds.limit_voltage * motor.supply_voltage, "V"),
+        check("peak_speed", "peak speed", "peak_speed", worst.peak_speed, thresholds.limit_speed * max_speed, "rad/s"),
+        check("inertia_ratio", "load/motor inertia ratio", "inertia_ratio", load_inertia_ratio(candidate, params),
               thresholds.limit_inertia_ratio, "1"),
-        Check("screw speed (critical)", "peak_screw_speed", worst.peak_screw_speed,
-              grace * screw.permissible_speed, "rad/s"),
-        Check("axial force (buckling)", "peak_axial_force", worst.peak_axial_force,
-              grace * screw.permissible_axial_load, "N"),
+        check("screw_speed", "screw speed (critical)", "peak_screw_speed", worst.peak_screw_speed,
+              screw.permissible_speed, "rad/s"),
+        check("buckling", "axial force (buckling)", "peak_axial_force", worst.peak_axial_force,
+              screw.permissible_axial_load, "N"),
     ]
     if worst.screw_life is not None:
-        out.append(Check("screw L10 life (HIWIN)", "screw_life", worst.screw_life,
-                         thresholds.limit_screw_life / grace, "h", bound="at least"))
+        out.append(check("screw_life", "screw L10 life (HIWIN)", "screw_life", worst.screw_life,
+                         thresholds.limit_screw_life, "h", bound="at least"))
     if worst.static_safety_factor is not None:
-        out.append(Check("static safety C0a / F_max (THK)", "static_safety_factor", worst.static_safety_factor,
-                         thresholds.limit_static_safety / grace, "1", bound="at least"))
-    for name, quantity, limit, unit in (("nut sliding speed", "peak_sliding_speed", screw.max_sliding_speed, "m/s"),
-                                        ("nut pressure", "peak_nut_pressure", screw.max_nut_pressure, "Pa"),
-                                        ("nut PV", "peak_pv", screw.max_pv, "Pa.m/s")):
+        out.append(check("static_safety", "static safety C0a / F_max (THK)", "static_safety_factor",
+                         worst.static_safety_factor, thresholds.limit_static_safety, "1", bound="at least"))
+    for key, name, quantity, limit, unit in (
+            ("nut_sliding_speed", "nut sliding speed", "peak_sliding_speed", screw.max_sliding_speed, "m/s"),
+            ("nut_pressure", "nut pressure", "peak_nut_pressure", screw.max_nut_pressure, "Pa"),
+            ("nut_pv", "nut PV", "peak_pv", screw.max_pv, "Pa.m/s")):
         figure = getattr(worst, quantity)
         if figure is not None and limit is not None:  # a sliding nut whose maker gives the limit
-            out.append(Check(name, quantity, figure, grace * limit, unit))
+            out.append(check(key, name, quantity, figure, limit, unit))
     gearhead = candidate.gearhead
     if gearhead is not None:
         if gearhead.max_input_speed is not None:
-            out.append(Check("gearhead input speed", "peak_speed", worst.peak_speed, grace * gearhead.max_input_speed,
-                             "rad/s"))
-        out += [Check("gearhead output torque (continuous)", "rms_screw_torque", worst.rms_screw_torque,
-                      grace * gearhead.max_continuous_torque, "N.m"),
-                Check("gearhead output torque (intermittent)", "peak_screw_torque", worst.peak_screw_torque,
-                      grace * gearhead.max_intermittent_torque, "N.m")]
+            out.append(check("gearhead_input_speed", "gearhead input speed", "peak_speed", worst.peak_speed,
+                             gearhead.max_input_speed, "rad/s"))
+        out += [check("gearhead_continuous_torque", "gearhead output torque (continuous)", "rms_screw_torque",
+                      worst.rms_screw_torque, gearhead.max_continuous_torque, "N.m"),
+                check("gearhead_intermittent_torque", "gearhead output torque (intermittent)", "peak_screw_torque",
+                      worst.peak_screw_torque, gearhead.max_intermittent_torque, "N.m")]
         if gearhead.max_axial_load is not None and not thresholds.thrust_bearing:
-            out.append(Check("gearhead output bearing axial load", "peak_axial_force", worst.peak_axial_force,
-                             grace * gearhead.max_axial_load, "N"))
+            out.append(check("gearhead_axial_load", "gearhead output bearing axial load", "peak_axial_force",
+                             worst.peak_axial_force, gearhead.max_axial_load, "N"))
     if worst.temperature_winding_peak is not None:
         limit = motor.max_winding_temperature or thresholds.limit_temperature_winding
-        out.append(Check("winding temperature (repeated cycles)", "temperature_rise_winding",
+        out.append(check("winding", "winding temperature rise", "temperature_rise_winding",
                          worst.temperature_winding_peak - motor.ambient_temperature,
-                         grace * (limit - motor.ambient_temperature), "K"))
+                         limit - motor.ambient_temperature, "K"))
     return tuple(out)
 
 
-def amplifier_checks(candidate: Candidate, worst: LegFigures, thresholds: Thresholds, tolerance: float,
+def amplifier_checks(candidate: Candidate, worst: LegFigures, thresholds: Thresholds,
                      bus: BusFigures | None) -> list[Check]:
     """The checks of the servo amplifier (none without one) and of the bus it feeds."""
     motor, amplifier = candidate.motor, candidate.amplifier
-    grace = 1.0 + tolerance
     out: list[Check] = []
     if amplifier is not None:
         supply = motor.supply_voltage
+
+        def check(key, *rest, **bound):
+            return _check(thresholds, key, *rest, **bound)
+
+        # the supply range is the amplifier's absolute rating: no reserve, nothing a margin could absorb
         out += [Check("amplifier supply (most)", "motor.supply_voltage", supply, amplifier.supply_max, "V"),
                 Check("amplifier supply (least)", "motor.supply_voltage", supply, amplifier.supply_min, "V",
                       bound="at least"),
-                Check("amplifier continuous current", "rms_current", worst.rms_current,
-                      grace * amplifier.continuous_current, "A"),
-                Check("amplifier peak current", "peak_current", worst.peak_current, grace * amplifier.peak_current,
-                      "A"),
-                Check("amplifier output voltage (PWM duty)", "peak_voltage", worst.peak_voltage,
-                      grace * amplifier.max_output_voltage(supply), "V")]
+                check("amplifier_continuous_current", "amplifier continuous current", "rms_current",
+                      worst.rms_current, amplifier.continuous_current, "A"),
+                check("amplifier_peak_current", "amplifier peak current", "peak_current", worst.peak_current,
+                      amplifier.peak_current, "A"),
+                check("amplifier_output_voltage", "amplifier output voltage (PWM duty)", "peak_voltage",
+                      worst.peak_voltage, amplifier.max_output_voltage(supply), "V")]
         if worst.peak_current_duration is not None:
-            out.append(Check("amplifier peak current duration", "peak_current_duration", worst.peak_current_duration,
-                             grace * amplifier.peak_duration, "s"))
+            out.append(check("amplifier_peak_duration", "amplifier peak current duration", "peak_current_duration",
+                             worst.peak_current_duration, amplifier.peak_duration, "s"))
         if bus is not None and not thresholds.brake_resistor_fitted:
-            out.append(Check("bus voltage when braking", "voltage_bus_peak", bus.voltage_bus_peak,
-                             grace * amplifier.supply_max, "V"))
+            out.append(check("bus_voltage", "bus voltage when braking", "voltage_bus_peak", bus.voltage_bus_peak,
+                             amplifier.supply_max, "V"))
     return out
 
 
@@ -579,15 +617,16 @@ def holding(candidate: Candidate) -> str:
 
 
 def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: dict[str, LegFigures],
-              thresholds: Thresholds, tolerance: float, bus: BusFigures | None = None,
+              thresholds: Thresholds, bus: BusFigures | None = None,
               worst: LegFigures | None = None, drive: tuple[Check, ...] | None = None) -> Sizing:
     """The :class:`Sizing` of per-leg figures: the worst leg (``worst`` when known) and its checks
-    (``drive``: the :func:`drive_checks` when known)."""
+    (``drive``: the :func:`drive_checks` when known); a screening's keeps the screening
+    tolerance."""
     worst = worst or LegFigures.worst_of(legs)
+    cosimulated = source == "co-simulation"
     return Sizing(candidate, source, legs, worst,
-                  checks(candidate, params, worst, thresholds, tolerance, tracking=source == "co-simulation", bus=bus,
-                         drive=drive),
-                  holding(candidate), bus)
+                  checks(candidate, params, worst, thresholds, tracking=cosimulated, bus=bus, drive=drive),
+                  holding(candidate), bus, tolerance=0.0 if cosimulated else thresholds.screening_tolerance)
 
 
 def size_from_cosimulation(candidate: Candidate, params: RobotParameters, columns: Mapping[str, np.ndarray],
@@ -602,7 +641,7 @@ def size_from_cosimulation(candidate: Candidate, params: RobotParameters, column
     legs = leg_figures(candidate, t, stack("torque"), stack("current"), stack("speed"), stack("u"), stack("f10"),
                        stack("power_electrical"), stack("power_mechanical"), thresholds, error=stack("error"))
     bus = bus_figures(candidate, t, stack("power_electrical"), thresholds, float(t[-1] - t[0]) + thresholds.dwell)
-    sized = sizing_of(candidate, params, "co-simulation", legs, thresholds, 0.0, bus)
+    sized = sizing_of(candidate, params, "co-simulation", legs, thresholds, bus)
     if not (math.isfinite(params.stroke_min) or math.isfinite(params.stroke_max)):
         return sized
     contacts = stop_contacts(columns, Drive(candidate.motor, candidate.screw, candidate.gear), params.stroke_min,

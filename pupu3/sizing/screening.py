@@ -3,8 +3,9 @@
 No co-simulation: the drive is taken to follow the reference exactly, so its motor speed and
 acceleration are the nut's divided by the travel per radian, and its torque and voltage are the
 drive's inverse model (:meth:`motor_models.Drive.torque_demand` and ``steady_voltage``, the
-same functions the feedforward runs). The limits are widened by the screening tolerance, so
-that screening never rejects a candidate the co-simulation would pass.
+same functions the feedforward runs). Its checks are against the true limits (with their
+reserves); a candidate within the screening tolerance of them (:attr:`Sizing.screened_in`) is
+kept for the co-simulation, so that screening never rejects one the co-simulation would pass.
 
 Every distinct drive (motor, screw, gear) is a group of three columns, one per leg. What depends
 only on the screw and gear (the inverse model's terms, :meth:`motor_models.Drive.torque_terms`,
@@ -118,14 +119,13 @@ def screen_all(candidates: list[Candidate], params: RobotParameters, forces: Inv
                 figures[index] = result
     t = forces.trajectory.time
     period = float(t[-1] - t[0]) + thresholds.dwell
-    tolerance = thresholds.screening_tolerance
     shared: dict[int, tuple[Check, ...]] = {}  # the checks no amplifier changes, per drive
     out = []
     for candidate, drive in zip(candidates, drive_of, strict=True):
         legs, worst, flows = figures[drive]
         if drive not in shared:
-            shared[drive] = drive_checks(candidate, params, worst, thresholds, tolerance)
-        out.append(sizing_of(candidate, params, "screening", legs, thresholds, tolerance,
+            shared[drive] = drive_checks(candidate, params, worst, thresholds)
+        out.append(sizing_of(candidate, params, "screening", legs, thresholds,
                              bus_of(candidate, *flows, thresholds, period), worst, shared[drive]))
     return out
 

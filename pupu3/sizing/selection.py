@@ -90,7 +90,7 @@ class Selection:
             if self.recommended is not None and label == self.recommended.candidate.label:
                 break
             confirmed = self.confirmed.get(label)
-            if not sizing.passed:
+            if not sizing.screened_in:
                 out[label] = "screening: " + ", ".join(failure(c) for c in sizing.failed)
             elif label in self.undesignable:
                 out[label] = "no position loop: " + self.undesignable[label]
@@ -159,7 +159,7 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
     runs: dict[tuple, CosimResult | DesignError] = {}  # one co-simulation per drive, whatever its amplifier
     recommended = None
     for sizing in screened:
-        if not sizing.passed:
+        if not sizing.screened_in:
             continue
         if len(confirmed) >= confirm and recommended is not None:
             break

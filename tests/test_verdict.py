@@ -1,0 +1,171 @@
+"""A verdict a drive engineer signs (#22): reserves on every maker's limit, margins only against
+the real limits, the ambient, and the files of one default sizing run read back."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+from test_hostile_input import pupu3, refused
+
+from motor_models import load_catalog
+from pupu3.sizing import Candidate, Check, screen_all
+from pupu3.sizing.reserves import RESERVES, Reserves
+from pupu3.sizing.screening import screening_forces
+from pupu3_model import builtin_cycle, inverse_dynamics
+from pupu3_model.quantities import is_known
+
+CATALOG = load_catalog(None)
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    """``pupu3 size`` on its defaults (the whole catalog, the vertical cycle), once for the module:
+    its exit status, stdout and stderr, and its three files read back."""
+    out = tmp_path_factory.mktemp("size")
+    done = pupu3("size", "--out", str(out), timeout=600)
+    assert done.returncode in (0, 3), done.stderr[-3000:]
+    with open(out / "candidates.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    return {"done": done, "summary": json.loads((out / "summary.json").read_text()), "rows": rows,
+            "report": (out / "report.html").read_text(), "out": out}
+
+
+@pytest.fixture(scope="module")
+def screened(paper_module):
+    forces = screening_forces(inverse_dynamics(paper_module, builtin_cycle("vertical-cycle", paper_module,
+                                                                           dt=1e-3).trajectory))
+    candidates = [Candidate(CATALOG.motor(m), CATALOG.screw(s), amplifier=CATALOG.amplifier("EPOS4-50-5"))
+                  for m in CATALOG.motor_ids() for s in CATALOG.screw_ids()]
+    return screen_all(candidates, paper_module, forces)
+
+
+@pytest.fixture(scope="module")
+def paper_module():
+    from pupu3_model import RobotParameters
+
+    return RobotParameters()
+
+
+def test_a_reserve_holds_the_value_below_the_makers_limit():
+    """At most: value (1 + r) <= limit_maker, the margin against limit_maker / (1 + r) (Parker's
+    torque margin (T_available - T_required) / T_required >= r); at least: value >= limit_maker (1 + r)."""
+    check = Check("RMS torque", "rms_torque", 0.0270, 0.0286, "N.m", reserve=0.10)
+    assert check.limit == pytest.approx(0.0286 / 1.1)
+    assert not check.passed  # 0.0270 x 1.1 = 0.0297 > 0.0286: passes the sheet, not the reserve
+    assert check.margin == pytest.approx(1.0 - 0.0270 * 1.1 / 0.0286)
+    assert Check("RMS torque", "rms_torque", 0.0259, 0.0286, "N.m", reserve=0.10).passed
+    life = Check("life", "screw_life", 25000.0, 20000.0, "h", bound="at least", reserve=0.3)
+    assert life.limit == pytest.approx(26000.0) and not life.passed
+    assert life.margin == pytest.approx(1.0 - 26000.0 / 25000.0)
+    # what screening keeps for the co-simulation is within a tolerance of the true limit, not a limit
+    assert check.within(0.05) and not check.within(0.03)  # 0.027 / 0.026 = 1.038
+
+
+def test_every_reserve_is_named_once_and_stated_with_its_source():
+    assert set(vars(Reserves())) == set(RESERVES)
+    for key, (default, source) in RESERVES.items():
+        assert is_known(f"reserves.{key}") and 0.0 <= default <= 1.0 and source
+        assert getattr(Reserves(), key) == default
+    assert set(vars(Reserves.every(0.2)).values()) == {0.2}
+    table = Reserves().with_table({"rms_torque": 0.3, "winding": 0}, "c.toml")
+    assert table.rms_torque == 0.3 and table.winding == 0.0 and table.peak_torque == RESERVES["peak_torque"][0]
+
+
+def test_screening_shows_only_the_true_limits(screened):
+    """Every screening check's limit is its maker's with its reserve, whatever the screening
+    tolerance; a value over the limit has a negative margin and fails; a drive within the
+    tolerance past it is still kept for the co-simulation."""
+    kept_past_a_limit = 0
+    for sizing in screened:
+        for check in sizing.checks:
+            expected = (check.limit_maker * (1 + check.reserve) if check.bound == "at least"
+                        else check.limit_maker / (1 + check.reserve))
+            assert check.limit == pytest.approx(expected, rel=1e-12)
+            if check.bound == "at most" and check.limit > 0:
+                assert check.margin == pytest.approx(1.0 - check.value / check.limit, rel=1e-9)
+                assert check.passed == (check.value <= check.limit)
+                assert (check.margin < 0) == (not check.passed)
+        kept_past_a_limit += sizing.screened_in and not sizing.passed
+    assert kept_past_a_limit > 0  # the tolerance keeps some for the co-simulation to decide
+
+
+def test_the_makers_limits_are_the_published_figures(screened):
+    """RE 25 118743 12 V: nominal torque 28.6 mNm, nominal current 1.24 A (maxon sheet); EPOS4
+    50/5: 5 A continuous, 15 A peak, 0.9 V_CC - 1 V (hardware reference); HIWIN's DN 70000 for a
+    rolled 12 mm screw: 70000 / 12 rpm."""
+    sizing = next(s for s in screened if s.candidate.motor.name == "RE25-118743-12V"
+                  and s.candidate.screw.name == "R12-05")
+    by_name = {c.check: c for c in sizing.checks}
+    assert by_name["RMS torque (continuous)"].limit_maker == pytest.approx(0.0286)
+    assert by_name["RMS current (continuous)"].limit_maker == pytest.approx(1.24)
+    assert by_name["amplifier continuous current"].limit_maker == pytest.approx(5.0)
+    assert by_name["amplifier peak current"].limit_maker == pytest.approx(15.0)
+    assert by_name["amplifier output voltage (PWM duty)"].limit_maker == pytest.approx(0.9 * 12.0 - 1.0)
+    dn = 70000.0 / 12.0 * math.pi / 30.0
+    assert by_name["screw speed (critical)"].limit_maker <= dn * (1 + 1e-12)
+
+
+def test_reserves_from_the_cycle_file_and_the_command_line(tmp_path):
+    """``--reserve`` sets every reserve, a cycle file's [reserves] one check on top; bad reserves
+    are refused in one line naming the file and the key, exit status 2."""
+    cycle = tmp_path / "cycle.toml"
+    body = ("[cycle]\nname = 'lift'\n[[cycle.segment]]\nexample = 'vertical'\n[[cycle.segment]]\ndwell = 0.5\n"
+            "[[cycle.segment]]\nexample = 'vertical'\nreverse = true\n[[cycle.segment]]\ndwell = 0.5\n")
+    cycle.write_text(body + "[reserves]\nrms_torque = 0.3\n")
+    out = tmp_path / "out"
+    done = pupu3("size", "--cycle", str(cycle), "--motors", "RE30-48V", "--screws", "R12-05", "--amplifiers", "none",
+                 "--reserve", "0.2", "--dt", "0.002", "--confirm", "1", "--out", str(out))
+    assert done.returncode in (0, 3), done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["thresholds"]["reserves"]["rms_torque"] == 0.3
+    assert set(summary["thresholds"]["reserves"].values()) == {0.2, 0.3}
+    checks = {c["quantity"]: c for c in summary["screening"][0]["checks"]}
+    assert checks["rms_torque"]["limit"] == pytest.approx(0.0897 / 1.3)  # the sheet's 89.7 mNm
+    assert checks["peak_torque"]["reserve"] == 0.2
+    for table, words in (("[reserves]\nrms_torgue = 0.1\n", ("[reserves]", "rms_torgue", str(cycle))),
+                         ("[reserves]\nwinding = -0.1\n", ("[reserves]", "winding", "[0, 10]")),
+                         ("[reserves]\nwinding = 'ten'\n", ("winding", "fraction"))):
+        cycle.write_text(body + table)
+        refused(pupu3("size", "--cycle", str(cycle), "--out", str(tmp_path / "no")), *words)
+    refused(pupu3("size", "--reserve", "-0.1", "--out", str(tmp_path / "no")), "--reserve", "[0, 10]")
+    assert not (tmp_path / "no").exists()
+
+
+def test_the_default_ambient_is_a_warm_cabinet_and_a_users_entry_keeps_its_own(default_run, tmp_path):
+    """Without --ambient the built-in motors are sized at 40 degC (their sheets' 25 degC is a
+    reference); a user's entry that gives ambient_temperature keeps it."""
+    for sizing in default_run["summary"]["screening"]:
+        rise = next((c for c in sizing["checks"] if c["quantity"] == "temperature_rise_winding"), None)
+        motor = CATALOG.motor(sizing["motor"])
+        if rise is not None:
+            assert rise["limit_maker"] == pytest.approx((motor.max_winding_temperature or 100.0) - 40.0)
+    mine = tmp_path / "mine.toml"
+    entry = dict(CATALOG.motors["RE30-48V"], ambient_temperature=55.0)
+    mine.write_text("[motors.RE30-hot]\n" + "".join(f"{k} = {v!r}\n" if isinstance(v, str) else f"{k} = {v}\n"
+                                                     for k, v in entry.items()))
+    out = tmp_path / "out"
+    done = pupu3("size", "--example", "vertical", "--catalog", str(mine), "--motors", "RE30-hot", "--screws",
+                 "R12-05", "--amplifiers", "none", "--dt", "0.002", "--confirm", "1", "--out", str(out))
+    assert done.returncode in (0, 3), done.stderr
+    rise = next(c for c in json.loads((out / "summary.json").read_text())["screening"][0]["checks"]
+                if c["quantity"] == "temperature_rise_winding")
+    assert rise["limit_maker"] == pytest.approx(125.0 - 55.0)
+
+
+def test_no_file_or_message_shows_a_widened_limit(default_run):
+    """candidates.csv, summary.json and the stderr/stdout lines: every limit is the maker's with
+    its reserve, every margin against it (#22: no '13 %' margin for a drive over its DN limit)."""
+    for row in default_run["rows"]:
+        limit, maker, reserve = float(row["limit"]), float(row["limit_maker"]), float(row["reserve"])
+        bound_least = row["quantity"] in ("screw_life", "static_safety_factor") or (
+            row["check"] == "amplifier supply (least)")
+        assert limit == pytest.approx(maker * (1 + reserve) if bound_least else maker / (1 + reserve), rel=1e-9)
+        value, margin = float(row["value"]), float(row["margin"])
+        if not bound_least and limit > 0:
+            assert margin == pytest.approx(1.0 - value / limit, abs=2e-6)
+        assert (row["passed"] == "True") == (margin >= -1e-9 if bound_least else value <= limit)
+    for reason in default_run["summary"]["runners_up"]:
+        assert "%" not in reason["reason"]
