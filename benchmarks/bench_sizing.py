@@ -1,6 +1,7 @@
 """Speed of sizing: screening the whole catalog, and sweep throughput on 1 and 2 Dask workers.
 
-    python benchmarks/bench_sizing.py
+    python benchmarks/bench_sizing.py            # screening, `pupu3 size` on its defaults, the sweep
+    python benchmarks/bench_sizing.py --no-sweep # screening and `pupu3 size` only
 
 Targets: screening the whole catalog (every motor x screw x gear, direct or through every
 gearhead, x amplifier) on the built-in vertical cycle in under 1 s; a sweep of at least 200
@@ -10,6 +11,8 @@ co-simulated cases, in cases per minute on 1 and 2 Dask workers (near-linear sca
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -54,6 +57,14 @@ def main() -> None:
         print(f"screening {len(subset):5d} candidates ({label}) on vertical-cycle ({len(forces.trajectory)} of"
               f" {len(cycle)} samples): {screening:6.2f} s, {screening / len(subset) * 1e3:.2f} ms each"
               f" (best of 3; first run {runs[0]:.2f} s; target < 1 s for the whole catalog)")
+    with tempfile.TemporaryDirectory() as scratch:  # the whole command, as a user runs it (its FMUs cached)
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "pupu3", "size", "--out", scratch], capture_output=True, text=True,
+                              check=False)
+        print(f"pupu3 size on its defaults (vertical-cycle, every catalog motor, screw and amplifier):"
+              f" {time.perf_counter() - start:.1f} s wall, exit {done.returncode}: {done.stdout.strip()[:120]}")
+    if "--no-sweep" in sys.argv:
+        return
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "sweep.toml"
         path.write_text(SWEEP)

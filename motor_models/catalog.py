@@ -2,7 +2,7 @@
 user's, loaded by id.
 
 A user's catalog (``pupu3 cosim|size|sweep --catalog FILE.toml``) has tables ``[motors.<id>]``,
-``[screws.<id>]``, ``[gearheads.<id>]`` and ``[amplifiers.<id>]`` with the keys of the built-in
+``[screws.<id>]``, ``[gearheads.<id>]``, ``[amplifiers.<id>]`` and ``[brakes.<id>]`` with the keys of the built-in
 files (SI units; docs/sources.md). Its entries
 add to the built-in ones, or replace one of the same id. Any derived figure may be given and
 then overrides the derivation (the screw's ``inertia``, the motor's ``coulomb_friction``);
@@ -20,7 +20,7 @@ from importlib import resources
 from pathlib import Path
 
 from pupu3_model.errors import ParameterError
-from pupu3_model.files import load_toml, shown
+from pupu3_model.files import load_toml, number_problem, shown
 
 from .components import Amplifier, Gearhead
 from .motor import DCMotor
@@ -31,7 +31,61 @@ DEFAULT_MOTOR = "RE30-48V"
 DEFAULT_SCREW = "R12-05"
 """... on a HIWIN R12-05 ball screw (12 mm, 5 mm lead)."""
 
-_KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier}
+
+
+@dataclass(frozen=True)
+class Brake:
+    """A holding brake on the motor's rear shaft (spring-applied: it holds while unpowered).
+
+    ``fits``: the motors it mounts on, as the part of a motor id before its first "-" (``RE25``);
+    ``holding_torque`` [N m] at the motor shaft; ``assumed``: the names of the figures no source
+    gave (entered so that the check can be made, marked so in the report; override them in a
+    user's catalog)."""
+
+    name: str
+    fits: tuple[str, ...]
+    holding_torque: float
+    assumed: tuple[str, ...] = ()
+    notes: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        values, problems = self.check(self.__dict__)
+        if problems:
+            raise ParameterError([f"brake {self.name}: {problem}" for problem in problems])
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def check(cls, values: Mapping) -> tuple[dict, list[str]]:
+        """The figures ``values`` checked, every problem at once; the values to keep (lists as tuples)."""
+        problems, clean = [], {}
+        for key in ("fits", "assumed"):
+            items = values.get(key, () if key == "assumed" else None)
+            if items is None:
+                problems.append(f"{key} is missing (a required figure)")
+            elif not (isinstance(items, (list, tuple)) and all(isinstance(i, str) and i for i in items)):
+                problems.append(f"{key} must be a list of texts, got {shown(items)}")
+            else:
+                clean[key] = tuple(items)
+        torque = values.get("holding_torque")
+        if torque is None:
+            problems.append("holding_torque is missing (a required figure)")
+        elif (problem := number_problem("holding_torque", torque)) is not None:
+            problems.append(problem)
+        elif not 1e-5 <= float(torque) <= 1e4:
+            problems.append(f"holding_torque must lie in [1e-05, 10000] N m, got {shown(torque)}")
+        else:
+            clean["holding_torque"] = float(torque)
+        unknown = sorted(set(clean.get("assumed", ())) - {"holding_torque"})
+        if unknown:
+            problems.append(f"assumed names no figure of a brake: {', '.join(unknown)} (its figure: holding_torque)")
+        return clean, problems
+
+    def fits_motor(self, motor_id: str) -> bool:
+        return motor_id.split("-", 1)[0] in self.fits
+
+
+_KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier, "brakes": Brake}
 
 
 @cache
@@ -70,6 +124,7 @@ class Catalog:
     screws: Mapping[str, dict] = field(default_factory=lambda: dict(_table("screws.toml")))
     gearheads: Mapping[str, dict] = field(default_factory=lambda: dict(_table("gearheads.toml")))
     amplifiers: Mapping[str, dict] = field(default_factory=lambda: dict(_table("amplifiers.toml")))
+    brakes: Mapping[str, dict] = field(default_factory=lambda: dict(_table("brakes.toml")))
     source: str = "the built-in catalog"
     _built: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """Entries built without overrides, by (kind, id): the parts are frozen, so one object serves
@@ -86,6 +141,17 @@ class Catalog:
 
     def amplifier_ids(self) -> list[str]:
         return list(self.amplifiers)
+
+    def brake_ids(self) -> list[str]:
+        return list(self.brakes)
+
+    def brake(self, brake_id: str) -> Brake:
+        """Holding brake ``brake_id``, validated."""
+        return self._entry("brakes", brake_id)
+
+    def brakes_for(self, motor_id: str) -> list[Brake]:
+        """The holding brakes that mount on motor ``motor_id``, in catalog order."""
+        return [brake for brake in map(self.brake, self.brake_ids()) if brake.fits_motor(motor_id)]
 
     def gearhead(self, gearhead_id: str) -> Gearhead:
         """Gearhead ``gearhead_id``, validated."""

@@ -454,14 +454,17 @@ def run_size(args: argparse.Namespace) -> int:
     gears += [(None, catalog.gearhead(i)) for i in gearheads]
     amplifier_ids = {"all": catalog.amplifier_ids(), "none": []}.get(",".join(args.amplifiers), args.amplifiers)
     amplifiers = [catalog.amplifier(i) for i in amplifier_ids] or [None]
-    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a) for m in motors for s in screws
-                  for gear, head in gears for a in amplifiers]
+    brakes = {motor.name: next(iter(catalog.brakes_for(motor.name)), None) for motor in motors}
+    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a, brake=brakes[m.name]) for m in motors
+                  for s in screws for gear, head in gears for a in amplifiers]
     thresholds = Thresholds(limit_screw_life=args.life, bus_capacitance=args.bus_capacitance,
                             brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing,
                             reserves=size_reserves(args))
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
                        confirm=args.confirm, objective=args.objective)
     write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt))
+    if (short := selection.short_run()) is not None:  # a verdict on a winding still climbing: said where a user looks
+        print(f"pupu3: warning: {short}", file=sys.stderr)
     if selection.recommended is None:  # the study ran and its report is written: not an error, a verdict
         first, why = next(iter(selection.reasons().items()), ("no candidate", "none was given"))
         print(f"pupu3: no candidate passes every check; the best by {args.objective}, {first}, fails {why};"

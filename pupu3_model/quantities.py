@@ -293,9 +293,20 @@ _SECTIONS: dict[str, list[tuple]] = {
          "highest winding temperature over the repeated duty cycle, from ambient or once periodic (null: no"
          " thermal data)"),
         ("temperature_rise_winding", "K", "temperature_winding_peak above the ambient temperature"),
+        ("temperature_winding_continuous", "degC", "highest winding temperature in continuous duty (the periodic"
+         " steady state), whatever the repeat (null: no thermal data)"),
+        ("thermal_short_run", "", "whether a finite repeat covers less than three housing time constants of the"
+         " slowest motor confirmed: its winding figure is short of continuous duty's"),
         ("peak_screw_speed", "rad/s", "largest |screw speed|"),
         ("peak_axial_force", "N", "largest |f_load| on the screw"),
         ("holding_current", "A", "least current that holds the end pose against its load"),
+        ("holding_torque_unpowered", "N.m", "least torque a holding brake must give at the motor shaft to hold the"
+         " worst static load with the amplifier off, the motor's friction helping (0: the screw holds by itself)"),
+        ("brake", "", "catalog id of the holding brake on each motor (null: none)"),
+        ("loads", "", "what the robot asks of every drive along the motion, whatever the drive"),
+        ("static_force_max", "N", "largest force f10 that holds a nut at rest over the motion's poses and legs"),
+        ("static_force_min", "N", "smallest force f10 that holds a nut at rest over the motion's poses and legs"),
+        ("holding_required", "", "whether the nuts must hold the worst pose with the amplifier off (checked)"),
         ("peak_sliding_speed", "m/s", "largest flank sliding speed of a sliding (trapezoidal) nut"),
         ("peak_nut_pressure", "Pa", "largest flank pressure of a sliding nut, F / (pi d2 H1 z) (null: its thread"
          " depth or length unknown)"),
@@ -305,7 +316,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("peak_power_regenerative", "W", "largest power the drive returns to the supply (the most negative u i)"),
         ("screw_life", "h", "L10 life of a ball screw at this duty (HIWIN, at most 1e9 h); worst: shortest"),
         ("static_safety_factor", "1", "static rating C0a over the largest axial force (THK); worst: smallest"),
-        ("inertia_ratio", "1", "load inertia reflected to the motor over the rotor inertia"),
+        ("inertia_ratio", "1", "load inertia reflected to the motor over the rotor inertia (the nut carrying"
+         " reflected_mass)"),
+        ("reflected_mass", "kg", "the most mass a nut carries over the motion: the largest diagonal entry of the"
+         " robot's actuator-space mass matrix, over the samples and legs"),
         ("rms_screw_torque", "N.m", "RMS torque at the screw shaft (a gearhead's output) over the duty cycle"),
         ("peak_current_duration", "s", "longest stretch the current stays above the amplifier's continuous current"),
         ("gearhead", "", "catalog id of the gearhead between motor and screw (null: the gear given by its ratio)"),
@@ -344,6 +358,8 @@ _SECTIONS: dict[str, list[tuple]] = {
          " co-simulation (never shown as a limit)"),
         ("objective", "", "what ranks the feasible candidates: size, energy or margin (docs/sizing.md)"),
         ("ranking", "", "how candidates are ordered, in words"),
+        ("screening_error", "1", "the screening's largest error against the co-simulation over the confirmed"
+         " candidates: energy_per_cycle relative, margin in margin units (null: none co-simulated)"),
         ("recommended", "", "the recommended candidate (null: none passes every check)"),
         ("runners_up", "", "the candidates ranked before the recommendation and why each lost"),
         ("reason", "", "why a candidate lost"),

@@ -11,7 +11,7 @@ import pytest
 from test_hostile_input import pupu3, refused
 
 from motor_models import load_catalog
-from pupu3.sizing import Candidate, Check, screen_all
+from pupu3.sizing import Candidate, Check, Thresholds, screen_all
 from pupu3.sizing.reserves import RESERVES, Reserves
 from pupu3.sizing.screening import screening_forces
 from pupu3_model import builtin_cycle, inverse_dynamics
@@ -39,7 +39,8 @@ def screened(paper_module):
                                                                            dt=1e-3).trajectory))
     candidates = [Candidate(CATALOG.motor(m), CATALOG.screw(s), amplifier=CATALOG.amplifier("EPOS4-50-5"))
                   for m in CATALOG.motor_ids() for s in CATALOG.screw_ids()]
-    return screen_all(candidates, paper_module, forces)
+    # without the holding check: no catalog brake fits most motors, and these tests look at the others
+    return screen_all(candidates, paper_module, forces, Thresholds(holding_required=False))
 
 
 @pytest.fixture(scope="module")
@@ -169,3 +170,137 @@ def test_no_file_or_message_shows_a_widened_limit(default_run):
         assert (row["passed"] == "True") == (margin >= -1e-9 if bound_least else value <= limit)
     for reason in default_run["summary"]["runners_up"]:
         assert "%" not in reason["reason"]
+
+
+def test_feasible_first_in_every_file(default_run):
+    """candidates.csv, summary.json and the report rank the same way: every candidate whose final
+    verdict (the co-simulation where it ran, else the screening) passes before every one that
+    fails, the recommendation first."""
+    rows = default_run["rows"]
+    ranks = {row["candidate"]: int(row["rank"]) for row in rows}
+    cosim = {row["candidate"] for row in rows if row["source"] == "co-simulation"}
+    verdicts = {label: all(row["passed"] == "True" for row in rows if row["candidate"] == label and row["source"]
+                           == ("co-simulation" if label in cosim else "screening")) for label in ranks}
+    passing = [ranks[label] for label, ok in verdicts.items() if ok]
+    failing = [ranks[label] for label, ok in verdicts.items() if not ok]
+    assert passing and failing and max(passing) < min(failing)
+    summary = default_run["summary"]
+    assert ranks[summary["recommended"]["candidate"]] == 1
+    assert [s["candidate"] for s in summary["screening"]] == sorted(ranks, key=ranks.get)
+    assert "feasible first" in summary["ranking"]
+
+
+def test_a_screw_is_not_chosen_on_noise(screened):
+    """RE30-268214-24V on R12-05 and R16-05: their screening energies differ by less than the
+    screening's error against the co-simulation, so they tie and the larger worst margin ranks
+    first (R12-05: the smaller inertia ratio); with no tolerance the lower energy would."""
+    from pupu3.sizing.selection import SCREENING_ERROR, energy_per_cycle, rank, worst_margin
+
+    pair = [s for s in screened if s.candidate.motor.name == "RE30-268214-24V"
+            and s.candidate.screw.name in ("R12-05", "R16-05")]
+    energies = sorted(energy_per_cycle(s) for s in pair)
+    assert energies[1] / energies[0] - 1.0 < SCREENING_ERROR
+    tie = rank(pair, "size", lambda z: True)
+    assert worst_margin(tie[0]) >= worst_margin(tie[1]) and tie[0].candidate.screw.name == "R12-05"
+    by_energy = rank(pair, "size", lambda z: True, tolerance=0.0)
+    assert energy_per_cycle(by_energy[0]) == energies[0]
+
+
+def test_the_screening_error_is_measured_and_within_the_stated_bound(default_run):
+    """The run states its screening's error against its co-simulations, and it is within the
+    bound the ranking's ties take (the tie rule is only as good as that bound)."""
+    from pupu3.sizing.selection import SCREENING_ERROR
+
+    error = default_run["summary"]["screening_error"]
+    assert 0.0 < error["energy_per_cycle"] <= SCREENING_ERROR and 0.0 <= error["margin"] <= SCREENING_ERROR
+    # recomputed from the file: each confirmed candidate's energy, screening against co-simulation
+    screening = {s["candidate"]: s for s in default_run["summary"]["screening"]}
+    worst = 0.0
+    for confirmed in default_run["summary"]["co_simulation"]:
+        label = confirmed["sizing"]["candidate"]
+        def energy(sizing):
+            return sum(leg["energy_per_cycle"] for leg in sizing["legs"].values())
+        worst = max(worst, abs(energy(screening[label]) / energy(confirmed["sizing"]) - 1.0))
+    assert worst == pytest.approx(error["energy_per_cycle"], rel=1e-9)
+    assert f"{100 * error['energy_per_cycle']:.1f} %" in default_run["report"]
+
+
+def test_the_inertia_ratio_carries_the_robots_own_mass(screened, paper_module):
+    """The nut carries the largest diagonal entry of the robot's mass matrix over the cycle: at
+    home (the cycle's lowest pose) 23.77 kg on the paper's robot (#22), from the per-pose model
+    (``ActuatorSpaceModel.state``, a code path apart from the vectorized one); the ratio is
+    (J_screw + m (lead / 2 pi)^2) / J_rotor, and the RE30-268214-24V on R16-05 exceeds 10 with it."""
+    from pupu3_model.mechanics import ActuatorSpaceModel
+
+    at_home = ActuatorSpaceModel(paper_module).state((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)).mass_matrix
+    assert at_home[0][0] == pytest.approx(23.77, abs=0.01)
+    sizing = next(s for s in screened if s.candidate.motor.name == "RE30-268214-24V"
+                  and s.candidate.screw.name == "R16-05")
+    screw, motor = sizing.candidate.screw, sizing.candidate.motor
+    ratio = sizing.check("inertia_ratio")
+    expected = (screw.inertia + at_home[0][0] * (screw.lead / (2 * math.pi)) ** 2) / motor.rotor_inertia
+    assert ratio.value == pytest.approx(expected, rel=1e-3) and ratio.value > 10.0 and not ratio.passed
+
+
+def test_continuous_duty_is_always_reported_and_a_short_run_flagged(tmp_path, paper_module):
+    """--repeat 50 on the 7 s vertical cycle covers 350 s, under three housing time constants of
+    the RE 30 (3 x 593 s): the run warns on stderr and in summary.json; the continuous figure is
+    the periodic steady state's, the one a continuous run gives, and above the 50 cycles'."""
+    import dataclasses
+
+    out = tmp_path / "out"
+    done = pupu3("size", "--motors", "RE30-48V", "--screws", "R12-05", "--amplifiers", "none", "--repeat", "50",
+                 "--dt", "0.002", "--confirm", "1", "--reserve", "0", "--out", str(out))
+    assert done.returncode in (0, 3), done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    if summary["recommended"] is not None:
+        assert summary["thermal_short_run"] is True
+        assert "short run" in done.stderr and "593" in done.stderr and "continuous duty" in done.stderr
+    worst = summary["screening"][0]["worst"]
+    assert worst["temperature_winding_continuous"] > worst["temperature_winding_peak"] + 1.0
+    forces = screening_forces(inverse_dynamics(paper_module, builtin_cycle("vertical-cycle", paper_module,
+                                                                           dt=1e-3).trajectory))
+    candidate = Candidate(CATALOG.motor("RE30-48V", ambient_temperature=40.0), CATALOG.screw("R12-05"))
+    continuous = screen_all([candidate], paper_module, forces, Thresholds())[0].worst
+    fifty = screen_all([candidate], paper_module, forces, dataclasses.replace(Thresholds(), repeat=50))[0].worst
+    assert fifty.temperature_winding_continuous == pytest.approx(continuous.temperature_winding_peak, rel=1e-12)
+    assert continuous.temperature_winding_continuous == continuous.temperature_winding_peak
+    assert fifty.temperature_winding_peak < continuous.temperature_winding_peak
+
+
+def test_holding_with_the_amplifier_off(paper_module):
+    """The static force at the worst pose (f10 at rest, from the platform-space inverse dynamics
+    at zero speed), through a back-drivable ball screw, F lead eta_back / (2 pi) less the motor's
+    friction k I0, must come from a brake: none fits the RE 30 (a failed check), maxon's AB 28
+    fits the RE 25 (its torque an assumption, said in the check); a self-locking Tr12x3 holds by
+    itself."""
+    import numpy as np
+
+    from pupu3.sizing.figures import RobotLoads
+    from pupu3_model import Trajectory
+
+    cycle = builtin_cycle("vertical-cycle", paper_module, dt=1e-3).trajectory
+    rest = np.zeros_like(cycle.position)
+    at_rest = inverse_dynamics(paper_module, Trajectory(cycle.time, cycle.position, rest, rest))
+    loads = RobotLoads.along(paper_module, inverse_dynamics(paper_module, cycle).lambda_)
+    assert loads.static_force_max == pytest.approx(np.max(at_rest.f10), rel=1e-3)  # every 10th pose
+    assert loads.static_force_min == pytest.approx(np.min(at_rest.f10), rel=1e-3)
+    forces = screening_forces(inverse_dynamics(paper_module, cycle))
+    screw, trapezoidal = CATALOG.screw("R12-05"), CATALOG.screw("Tr12x3")
+    re25, re30 = CATALOG.motor("RE25-118743-12V"), CATALOG.motor("RE30-48V")
+    brake = CATALOG.brakes_for(re25.name)[0]
+    assert brake.name == "AB28" and not CATALOG.brakes_for(re30.name) and "holding_torque" in brake.assumed
+    braked, bare, locking = screen_all([Candidate(re25, screw, brake=brake), Candidate(re30, screw),
+                                        Candidate(re30, trapezoidal)], paper_module, forces, loads=loads)
+    for sizing, motor in ((braked, re25), (bare, re30)):
+        need = (loads.static_force_max * screw.lead / (2 * math.pi) * screw.back_efficiency
+                - motor.torque_constant * motor.no_load_current)
+        held = sizing.check("holding_torque_unpowered")
+        assert held.value == pytest.approx(need, rel=1e-9)
+    held = braked.check("holding_torque_unpowered")
+    assert "AB28" in held.check and "assumed" in held.check
+    assert held.limit == pytest.approx(brake.holding_torque / 1.5) and held.passed == (held.value * 1.5 <= 0.1)
+    fails = bare.check("holding_torque_unpowered")
+    assert not fails.passed and "needs a brake" in fails.check and "drops" in bare.holding
+    ok = locking.check("holding_torque_unpowered")
+    assert ok.passed and ok.value == 0.0 and "self-locking" in locking.holding

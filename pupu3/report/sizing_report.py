@@ -17,7 +17,7 @@ from ..io import atomic_open, check_names, write_json, write_units
 from ..record import RunInputs, html_line
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
 from ..sizing.figures import LIFE_CAP
-from ..sizing.selection import Confirmation, energy_per_cycle, runaway, worst_margin
+from ..sizing.selection import SCREENING_ERROR, Confirmation, energy_per_cycle, runaway, worst_margin
 from .plots import FAMILY_TITLES, LEG_STYLES, plot_legs, png_data_uri
 
 CANDIDATE_COLUMNS = ("rank", "candidate", "motor", "screw", "gear.ratio", "source", "check", "quantity", "value",
@@ -269,6 +269,22 @@ def _reasons_table(selection: Selection) -> str:
             f"</th></tr>{rows}</table></div>")
 
 
+def _thermal_block(selection: Selection) -> str:
+    """The winding over the stated duty and in continuous duty, always; a short run flagged."""
+    sizing = selection.recommended
+    worst, motor = sizing.worst, sizing.candidate.motor
+    if worst.temperature_winding_continuous is None:
+        return "<p><b>Thermal.</b> The catalog gives this motor no thermal figures: no winding check.</p>"
+    duty = ("in continuous duty" if selection.duty.repeat is None
+            else f"over {selection.duty.repeat} cycles from cold, {worst.temperature_winding_peak:.1f} degC; in"
+                 " continuous duty")
+    short = selection.short_run()
+    limit = motor.max_winding_temperature or selection.thresholds.limit_temperature_winding
+    return (f"<p><b>Thermal.</b> The hottest winding, at {motor.ambient_temperature:g} degC ambient: {duty}"
+            f" {worst.temperature_winding_continuous:.1f} degC (limit {limit:g} degC)."
+            + (f" <span class='fail'>Warning: {html.escape(short)}.</span>" if short else "") + "</p>")
+
+
 def _bus_block(sizing: Sizing) -> str:
     bus, worst = sizing.bus, sizing.worst
     if bus is None:
@@ -334,6 +350,17 @@ def _thresholds_table(thresholds: Thresholds) -> str:
             f"{''.join(rows)}</table></div>")
 
 
+def _noise_text(selection: Selection) -> str:
+    """The screening's error against this run's co-simulations, and the ties it makes."""
+    error = selection.screening_error()
+    measured = ("Nothing was co-simulated, so this run measured no screening error." if error is None else
+                f"Against this run's co-simulations the screening's energy per cycle is within"
+                f" {100 * error['energy_per_cycle']:.1f} % and its worst margin within"
+                f" {100 * error['margin']:.1f} points.")
+    return (f"{measured} Candidates whose ranked figure differs by less than {100 * SCREENING_ERROR:g} % (the"
+            " screening's error bound) are ties, ranked by their worst margin.")
+
+
 def _duty_text(selection: Selection) -> str:
     duty = selection.duty
     repeat = "continuously" if duty.repeat is None else f"{duty.repeat} times from a cold motor"
@@ -364,7 +391,7 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
         verdict = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p><p>{', '.join(parts)}; the screw"
                    f" {html.escape(recommended.holding)}. Worst margin {100 * worst_margin(recommended):.0f} %"
                    f" ({html.escape(tightest.check)}).</p>"
-                   + _bus_block(recommended) + _checks_table(recommended))
+                   + _thermal_block(selection) + _bus_block(recommended) + _checks_table(recommended))
         comparison = ("<h2>The recommendation and its two runners-up</h2>"
                       + _side_by_side([recommended, *_runners_up(selection)]))
     finalists = []
@@ -392,10 +419,11 @@ vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}t
 <p>Duty: {_duty_text(selection)}. Ranked feasible first, then by the objective {objective}. Screening from the force
 profile, then co-simulation of the best, with the robot's mechanics in the loop. Every limit below is the maker's
 with its reserve (Settings).</p>
+<p>{_noise_text(selection)}</p>
 <h2>Recommendation</h2>{verdict}
 {"".join(finalists)}
 {comparison}
-<h2>{"Why the candidates ranked before it lost" if recommended is not None else "Why each candidate fails"}</h2>
+<h2>{"Why the candidates the objective prefers lost" if recommended is not None else "Why each candidate fails"}</h2>
 {_reasons_table(selection)}
 <h2>Trajectory and forces</h2><div class='figures'><img alt="trajectory" src="{_figure_trajectory(selection)}">
 <img alt="actuator and joint forces" src="{_figure_forces(selection)}"></div>

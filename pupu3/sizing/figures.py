@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from motor_models import Amplifier, DCMotor, Gear, Gearhead, LeadScrew
+from motor_models.catalog import Brake
 from motor_models.components import bus_voltage_after, largest_braking_energy, longest_stretch_above
 from motor_models.drive import Drive, efficiency_factor
 from motor_models.sampled import held_sum
@@ -72,7 +73,10 @@ class Thresholds:
     - ``screening_tolerance``: screening keeps for the co-simulation a candidate whose figures
       exceed a limit by at most this fraction, so that it never rejects one the co-simulation
       would pass; never shown as a limit or a margin (:meth:`Check.within`);
-    - ``reserves``: each check's reserve on its maker's limit (:class:`~pupu3.sizing.reserves.Reserves`).
+    - ``reserves``: each check's reserve on its maker's limit (:class:`~pupu3.sizing.reserves.Reserves`);
+    - ``holding_required``: the nuts must hold the worst pose with the amplifier off (a
+      self-locking screw, the motor's friction, or a holding brake), checked (True), or not (False:
+      an axis that carries no load at rest, or another brake).
     """
 
     limit_rms_torque: float = 1.0
@@ -93,6 +97,7 @@ class Thresholds:
     repeat: int | None = None
     screening_tolerance: float = 0.15
     reserves: Reserves = field(default_factory=Reserves)
+    holding_required: bool = True
 
 
 @dataclass(slots=True)  # not frozen: screening makes tens of thousands, and frozen ones cost twice as much
@@ -144,6 +149,7 @@ class Candidate:
     gear: Gear = field(default_factory=Gear)
     gearhead: Gearhead | None = None
     amplifier: Amplifier | None = None
+    brake: Brake | None = None  # a holding brake on the motor, checked where the screw back-drives
 
     def __post_init__(self) -> None:
         if self.gearhead is not None:
@@ -159,7 +165,8 @@ class Candidate:
     def to_json(self) -> dict:
         return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear,
                 "gearhead": None if self.gearhead is None else self.gearhead.name,
-                "amplifier": None if self.amplifier is None else self.amplifier.name}
+                "amplifier": None if self.amplifier is None else self.amplifier.name,
+                "brake": None if self.brake is None else self.brake.name}
 
 
 @dataclass(frozen=True)
@@ -244,6 +251,7 @@ class LegFigures:
     rms_screw_torque: float = 0.0
     peak_current_duration: float | None = None
     max_tracking_error_settled: float | None = None
+    temperature_winding_continuous: float | None = None
 
     @classmethod
     def worst_of(cls, legs: Mapping[str, LegFigures]) -> LegFigures:
@@ -323,16 +331,52 @@ class Sizing:
                 "end_stops": list(self.end_stops)}
 
 
-def moved_mass(params: RobotParameters) -> float:
-    """Mass one actuator moves [kg]: its nut, crosses and leg, and a third of the platform."""
-    return params.m1 + params.m2 + params.m3 + params.m4 + params.mp / 3.0
+REFLECTED_MASS_SPACING = 10
+"""Every how many samples of a motion the mass matrix is evaluated for the reflected mass: it
+changes with the pose only, over tens of milliseconds."""
 
 
-def load_inertia_ratio(candidate: Candidate, params: RobotParameters) -> float:
-    """(J_screw + m (lead / 2 pi)^2) / N^2 + J_gear over the rotor inertia (the usual
-    reflected-inertia rule of lead-screw sizing; docs/sizing.md)."""
+@dataclass(frozen=True)
+class RobotLoads:
+    """What the robot asks of every drive along a motion, whatever the drive (SI units).
+
+    ``reflected_mass`` [kg]: the most mass a nut carries, the largest diagonal entry M_jj of the
+    robot's actuator-space mass matrix (``f10 = M lambda_ddot + h``) over the motion's poses and
+    the legs: what drive j's motor moves while the other two hold their nuts, as their position
+    loops do (the row sums, the nuts accelerating alike, are smaller);
+    ``static_force_max``, ``static_force_min`` [N]: the largest and smallest force f10 that holds
+    a nut at rest (gravity, h at zero speed) over the poses and the legs: what a brake or a
+    self-locking screw must hold when the amplifier is off.
+    """
+
+    reflected_mass: float
+    static_force_max: float
+    static_force_min: float
+
+    @classmethod
+    def along(cls, params: RobotParameters, lam: np.ndarray) -> RobotLoads:
+        """Along the nut positions ``lam`` (N, 3) [m]."""
+        from pupu3_model.mechanics import actuator_dynamics
+
+        lam = np.asarray(lam, dtype=float)
+        lam = np.concatenate([lam[::REFLECTED_MASS_SPACING], lam[-1:]])
+        rest = np.zeros_like(lam)
+        robot = actuator_dynamics(params, np.arange(len(lam), dtype=float), lam, rest, rest)
+        return cls(float(np.max(np.diagonal(robot.mass_matrix, axis1=1, axis2=2))), float(np.max(robot.bias)),
+                   float(np.min(robot.bias)))
+
+
+def reflected_mass(params: RobotParameters, lam: np.ndarray) -> float:
+    """[kg] :attr:`RobotLoads.reflected_mass` along the nut positions ``lam`` (N, 3) [m]."""
+    return RobotLoads.along(params, lam).reflected_mass
+
+
+def load_inertia_ratio(candidate: Candidate, mass: float) -> float:
+    """(J_screw + m (lead / 2 pi)^2) / N^2 + J_gear over the rotor inertia, ``m`` [kg] the mass the
+    nut carries (:func:`reflected_mass`; the usual reflected-inertia rule of lead-screw sizing,
+    docs/sizing.md)."""
     screw, gear = candidate.screw, candidate.gear
-    load = (screw.inertia + moved_mass(params) * (screw.lead / (2 * math.pi)) ** 2) / gear.ratio**2 + gear.inertia
+    load = (screw.inertia + mass * (screw.lead / (2 * math.pi)) ** 2) / gear.ratio**2 + gear.inertia
     return load / candidate.motor.rotor_inertia
 
 
@@ -457,11 +501,15 @@ def motor_figures(columns: ActuatorColumns, t: np.ndarray, torque: np.ndarray, c
     by_motor: dict[DCMotor, list[int]] = {}
     for motor, own in by_object.values():
         by_motor.setdefault(motor, []).extend(own)
+    continuous = np.full(count, math.nan)
     for motor, own in by_motor.items():
         hottest = periodic_winding_temperatures(motor, t, current[:, own], dwell, hold_current[own],
                                                 repeat=thresholds.repeat)
         if hottest is not None:
             temperature[own] = hottest
+            # continuous duty's periodic state, always: a finite repeat from cold may stop short of it
+            continuous[own] = hottest if thresholds.repeat is None else periodic_winding_temperatures(
+                motor, t, current[:, own], dwell, hold_current[own])
     duration = np.full(count, math.nan)
     amplified = np.isfinite(c.continuous_current)
     if amplified.any():
@@ -479,6 +527,7 @@ def motor_figures(columns: ActuatorColumns, t: np.ndarray, torque: np.ndarray, c
         "peak_power_electrical": np.max(np.abs(p_el), axis=0),
         "energy_per_cycle": np.asarray(held_sum(power, t)) + c.resistance * hold_current**2 * dwell,
         "temperature_winding_peak": temperature,
+        "temperature_winding_continuous": continuous,
         "holding_current": hold_current,
         # what the drive returns to the supply per cycle: the negative part of the same sum
         "energy_regenerated": np.maximum(0.0, -np.asarray(held_sum(np.minimum(power, 0.0), t))),
@@ -501,13 +550,13 @@ def leg_figures(candidate: Candidate, t: np.ndarray, torque: np.ndarray, current
     return dict(zip(LEGS, figures_of(values, 0, len(LEGS)), strict=True))
 
 
-def checks(candidate: Candidate, params: RobotParameters, worst: LegFigures, thresholds: Thresholds,
+def checks(candidate: Candidate, loads: RobotLoads, worst: LegFigures, thresholds: Thresholds,
            tracking: bool, bus: BusFigures | None = None,
            drive: tuple[Check, ...] | None = None) -> tuple[Check, ...]:
     """Every sizing check of the worst leg's figures, each against its maker's limit with its
     reserve. ``drive``: the :func:`drive_checks` when known (candidates that differ in the
     amplifier only share them)."""
-    drive = drive if drive is not None else drive_checks(candidate, params, worst, thresholds)
+    drive = drive if drive is not None else drive_checks(candidate, loads, worst, thresholds)
     out = list(drive) + amplifier_checks(candidate, worst, thresholds, bus)
     if tracking and worst.max_tracking_error_settled is not None:
         out.append(_check(thresholds, "tracking_error", "tracking error after settling", "max_tracking_error_settled",
@@ -521,9 +570,10 @@ def _check(thresholds: Thresholds, key: str, name: str, quantity: str, value: fl
     return Check(name, quantity, value, limit_maker, unit, bound, getattr(thresholds.reserves, key), key)
 
 
-def drive_checks(candidate: Candidate, params: RobotParameters, worst: LegFigures,
+def drive_checks(candidate: Candidate, loads: RobotLoads, worst: LegFigures,
                  thresholds: Thresholds) -> tuple[Check, ...]:
-    """The checks of the motor, screw, gearhead and winding, which no amplifier changes."""
+    """The checks of the motor, screw, gearhead, winding and holding, which no amplifier changes;
+    ``loads`` the robot's along the motion."""
     motor, screw = candidate.motor, candidate.screw
     max_speed = motor.max_speed if motor.max_speed is not None else motor.no_load_speed
 
@@ -540,8 +590,8 @@ def drive_checks(candidate: Candidate, params: RobotParameters, worst: LegFigure
         check("peak_voltage", "peak voltage (motor's nominal)", "peak_voltage", worst.peak_voltage,
               thresholds.limit_voltage * motor.supply_voltage, "V"),
         check("peak_speed", "peak speed", "peak_speed", worst.peak_speed, thresholds.limit_speed * max_speed, "rad/s"),
-        check("inertia_ratio", "load/motor inertia ratio", "inertia_ratio", load_inertia_ratio(candidate, params),
-              thresholds.limit_inertia_ratio, "1"),
+        check("inertia_ratio", "load/motor inertia ratio", "inertia_ratio",
+              load_inertia_ratio(candidate, loads.reflected_mass), thresholds.limit_inertia_ratio, "1"),
         check("screw_speed", "screw speed (critical)", "peak_screw_speed", worst.peak_screw_speed,
               screw.permissible_speed, "rad/s"),
         check("buckling", "axial force (buckling)", "peak_axial_force", worst.peak_axial_force,
@@ -577,6 +627,9 @@ def drive_checks(candidate: Candidate, params: RobotParameters, worst: LegFigure
         out.append(check("winding", "winding temperature rise", "temperature_rise_winding",
                          worst.temperature_winding_peak - motor.ambient_temperature,
                          limit - motor.ambient_temperature, "K"))
+    held = holding_check(candidate, loads, thresholds)
+    if held is not None:
+        out.append(held)
     return tuple(out)
 
 
@@ -610,13 +663,60 @@ def amplifier_checks(candidate: Candidate, worst: LegFigures, thresholds: Thresh
     return out
 
 
-def holding(candidate: Candidate) -> str:
+_LOAD_BANDS: dict[tuple, tuple[float, float]] = {}
+"""(screw, gear, force) -> the holding band's load part: the same for every motor."""
+
+
+def unpowered_holding_torque(candidate: Candidate, loads: RobotLoads) -> float:
+    """[N m] at the motor shaft, the least torque a brake must add so that the nut holds at the
+    worst pose with the amplifier off (0: the screw's holding band, with the motor's own static
+    friction, holds it): :meth:`motor_models.Drive.holding_band` at the largest and the smallest
+    static force of the motion, without the motor."""
+    motor, screw, gear = candidate.motor, candidate.screw, candidate.gear
+    need = 0.0
+    for force in (loads.static_force_max, loads.static_force_min):
+        key = (screw, gear, force)
+        if key not in _LOAD_BANDS:  # the band less the motor's friction, once per screw and gear
+            low, high = Drive(motor, screw, gear).holding_band(force)
+            _LOAD_BANDS[key] = (low + motor.coulomb_friction, high - motor.coulomb_friction)
+        low, high = _LOAD_BANDS[key]
+        low, high = low - motor.coulomb_friction, high + motor.coulomb_friction
+        need = max(need, low, -high)  # zero torque inside [low, high]: it holds by itself
+    return need
+
+
+def holding_check(candidate: Candidate, loads: RobotLoads, thresholds: Thresholds) -> Check | None:
+    """How the nuts hold at the worst pose when the amplifier is off: by the screw (self-locking,
+    or the motor's friction), by the candidate's holding brake (its torque with the
+    ``holding_brake`` reserve), or not: a failed check "needs a brake". None when no nut carries
+    a load at rest."""
+    if not thresholds.holding_required or max(abs(loads.static_force_max), abs(loads.static_force_min)) == 0.0:
+        return None
+    need = unpowered_holding_torque(candidate, loads)
+    brake = candidate.brake
+    if need == 0.0:
+        return Check("holds with the amplifier off (the screw's holding band)", "holding_torque_unpowered", 0.0,
+                     0.0, "N.m", reserve_key="holding_brake")
+    if brake is None:
+        return Check("holds with the amplifier off: needs a brake (none in the catalog fits the motor)",
+                     "holding_torque_unpowered", need, 0.0, "N.m", reserve_key="holding_brake")
+    assumed = " (assumed torque)" if "holding_torque" in brake.assumed else ""
+    return _check(thresholds, "holding_brake", f"holding brake {brake.name}{assumed}", "holding_torque_unpowered",
+                  need, brake.holding_torque, "N.m")
+
+
+def holding(candidate: Candidate, loads: RobotLoads | None = None) -> str:
+    """How the screw holds the end pose under power, and what happens when the amplifier is off."""
     if candidate.screw.self_locking:
-        return "self-locking: holds the end pose without current"
-    return "back-drives: holding the end pose needs current"
+        return "is self-locking: it holds the end pose without current, and with the amplifier off"
+    if loads is not None and unpowered_holding_torque(candidate, loads) == 0.0:
+        return "back-drives, but the motor's friction holds it with the amplifier off"
+    brake = candidate.brake
+    return ("back-drives: holding needs current, and with the amplifier off the platform drops unless the "
+            + (f"holding brake {brake.name} holds it" if brake is not None else "axis has a brake"))
 
 
-def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: dict[str, LegFigures],
+def sizing_of(candidate: Candidate, loads: RobotLoads, source: str, legs: dict[str, LegFigures],
               thresholds: Thresholds, bus: BusFigures | None = None,
               worst: LegFigures | None = None, drive: tuple[Check, ...] | None = None) -> Sizing:
     """The :class:`Sizing` of per-leg figures: the worst leg (``worst`` when known) and its checks
@@ -625,13 +725,14 @@ def sizing_of(candidate: Candidate, params: RobotParameters, source: str, legs: 
     worst = worst or LegFigures.worst_of(legs)
     cosimulated = source == "co-simulation"
     return Sizing(candidate, source, legs, worst,
-                  checks(candidate, params, worst, thresholds, tracking=cosimulated, bus=bus, drive=drive),
-                  holding(candidate), bus, tolerance=0.0 if cosimulated else thresholds.screening_tolerance)
+                  checks(candidate, loads, worst, thresholds, tracking=cosimulated, bus=bus, drive=drive),
+                  holding(candidate, loads), bus, tolerance=0.0 if cosimulated else thresholds.screening_tolerance)
 
 
 def size_from_cosimulation(candidate: Candidate, params: RobotParameters, columns: Mapping[str, np.ndarray],
-                           thresholds: Thresholds | None = None) -> Sizing:
-    """Figures and checks from a co-simulation's time series (``CosimResult.columns``)."""
+                           thresholds: Thresholds | None = None, loads: RobotLoads | None = None) -> Sizing:
+    """Figures and checks from a co-simulation's time series (``CosimResult.columns``); ``loads``
+    the robot's (default: :meth:`RobotLoads.along` the run's nut positions)."""
     thresholds = thresholds or Thresholds()
 
     def stack(name):
@@ -641,7 +742,9 @@ def size_from_cosimulation(candidate: Candidate, params: RobotParameters, column
     legs = leg_figures(candidate, t, stack("torque"), stack("current"), stack("speed"), stack("u"), stack("f10"),
                        stack("power_electrical"), stack("power_mechanical"), thresholds, error=stack("error"))
     bus = bus_figures(candidate, t, stack("power_electrical"), thresholds, float(t[-1] - t[0]) + thresholds.dwell)
-    sized = sizing_of(candidate, params, "co-simulation", legs, thresholds, bus)
+    if loads is None:
+        loads = RobotLoads.along(params, stack("lambda"))
+    sized = sizing_of(candidate, loads, "co-simulation", legs, thresholds, bus)
     if not (math.isfinite(params.stroke_min) or math.isfinite(params.stroke_max)):
         return sized
     contacts = stop_contacts(columns, Drive(candidate.motor, candidate.screw, candidate.gear), params.stroke_min,

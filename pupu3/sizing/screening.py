@@ -27,6 +27,7 @@ from .figures import (
     ActuatorColumns,
     Candidate,
     Check,
+    RobotLoads,
     Sizing,
     Thresholds,
     bus_flows,
@@ -78,14 +79,17 @@ def screening_forces(forces: InverseDynamics, spacing: float = SCREENING_SPACING
 
 
 def screen_all(candidates: list[Candidate], params: RobotParameters, forces: InverseDynamics,
-               thresholds: Thresholds | None = None) -> list[Sizing]:
-    """:func:`screen` of every candidate, in order.
+               thresholds: Thresholds | None = None, loads: RobotLoads | None = None) -> list[Sizing]:
+    """:func:`screen` of every candidate, in order; ``loads`` the robot's (default:
+    :meth:`~pupu3.sizing.figures.RobotLoads.along` ``forces``).
 
     The figures that depend only on the screw and gear (and the terms of the inverse model that
     do) are computed once per (screw, gear); the rest once per distinct drive, the drives of one
     motor together: candidates that differ only in an amplifier of the same continuous current
     share them (the amplifier changes the checks, not the motion)."""
     thresholds = thresholds or Thresholds()
+    if loads is None:
+        loads = RobotLoads.along(params, forces.lambda_)
     part = _Parts()
     drives: dict[tuple, int] = {}
     distinct: list[Candidate] = []
@@ -124,8 +128,8 @@ def screen_all(candidates: list[Candidate], params: RobotParameters, forces: Inv
     for candidate, drive in zip(candidates, drive_of, strict=True):
         legs, worst, flows = figures[drive]
         if drive not in shared:
-            shared[drive] = drive_checks(candidate, params, worst, thresholds)
-        out.append(sizing_of(candidate, params, "screening", legs, thresholds,
+            shared[drive] = drive_checks(candidate, loads, worst, thresholds)
+        out.append(sizing_of(candidate, loads, "screening", legs, thresholds,
                              bus_of(candidate, *flows, thresholds, period), worst, shared[drive]))
     return out
 

@@ -1,6 +1,8 @@
 """Selecting a drive: screen every candidate quickly, confirm the best by co-simulation.
 
-Feasible first, then a stated objective (:data:`OBJECTIVES`, ``pupu3 size --objective``):
+Feasible first, then a stated objective (:data:`OBJECTIVES`, ``pupu3 size --objective``), with
+candidates whose objective differs by less than the screening's error (:data:`SCREENING_ERROR`)
+taken as ties and ranked by their worst margin (:func:`rank`):
 
 - ``size`` (the default): the smallest motor (lower nominal torque, then lower rotor inertia),
   then the lowest energy per cycle of the three actuators, then the lower gear ratio;
@@ -26,7 +28,7 @@ from pupu3_model import InverseDynamics, RobotParameters, Trajectory, inverse_dy
 from pupu3_model.cycles import DutyCycle, one_way
 
 from ..cosim import CosimConfig, CosimResult, on_grid, run_cosimulation
-from .figures import Candidate, Check, Sizing, Thresholds, size_from_cosimulation
+from .figures import Candidate, Check, RobotLoads, Sizing, Thresholds, size_from_cosimulation
 from .screening import screen_all, screening_forces
 
 
@@ -54,7 +56,50 @@ OBJECTIVES = {
                lambda z: (-worst_margin(z), *_motor_size(z), z.candidate.gear.ratio)),
 }
 """Objective name -> (what it ranks by, in words; the sort key of a screened :class:`Sizing`)."""
+_NOISY = {"size": 2, "energy": 0, "margin": 0}
+"""Objective name -> the place in its sort key of the figure screening estimates (the energy, or
+the worst margin): before it the key is exact (a motor's sheet), from it on two candidates whose
+figure differs by less than the screening's error are a tie (:func:`rank`)."""
+SCREENING_ERROR = 0.06
+"""The screening's largest error against the co-simulation on the figures the objectives rank
+by, as a fraction: the energy per cycle relative to the co-simulation's, and the worst margin
+(in margin units). Measured on the default cycle and the whole catalog (tests/test_verdict.py
+checks every confirmed candidate against it, and the report states the run's own error)."""
 DEFAULT_OBJECTIVE = "size"
+
+
+def ranking_ties() -> str:
+    """The ranking's rule for ties, in words."""
+    return (f"; feasible first; candidates whose ranked figure differs by less than the screening's error"
+            f" ({100 * SCREENING_ERROR:g} %) are ties, ranked by their worst margin")
+
+
+def rank(sizings, objective: str, feasible, tolerance: float = SCREENING_ERROR) -> list[Sizing]:
+    """``sizings`` feasible first (``feasible(sizing)`` true), then by ``objective``: candidates
+    equal in the objective's exact part (the motor, for ``size``) whose estimated figure differs
+    by less than ``tolerance`` from the first of their run (relatively for the energy, in margin
+    units for the margin) are a tie, broken by the larger worst margin, then by the key's rest."""
+    key, noisy = OBJECTIVES[objective][1], _NOISY[objective]
+    ordered = sorted(sizings, key=lambda z: (not feasible(z), *key(z)))
+    out: list[Sizing] = []
+    group: list[tuple] = []
+
+    def flush():
+        out.extend(z for _, z in sorted(group, key=lambda item: (-worst_margin(item[1]), item[0][noisy + 1:])))
+        group.clear()
+
+    for sizing in ordered:
+        k = (not feasible(sizing), *key(sizing))
+        if group:
+            lead = group[0][0]
+            figure, first = k[noisy + 1], lead[noisy + 1]
+            close = (figure - first <= tolerance * abs(first) if objective != "margin"
+                     else figure - first <= tolerance)
+            if k[:noisy + 1] != lead[:noisy + 1] or not close:
+                flush()
+        group.append((k, sizing))
+    flush()
+    return out
 
 
 @dataclass(frozen=True)
@@ -81,12 +126,19 @@ class Selection:
     confirmed: Mapping[str, Confirmation]  # by candidate label, in the order they ran
     undesignable: Mapping[str, str]  # candidate label -> why no PID could be designed
     recommended: Sizing | None
+    by_objective: tuple[str, ...] = ()
+    loads: RobotLoads | None = None  # the robot's along the motion: the nut's reflected mass, the static forces
+    """Every candidate's label by the objective alone (ties broken by the worst margin), feasible
+    or not; ``screened`` is the final ranking, feasible first by the best evidence (the
+    co-simulation where it ran, else the screening), then this order."""
 
     def reasons(self) -> dict[str, str]:
-        """Why each candidate ranked before the recommendation lost (all of them if none)."""
+        """Why each candidate the objective prefers to the recommendation lost (all of them if
+        none passes)."""
         out = {}
-        for sizing in self.screened:
-            label = sizing.candidate.label
+        sizing_of = {s.candidate.label: s for s in self.screened}
+        for label in self.by_objective or [s.candidate.label for s in self.screened]:
+            sizing = sizing_of[label]
             if self.recommended is not None and label == self.recommended.candidate.label:
                 break
             confirmed = self.confirmed.get(label)
@@ -94,11 +146,47 @@ class Selection:
                 out[label] = "screening: " + ", ".join(failure(c) for c in sizing.failed)
             elif label in self.undesignable:
                 out[label] = "no position loop: " + self.undesignable[label]
+            elif confirmed is not None and confirmed.sizing.passed:  # within the objective's noise of the pick
+                out[label] = ("a tie with the recommendation on the objective, ranked after it by its smaller worst"
+                              f" margin ({100 * worst_margin(confirmed.sizing):.0f} %)")
             elif confirmed is not None:
                 out[label] = "co-simulation: " + ", ".join(failure(c) for c in confirmed.sizing.failed)
             else:
                 out[label] = "not co-simulated"
         return out
+
+    def short_run(self) -> str | None:
+        """What a finite repeat misses, when it covers less than three housing time constants of
+        the recommendation's motor (the winding still climbing: its figure is short of continuous
+        duty's), in words; None otherwise."""
+        sizing = self.recommended
+        if self.duty.repeat is None or sizing is None or not sizing.candidate.motor.thermal_known:
+            return None
+        motor, covered = sizing.candidate.motor, self.duty.repeat * self.duty.period
+        if covered >= 3.0 * motor.tau_housing:
+            return None
+        worst = sizing.worst
+        return (f"a short run: {self.duty.repeat} cycles cover {covered:.0f} s, less than three housing time constants"
+                f" of the {motor.name} (3 x {motor.tau_housing:g} s); the winding rises"
+                f" {worst.temperature_winding_peak - motor.ambient_temperature:.1f} K over them and"
+                f" {worst.temperature_winding_continuous - motor.ambient_temperature:.1f} K in continuous duty")
+
+    def screening_error(self) -> dict[str, float] | None:
+        """The screening's largest error against the co-simulation over this run's confirmed
+        candidates: the energy per cycle (relative to the co-simulation's) and the worst margin (in
+        margin units); None when nothing was co-simulated. :data:`SCREENING_ERROR` is the bound the
+        ranking's ties take."""
+        screened = {s.candidate.label: s for s in self.screened}
+        pairs = [(screened[label], confirmation.sizing) for label, confirmation in self.confirmed.items()]
+        if not pairs:
+            return None
+        # the co-simulation alone has the tracking and end-stop checks: the worst over the shared ones
+        def shared_margin(sizing, other):
+            names = {c.check for c in other.checks}
+            return min(c.margin for c in sizing.checks if c.check in names)
+
+        return {"energy_per_cycle": max(abs(energy_per_cycle(a) / energy_per_cycle(b) - 1.0) for a, b in pairs),
+                "margin": max(abs(shared_margin(a, b) - shared_margin(b, a)) for a, b in pairs)}
 
     def to_json(self) -> dict:
         return {
@@ -107,7 +195,10 @@ class Selection:
             "repeat": "continuous" if self.duty.repeat is None else self.duty.repeat,
             "period": self.duty.period,
             "objective": self.objective,
-            "ranking": OBJECTIVES[self.objective][0],
+            "ranking": OBJECTIVES[self.objective][0] + ranking_ties(),
+            "screening_error": self.screening_error(),
+            "loads": self.loads,
+            "thermal_short_run": self.short_run() is not None,
             "thresholds": self.thresholds,
             "recommended": self.recommended,
             "runners_up": [{"candidate": label, "reason": reason} for label, reason in self.reasons().items()],
@@ -152,8 +243,11 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
     trajectory = duty.trajectory
     motion = on_grid(trajectory, dt)
     forces = inverse_dynamics(params, motion)
-    screened = tuple(sorted(screen_all(candidates, params, screening_forces(forces), thresholds),
-                            key=OBJECTIVES[objective][1]))
+    loads = RobotLoads.along(params, forces.lambda_)  # the robot's, along this motion: the same for every drive
+    everyone = screen_all(candidates, params, screening_forces(forces), thresholds, loads)
+    by_objective = rank(everyone, objective, lambda z: True)
+    # the order the co-simulation confirms in: those screening keeps first, then the objective
+    screened = tuple(rank(everyone, objective, lambda z: z.screened_in))
     confirmed: dict[str, Confirmation] = {}
     undesignable: dict[str, str] = {}
     runs: dict[tuple, CosimResult | DesignError] = {}  # one co-simulation per drive, whatever its amplifier
@@ -176,10 +270,14 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
         if isinstance(result, DesignError):
             undesignable[candidate.label] = str(result)
             continue
-        confirmation = Confirmation(size_from_cosimulation(candidate, params, result.columns, thresholds), result)
+        confirmation = Confirmation(size_from_cosimulation(candidate, params, result.columns, thresholds, loads),
+                                    result)
         confirmed[candidate.label] = confirmation
         if confirmation.sizing.passed and recommended is None:
             recommended = confirmation.sizing
+    # feasible first by the best evidence: the co-simulation where it ran, else the screening's true limits
+    final = sorted(screened, key=lambda z: not (confirmed[z.candidate.label].sizing.passed
+                                                  if z.candidate.label in confirmed else z.passed))
     return Selection(trajectory=motion, duty=duty, forces=forces, thresholds=thresholds, objective=objective,
-                     screened=screened,
-                     confirmed=confirmed, undesignable=undesignable, recommended=recommended)
+                     screened=tuple(final), confirmed=confirmed, undesignable=undesignable, recommended=recommended,
+                     by_objective=tuple(z.candidate.label for z in by_objective), loads=loads)
