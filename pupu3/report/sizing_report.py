@@ -17,11 +17,11 @@ from ..io import atomic_open, check_names, write_json, write_units
 from ..record import RunInputs, html_line
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
 from ..sizing.figures import LIFE_CAP
-from ..sizing.selection import Confirmation, energy_per_cycle, runaway, worst_margin
+from ..sizing.selection import SCREENING_ERROR, Confirmation, energy_per_cycle, runaway, worst_margin
 from .plots import FAMILY_TITLES, LEG_STYLES, plot_legs, png_data_uri
 
 CANDIDATE_COLUMNS = ("rank", "candidate", "motor", "screw", "gear.ratio", "source", "check", "quantity", "value",
-                     "limit", "unit", "margin", "passed", "recommended")
+                     "limit", "unit", "margin", "passed", "recommended", "limit_maker", "reserve")
 """Columns of candidates.csv: every check of every candidate, screening and co-simulation."""
 
 
@@ -38,7 +38,7 @@ def candidate_rows(selection: Selection) -> list[list]:
             for c in sizing.checks:
                 rows.append([rank, label, sizing.candidate.motor.name, sizing.candidate.screw.name,
                              sizing.candidate.gear.ratio, sizing.source, c.check, c.quantity, c.value, c.limit, c.unit,
-                             round(c.margin, 6), c.passed, label == recommended])
+                             round(c.margin, 6), c.passed, label == recommended, c.limit_maker, c.reserve])
     return rows
 
 
@@ -269,6 +269,22 @@ def _reasons_table(selection: Selection) -> str:
             f"</th></tr>{rows}</table></div>")
 
 
+def _thermal_block(selection: Selection) -> str:
+    """The winding over the stated duty and in continuous duty, always; a short run flagged."""
+    sizing = selection.recommended
+    worst, motor = sizing.worst, sizing.candidate.motor
+    if worst.temperature_winding_continuous is None:
+        return "<p><b>Thermal.</b> The catalog gives this motor no thermal figures: no winding check.</p>"
+    duty = ("in continuous duty" if selection.duty.repeat is None
+            else f"over {selection.duty.repeat} cycles from cold, {worst.temperature_winding_peak:.1f} degC; in"
+                 " continuous duty")
+    short = selection.short_run()
+    limit = motor.max_winding_temperature or selection.thresholds.limit_temperature_winding
+    return (f"<p><b>Thermal.</b> The hottest winding, at {motor.ambient_temperature:g} degC ambient: {duty}"
+            f" {worst.temperature_winding_continuous:.1f} degC (limit {limit:g} degC)."
+            + (f" <span class='fail'>Warning: {html.escape(short)}.</span>" if short else "") + "</p>")
+
+
 def _bus_block(sizing: Sizing) -> str:
     bus, worst = sizing.bus, sizing.worst
     if bus is None:
@@ -305,9 +321,25 @@ def _candidates_table(selection: Selection) -> str:
             " ran, else of the screening.</p>")
 
 
+def _reserves_table(thresholds: Thresholds) -> str:
+    """Each check's reserve and where its default comes from."""
+    from ..sizing.reserves import RESERVES, Reserves
+
+    default = Reserves()
+    rows = "".join(
+        f"<tr><td><code>{html.escape(key)}</code></td><td class='n'>{100 * value:g} %</td>"
+        f"<td>{html.escape(RESERVES[key][1]) if value == getattr(default, key) else 'set for this run'}</td></tr>"
+        for key, value in vars(thresholds.reserves).items())
+    return ("<p>Each limit is the maker's with a reserve: a value must stay below limit / (1 + reserve), or, for an at-"
+            "least check, above limit x (1 + reserve). Margins are against that limit.</p>"
+            f"<table><tr><th>reserve</th><th>value</th><th>source of the default</th></tr>{rows}</table>")
+
+
 def _thresholds_table(thresholds: Thresholds) -> str:
     rows = []
     for name, value in vars(thresholds).items():
+        if name == "reserves":
+            continue
         shown = ("continuous" if value is None else ("yes" if value else "no") if isinstance(value, bool)
                  else f"{value:g}")
         unit = quantity(name).unit
@@ -316,6 +348,17 @@ def _thresholds_table(thresholds: Thresholds) -> str:
                     f"<td>{html.escape(quantity(name).description)}</td></tr>")
     return ("<div class='scroll'><table><tr><th>setting</th><th>value</th><th>meaning</th></tr>"
             f"{''.join(rows)}</table></div>")
+
+
+def _noise_text(selection: Selection) -> str:
+    """The screening's error against this run's co-simulations, and the ties it makes."""
+    error = selection.screening_error()
+    measured = ("Nothing was co-simulated, so this run measured no screening error." if error is None else
+                f"Against this run's co-simulations the screening's energy per cycle is within"
+                f" {100 * error['energy_per_cycle']:.1f} % and its worst margin within"
+                f" {100 * error['margin']:.1f} points.")
+    return (f"{measured} Candidates whose ranked figure differs by less than {100 * SCREENING_ERROR:g} % (the"
+            " screening's error bound) are ties, ranked by their worst margin.")
 
 
 def _duty_text(selection: Selection) -> str:
@@ -348,7 +391,7 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
         verdict = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p><p>{', '.join(parts)}; the screw"
                    f" {html.escape(recommended.holding)}. Worst margin {100 * worst_margin(recommended):.0f} %"
                    f" ({html.escape(tightest.check)}).</p>"
-                   + _bus_block(recommended) + _checks_table(recommended))
+                   + _thermal_block(selection) + _bus_block(recommended) + _checks_table(recommended))
         comparison = ("<h2>The recommendation and its two runners-up</h2>"
                       + _side_by_side([recommended, *_runners_up(selection)]))
     finalists = []
@@ -374,16 +417,17 @@ vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}t
 <h1>Actuator sizing: {html.escape(selection.trajectory.name)}</h1>
 {html_line(inputs)}
 <p>Duty: {_duty_text(selection)}. Ranked feasible first, then by the objective {objective}. Screening from the force
-profile (limits widened by {100 * thresholds.screening_tolerance:g} %), then co-simulation of the best, with the
-robot's mechanics in the loop.</p>
+profile, then co-simulation of the best, with the robot's mechanics in the loop. Every limit below is the maker's
+with its reserve (Settings).</p>
+<p>{_noise_text(selection)}</p>
 <h2>Recommendation</h2>{verdict}
 {"".join(finalists)}
 {comparison}
-<h2>{"Why the candidates ranked before it lost" if recommended is not None else "Why each candidate fails"}</h2>
+<h2>{"Why the candidates the objective prefers lost" if recommended is not None else "Why each candidate fails"}</h2>
 {_reasons_table(selection)}
 <h2>Trajectory and forces</h2><div class='figures'><img alt="trajectory" src="{_figure_trajectory(selection)}">
 <img alt="actuator and joint forces" src="{_figure_forces(selection)}"></div>
 <h2>All candidates</h2>{_candidates_table(selection)}
-<h2>Settings</h2>{_thresholds_table(thresholds)}
+<h2>Settings</h2>{_thresholds_table(thresholds)}{_reserves_table(thresholds)}
 </body></html>
 """
