@@ -188,6 +188,23 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("screw.max_pv", "Pa.m/s", "a sliding nut's largest pressure times sliding speed"),
         ("screw.max_sliding_speed", "m/s", "a sliding nut's largest sliding speed"),
         ("screw.notes", "", "the catalog entry's source and remarks"),
+        ("amplifier.name", "", "the amplifier's catalog id, in a catalog entry written out"),
+        ("amplifier.supply_min", "V", "the amplifier's lowest supply voltage"),
+        ("amplifier.supply_max", "V", "the amplifier's highest supply voltage (above it, it is damaged or trips)"),
+        ("amplifier.continuous_current", "A", "the amplifier's continuous output current"),
+        ("amplifier.peak_current", "A", "the amplifier's peak output current"),
+        ("amplifier.peak_duration", "s", "the longest the peak current may last"),
+        ("amplifier.max_duty", "1", "the PWM's largest duty cycle"),
+        ("amplifier.voltage_drop", "V", "the output stage's voltage drop: the largest output is max_duty x supply -"
+         " voltage_drop"),
+        ("amplifier.current_loop_rate", "Hz", "sampling rate of the amplifier's PI current loop"),
+        ("amplifier.speed_loop_rate", "Hz", "sampling rate of its speed (and position) loop"),
+        ("amplifier.position_loop", "", "the amplifier's position controller (\"PID\" for EPOS4; empty: none, the host"
+         " closes the position loop)"),
+        ("amplifier.current_loop_bandwidth", "Hz", "closed-loop bandwidth of its current loop (no maker gives it:"
+         " pupu3's assumption unless set)"),
+        ("amplifier.assumed", "", "the amplifier's figures that are pupu3's assumptions, not the maker's"),
+        ("amplifier.notes", "", "the catalog entry's source and remarks"),
     ],
     "Run record (the inputs block of every summary.json)": [
         ("inputs", "", "what produced the result: the command, pupu3's version, the robots of the plant and the"
@@ -197,7 +214,8 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("robot_plant", "", "the robot parameters the plant (the simulated robot) used, by name"),
         ("robot_controller", "", "the robot parameters the controller believed: its reference forces and"
          " feedforward"),
-        ("drive", "", "the drive's catalog entries as used: motor, screw, gear (null where a run tries many)"),
+        ("drive", "", "the drive's catalog entries as used: motor, screw, gear, and in a cascade the amplifier (null"
+         " where a run tries many)"),
         ("files", "", "every input file the run read"),
         ("role", "", "what a file was to the run: the option that named it (params, controller_params,"
          " trajectory, cycle, voltages, catalog, config)"),
