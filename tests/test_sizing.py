@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 
@@ -187,7 +188,8 @@ def test_the_sizing_report_fits_a_laptop_screen_in_chromium(tmp_path, paper):
     for words in ("Recommended: RE30-48V", "runner-up 1", "runner-up 2", "pass</span>", " mm</td>", " N.m</td>",
                   "Why the candidates the objective prefers lost", "alt='winding temperature over the cycles'"):
         assert words in text, words
-    assert "True" not in text and "False" not in text
+    words_only = re.sub(r"data:image/[a-z]+;base64,[A-Za-z0-9+/=]+", "", text)  # a picture's bytes may spell anything
+    assert "True" not in words_only and "False" not in words_only
 
 
 def test_pupu3_size_command(tmp_path):
