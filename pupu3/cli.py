@@ -312,6 +312,12 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--ambient", type=_ambient, default=None, metavar="DEGC",
                       help="ambient temperature of the motors (default 40 degC, IEC 60034-1's usual service"
                            " conditions; a user's catalog entry that gives ambient_temperature keeps it)")
+    size.add_argument("--crossover-hz", type=_positive_float, default=None, metavar="HZ",
+                      help="the finalists' position-loop crossover (default: the highest each drive and --dt allow;"
+                           " a cycle file's [controller] crossover_hz when not given here)")
+    size.add_argument("--phase-margin", type=_phase_margin, default=None, metavar="DEG",
+                      help="their loops' phase margin on the robot's worst mode (default 60 deg, or the cycle"
+                           " file's [controller] phase_margin_deg)")
     size.add_argument("--reserve", type=_reserve, default=None, metavar="FRACTION",
                       help="one reserve on every check's maker's limit (default: each check's own, docs/sizing.md;"
                            " a cycle file's [reserves] table sets them per check on top)")
@@ -424,6 +430,46 @@ service conditions of IEC 60034-1 (rotating electrical machines), a warm cabinet
 25 degC is their reference, not a site."""
 
 
+CONTROLLER_KEYS = ("crossover_hz", "phase_margin_deg")
+"""The keys of a cycle file's ``[controller]`` table (``pupu3 size``)."""
+
+
+def size_controller(args: argparse.Namespace) -> dict[str, float | None]:
+    """The finalists' loop targets of ``pupu3 size`` as ``select`` takes them: ``--crossover-hz``
+    and ``--phase-margin``, else a cycle file's ``[controller]`` table, else the defaults (the
+    highest crossover, 60 deg). Every problem of the table at once, naming file and key."""
+    from pupu3_model.files import load_toml, number_problem, shown
+
+    settings: dict[str, float | None] = {"crossover_hz": None, "phase_margin_deg": 60.0}
+    cycle = getattr(args, "cycle", None)
+    if cycle is not None and str(cycle).endswith(".toml"):
+        table = load_toml(Path(cycle), "cycle file", UserError).get("controller")
+        if table is not None:
+            if not isinstance(table, dict):
+                raise UserError(f"{cycle}: [controller] must be a table, got {shown(table)}")
+            problems = [f"unknown key(s) {', '.join(sorted(set(table) - set(CONTROLLER_KEYS)))} (known:"
+                        f" {', '.join(CONTROLLER_KEYS)})"] if set(table) - set(CONTROLLER_KEYS) else []
+            for key, value in table.items():
+                if key not in CONTROLLER_KEYS:
+                    continue
+                problem = number_problem(key, value)
+                if problem is None and key == "crossover_hz" and not float(value) > 0.0:
+                    problem = f"crossover_hz must be positive, got {shown(value)} Hz"
+                if problem is None and key == "phase_margin_deg" and not 0.0 < float(value) < 90.0:
+                    problem = f"phase_margin_deg must lie in (0, 90) deg, got {shown(value)}"
+                if problem is None:
+                    settings[key] = float(value)
+                else:
+                    problems.append(problem)
+            if problems:
+                raise UserError(f"{cycle} [controller]: {'; '.join(problems)}")
+    if args.crossover_hz is not None:
+        settings["crossover_hz"] = args.crossover_hz
+    if args.phase_margin is not None:
+        settings["phase_margin_deg"] = args.phase_margin
+    return settings
+
+
 def size_reserves(args: argparse.Namespace):
     """The reserves of ``pupu3 size``: the defaults, ``--reserve`` on every check, then a cycle
     file's ``[reserves]`` table per check."""
@@ -475,7 +521,7 @@ def run_size(args: argparse.Namespace) -> int:
                             brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing,
                             reserves=size_reserves(args))
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
-                       confirm=args.confirm, objective=args.objective)
+                       confirm=args.confirm, objective=args.objective, **size_controller(args))
     write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt))
     if (short := selection.short_run()) is not None:  # a verdict on a winding still climbing: said where a user looks
         print(f"pupu3: warning: {short}", file=sys.stderr)

@@ -282,11 +282,11 @@ def read_cycle(path: str | Path, params: RobotParameters | None = None, dt: floa
 
 
 def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCycle:
-    # [reserves] belongs to the sizing of the cycle (pupu3.sizing.reserves reads it), not to its motion
-    unknown_tables = sorted(set(data) - {"cycle", "reserves"})
+    # [reserves] and [controller] belong to the sizing of the cycle (pupu3 size reads them), not to its motion
+    unknown_tables = sorted(set(data) - {"cycle", "reserves", "controller"})
     if unknown_tables or not isinstance(data.get("cycle"), dict):
         raise TrajectoryError("a cycle file has the table [cycle], with [[cycle.segment]] entries, and optionally"
-                              " [reserves] (pupu3 size)"
+                              " [reserves] and [controller] (pupu3 size)"
                               + (f" (found {', '.join(unknown_tables)})" if unknown_tables else ""))
     cycle = data["cycle"]
     unknown = sorted(set(cycle) - {"name", "start", "repeat", "one_way", "segment"})

@@ -224,13 +224,16 @@ def failure(check: Check) -> str:
 def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidates: list[Candidate],
            thresholds: Thresholds | None = None, dt: float = 1e-3, confirm: int = 3, backend: str = "fmu",
            fmu_dir: str | Path | None = None, progress: bool | None = None,
-           objective: str = DEFAULT_OBJECTIVE) -> Selection:
+           objective: str = DEFAULT_OBJECTIVE, crossover_hz: float | None = None,
+           phase_margin_deg: float = 60.0) -> Selection:
     """Screen ``candidates``, rank them by ``objective`` (:data:`OBJECTIVES`), confirm the best by
     co-simulation, recommend one (or none).
 
     ``trajectory`` is a duty cycle (:class:`~pupu3_model.cycles.DutyCycle`: its repetition and,
     for a one-way motion, its dwell replace ``thresholds``'), or a trajectory sized as a one-way
-    motion repeated with ``thresholds.dwell``.
+    motion repeated with ``thresholds.dwell``. Each finalist is co-simulated under its
+    amplifier's cascade (``pupu3.cosim``), its position loop at ``crossover_hz`` [Hz] (None: the
+    highest the drive allows) with ``phase_margin_deg`` [deg] on the robot's worst mode.
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -262,7 +265,8 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
         drive = (candidate.motor, candidate.screw, candidate.gear, candidate.amplifier)
         if drive not in runs:
             config = CosimConfig(motor=candidate.motor, screw=candidate.screw, gear=candidate.gear, dt=dt,
-                                 amplifier=candidate.amplifier)
+                                 amplifier=candidate.amplifier, crossover_hz=crossover_hz,
+                                 phase_margin_deg=phase_margin_deg)
             try:
                 runs[drive] = run_cosimulation(params, motion, config, backend=backend, fmu_dir=fmu_dir,
                                                progress=progress)
