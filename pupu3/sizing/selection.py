@@ -124,7 +124,7 @@ class Selection:
     objective: str
     screened: tuple[Sizing, ...]
     confirmed: Mapping[str, Confirmation]  # by candidate label, in the order they ran
-    undesignable: Mapping[str, str]  # candidate label -> why no PID could be designed
+    undesignable: Mapping[str, str]  # candidate label -> why no cascade could be designed
     recommended: Sizing | None
     by_objective: tuple[str, ...] = ()
     loads: RobotLoads | None = None  # the robot's along the motion: the nut's reflected mass, the static forces
@@ -145,7 +145,7 @@ class Selection:
             if not sizing.screened_in:
                 out[label] = "screening: " + ", ".join(failure(c) for c in sizing.failed)
             elif label in self.undesignable:
-                out[label] = "no position loop: " + self.undesignable[label]
+                out[label] = "no controller: " + self.undesignable[label]
             elif confirmed is not None and confirmed.sizing.passed:  # within the objective's noise of the pick
                 out[label] = ("a tie with the recommendation on the objective, ranked after it by its smaller worst"
                               f" margin ({100 * worst_margin(confirmed.sizing):.0f} %)")
