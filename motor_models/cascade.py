@@ -360,7 +360,8 @@ def _lightest_phase_margin(drive: Drive, loop: CurrentLoop, kept, period: float,
     top = math.pi / period
     if abs(gain * plant(top, light)) >= 1.0:
         return -math.inf
-    w = brentq(lambda x: math.log(abs(gain * plant(x, light))), w_c, top)
+    at_crossover = math.log(abs(gain * plant(w_c, light)))
+    w = w_c if at_crossover <= 0.0 else brentq(lambda x: math.log(abs(gain * plant(x, light))), w_c, top)
     return 180.0 + math.degrees(math.atan2(plant(w, light).imag, plant(w, light).real) - w * period / 2.0
                                 - math.atan(INTEGRAL_RATIOS[-1] * w_c / w))
 
