@@ -213,7 +213,8 @@ def test_the_native_fmu_describes_the_python_fmus_variables(native_fmu_dir, fmu_
     assert ET.tostring(native.find("UnitDefinitions")) == ET.tostring(python.find("UnitDefinitions"))
     cosim = native.find("CoSimulation")
     assert cosim.get("needsExecutionTool") == "false" and cosim.get("modelIdentifier") == model
-    assert {f.get("name") for f in cosim.find("SourceFiles")} == {"pupu3_native_fmi2.c", f"{model}_model.c"}
+    assert {f.get("name") for f in cosim.find("SourceFiles")} == {"pupu3_native_fmi2.c", f"{model}_model.c",
+                                                                    f"{model}_derivatives.c"}
     fmi3 = _description(_native(native_fmu_dir, 3, model))
     names3 = {v.get("name"): v for v in fmi3.find("ModelVariables")}
     for name, vr, causality, variability, _, _, real in variables(python):
@@ -359,6 +360,7 @@ def _check_host_output(text: str, model: str, case, rows: np.ndarray) -> list[st
     assert_equal_outputs([np.array([float(v) for v in o[2:]]) for o in outs], MODELS[model][4](case, rows))
     assert [line for line in lines if line.startswith(("PARAMS", "INIT"))] == ["PARAMS 0", "INIT 0"] * 2
     assert all(line == "STEP 0" for line in lines if line.startswith("STEP"))
+    assert [line for line in lines if line.startswith("DERIV")] == ["DERIV 0 1"] * len(rows)  # derivatives, finite
     if model == "LeadScrewDrive":  # a NaN input is refused when set; the drive steps on with its old one
         assert "BAD 3 0 0 0 1" in lines
         assert any(line.startswith("LOG 3 logStatusError") and "not finite" in line for line in lines)
@@ -483,13 +485,16 @@ def test_the_sources_compile_without_a_warning_and_export_only_fmi(native_fmu_di
     FMI functions of its version and nothing else (the model's own symbols stay inside)."""
     with zipfile.ZipFile(_native(native_fmu_dir, version, model)) as archive:
         archive.extractall(tmp_path, [n for n in archive.namelist() if n.startswith("sources/")])
-    sources = sorted(str(p) for p in (tmp_path / "sources").glob("*.c"))
+    sources = sorted(str(p) for p in (tmp_path / "sources").glob("*.c") if not p.name.endswith("_derivatives.c"))
+    derivatives = tmp_path / "sources" / f"{model}_derivatives.c"
     binary = tmp_path / "model.so"
-    done = subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra",
-                           "-Werror", "-Wno-unused-parameter", "-Wno-unused-function", f"-I{tmp_path / 'sources'}",
-                           f"-I{HEADERS}", "-DCASADI_SYMBOL_EXPORT=", "-o", str(binary), *sources, "-lm"],
-                          capture_output=True, text=True, check=False)
-    assert done.returncode == 0, done.stderr
+    flags = ["gcc", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter",
+             "-Wno-unused-function", f"-I{tmp_path / 'sources'}", f"-I{HEADERS}", "-DCASADI_SYMBOL_EXPORT="]
+    # the derivatives without optimization, as the build compiles them (at -O2 the drive's take gcc some 40 s)
+    for command in ([*flags, "-O0", "-c", "-o", str(tmp_path / "derivatives.o"), str(derivatives)],
+                    [*flags, "-O2", "-shared", "-o", str(binary), *sources, str(tmp_path / "derivatives.o"), "-lm"]):
+        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        assert done.returncode == 0, done.stderr
     exported = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True,
                               check=True).stdout.split()
     functions = {name for name in exported if name.startswith("fmi")}

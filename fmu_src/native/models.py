@@ -78,6 +78,8 @@ class TracedModel:
     the state after a reset. A stepped model may have ``coupling`` (p, u, x, s) -> its last
     outputs, from the end s of a step of the parameter ``coupling_step_index`` that the glue runs
     when they are read (the drive's interface Jacobian); ``evaluate`` then gives the others.
+    :meth:`derivatives` differentiates the functions on the way to the outputs by the inputs,
+    for the FMU's directional derivatives.
     """
 
     parameters: tuple[str, ...]
@@ -108,6 +110,33 @@ class TracedModel:
         if self.coupling is not None:
             roles.update(coupling=self.coupling)
         return roles
+
+    def derivatives(self) -> dict[str, ca.Function]:
+        """The forward derivatives of the functions that give the outputs, by role (``<role>_fwd``,
+        :data:`FOLLOWING`): what the FMU's directional derivatives are made of."""
+        return {f"{role}_fwd": forward_derivative(function, FOLLOWING[role])
+                for role, function in self.functions().items() if role in FOLLOWING}
+
+
+FOLLOWING = {"evaluate": (1,), "step_start": (1,), "piece": (1, 3), "coupling": (1, 3)}
+"""Role -> the arguments that follow the inputs, of the functions on the way to the outputs (the
+signatures of :class:`TracedModel`): the inputs u, argument 1 of each, and the end s of the step
+so far, argument 3 of a piece and of the coupling (it follows u through the pieces before). The
+parameters, the state and the step size do not change with the inputs."""
+
+
+def forward_derivative(function: ca.Function, following: tuple[int, ...]) -> ca.Function:
+    """The forward derivative of ``function``'s first output along the arguments ``following``:
+    a function of ``function``'s arguments and then one seed per argument followed, each of that
+    argument's size, to d(output) = sum_k d(output)/d(argument k) seed k (CasADi's ``jtimes``:
+    one forward sweep whatever the seeds, a branch's derivative selected as the branch is)."""
+    symbols = function.sx_in()
+    output = function.call(symbols)[0]
+    seeds = [ca.SX.sym(f"d{function.name_in(k)}", symbols[k].sparsity()) for k in following]
+    derivative = ca.SX.zeros(output.sparsity())
+    for k, seed in zip(following, seeds, strict=True):
+        derivative += ca.jtimes(output, symbols[k], seed)
+    return ca.Function(f"{function.name()}_fwd", [*symbols, *seeds], [ca.cse(ca.densify(derivative))])
 
 
 def _check_function(name: str, arguments: list, checks: tuple[Check, ...], outputs: list) -> ca.Function:

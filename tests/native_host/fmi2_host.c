@@ -9,7 +9,8 @@
  *     ns  (t h u_1 .. u_ni) * ns   steps: set the inputs, read the outputs, doStep
  *
  * It instantiates with logging off, sets the parameters, initializes, runs the steps printing
- * "OUT <status of GetReal> y..." and "STEP <status of DoStep>", then feeds a NaN input
+ * "OUT <status of GetReal> y...", "DERIV <status of GetDirectionalDerivative> <finite>" (every
+ * output along all the inputs at once) and "STEP <status of DoStep>", then feeds a NaN input
  * ("BAD <status of SetReal> <of GetReal> <of DoStep> <terminated> <outputs finite>"), resets ("RESET <status>
  * <status of a GetReal right after>"), runs the first step again ("AGAIN <status> y..."), and
  * frees the instance. Every logged message is printed as "LOG <status> <category> <text>".
@@ -93,6 +94,7 @@ int main(int argc, char **argv)
     BIND(fmi2GetBooleanStatusTYPE, fmi2GetBooleanStatus)
     BIND(fmi2ResetTYPE, fmi2Reset)
     BIND(fmi2TerminateTYPE, fmi2Terminate)
+    BIND(fmi2GetDirectionalDerivativeTYPE, fmi2GetDirectionalDerivative)
 
     FILE *script = fopen(argv[3], "r");
     if (script == NULL)
@@ -124,7 +126,10 @@ int main(int argc, char **argv)
         if (fscanf(script, "%lf", &steps[k]) != 1)
             return 2;
     fclose(script);
-    double *y = calloc(no + 1, sizeof(double));
+    double *y = calloc(no + 1, sizeof(double)), *dy = calloc(no + 1, sizeof(double));
+    double *ones = calloc(ni + 1, sizeof(double));
+    for (int i = 0; i < ni; i++)
+        ones[i] = 1.0;
 
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("host", fmi2CoSimulation, argv[2], "file:///nowhere", &callbacks, fmi2False,
@@ -147,6 +152,12 @@ int main(int argc, char **argv)
             printf(again ? "AGAIN %d" : "OUT %d", status);
             for (int i = 0; i < no; i++)
                 printf(" %.17g", y[i]);
+            if (!again) {
+                int derived = fmi2GetDirectionalDerivative(c, ovr, no, ivr, ni, ones, dy), finite = 1;
+                for (int i = 0; i < no; i++)
+                    finite &= isfinite(dy[i]) != 0;
+                printf("\nDERIV %d %d", derived, finite);
+            }
             printf("\nSTEP %d\n", (int)fmi2DoStep(c, row[0], row[1], fmi2True));
         }
         if (again)
@@ -174,6 +185,8 @@ int main(int argc, char **argv)
     free(ovr);
     free(steps);
     free(y);
+    free(dy);
+    free(ones);
     printf("PYTHON %d\n", python_mappings());
     return 0;
 }

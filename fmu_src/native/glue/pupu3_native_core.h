@@ -19,7 +19,10 @@
  *    a standard master ends the run rather than retry the step forever; the instance itself
  *    can go on, and the flag is false again after the next successful step);
  *  - messages of status Warning or worse always reach the host's logger, whatever its
- *    logging settings; messages of status OK only when logging is on.
+ *    logging settings; messages of status OK only when logging is on;
+ *  - the directional derivatives of the outputs by the inputs come from the model's forward
+ *    derivatives, generated with it (<modelIdentifier>_derivatives.c), at the inputs as they are
+ *    set and the state as it is: where the outputs cannot be evaluated, neither can they.
  */
 #ifndef PUPU3_NATIVE_CORE_H
 #define PUPU3_NATIVE_CORE_H
@@ -75,6 +78,7 @@ typedef struct {
 #if MODEL_STEPPED
     double candidate[N_INPUTS];
     double piece[PIECE_SIZE + 1], piece_new[PIECE_SIZE + 1], totals[N_TOTALS + 1], part[N_TOTALS + 1], pieces;
+    double dpiece[PIECE_SIZE + 1], dpiece_new[PIECE_SIZE + 1]; /* the pieces' end along the inputs' direction */
 #endif
 } P3Core;
 
@@ -158,7 +162,7 @@ static int p3_check_parameters(P3Core *c)
 }
 
 #if MODEL_HAS_COUPLING
-static int p3_coupling(P3Core *c);
+static int p3_coupling(P3Core *c, const double *du, double *out);
 #endif
 
 /* Evaluate the outputs for the current inputs when they changed: P3_OK, or the status of the
@@ -199,7 +203,7 @@ static int p3_evaluate(P3Core *c)
         }
     }
 #if MODEL_HAS_COUPLING
-    int coupled = p3_coupling(c);
+    int coupled = p3_coupling(c, NULL, c->y_new + (N_OUTPUTS - N_COUPLING_OUTPUTS));
     if (coupled != P3_OK)
         return c->failure = coupled;
 #endif
@@ -358,8 +362,10 @@ static int p3_exit_initialization(P3Core *c, const char *function)
 #if MODEL_STEPPED
 /* The step of h from the state x as one piece, or cut into the pieces step_start asks for
  * (each from the last one's end): the end in c->piece, the integrals in c->totals, and
- * c->arg[0..3] set to (p, u, x, the end). */
-static int p3_pieces(P3Core *c, double h)
+ * c->arg[0..3] set to (p, u, x, the end). With du, also the end's derivative along the inputs'
+ * direction du in c->dpiece (the forward derivatives of step_start and of each piece, the
+ * number of pieces constant there). */
+static int p3_pieces(P3Core *c, double h, const double *du)
 {
     double piece_h = 0.0;
     c->arg[0] = c->p;
@@ -373,10 +379,19 @@ static int p3_pieces(P3Core *c, double h)
         strcpy(c->reason, "the step could not be evaluated");
         return P3_DISCARD;
     }
+    if (du != NULL && !(c->pieces > 0.0)) {
+        c->arg[MODEL_STEP_START_N_IN] = du; /* the seed after the function's own arguments */
+        c->res[0] = c->dpiece;
+        if (MODEL_STEP_START_FWD(c->arg, c->res, c->iw, c->w, 0) != 0) {
+            strcpy(c->reason, "the step's derivatives could not be evaluated");
+            return P3_DISCARD;
+        }
+    }
     if (c->pieces > 0.0) {
         int n = (int)c->pieces; /* step_start bounds it */
         memcpy(c->piece, c->x, sizeof(double) * PIECE_SIZE);
         memset(c->totals, 0, sizeof(c->totals));
+        memset(c->dpiece, 0, sizeof(c->dpiece)); /* the first piece starts from the state */
         piece_h = h / n;
         for (int k = 0; k < n; k++) {
             c->arg[0] = c->p;
@@ -389,6 +404,16 @@ static int p3_pieces(P3Core *c, double h)
             if (MODEL_PIECE(c->arg, c->res, c->iw, c->w, 0) != 0) {
                 strcpy(c->reason, "a sub-step could not be evaluated");
                 return P3_DISCARD;
+            }
+            if (du != NULL) { /* from the piece's start, still in c->piece; the seeds after its arguments */
+                c->arg[MODEL_PIECE_N_IN] = du;
+                c->arg[MODEL_PIECE_N_IN + 1] = c->dpiece;
+                c->res[0] = c->dpiece_new;
+                if (MODEL_PIECE_FWD(c->arg, c->res, c->iw, c->w, 0) != 0) {
+                    strcpy(c->reason, "a sub-step's derivatives could not be evaluated");
+                    return P3_DISCARD;
+                }
+                memcpy(c->dpiece, c->dpiece_new, sizeof(double) * PIECE_SIZE);
             }
             memcpy(c->piece, c->piece_new, sizeof(double) * PIECE_SIZE);
             for (int i = 0; i < N_TOTALS; i++)
@@ -418,7 +443,7 @@ static int p3_step_model(P3Core *c, double h)
         }
         c->state_known = 1;
     }
-    int outcome = p3_pieces(c, h);
+    int outcome = p3_pieces(c, h, NULL);
     if (outcome != P3_OK)
         return outcome;
     c->arg[4] = c->totals;
@@ -445,20 +470,124 @@ static int p3_step_model(P3Core *c, double h)
 
 #if MODEL_HAS_COUPLING
 /* The last outputs, the coupling's: the step of the parameter COUPLING_STEP_INDEX from the
- * state x with the inputs as they are (its pieces only: nothing is kept), into c->y_new. */
-static int p3_coupling(P3Core *c)
+ * state x with the inputs as they are (its pieces only: nothing is kept), into out; with du,
+ * their derivatives along the inputs' direction du instead. */
+static int p3_coupling(P3Core *c, const double *du, double *out)
 {
-    int outcome = p3_pieces(c, c->p[COUPLING_STEP_INDEX]);
+    int outcome = p3_pieces(c, c->p[COUPLING_STEP_INDEX], du);
     if (outcome != P3_OK)
         return outcome;
-    c->res[0] = c->y_new + (N_OUTPUTS - N_COUPLING_OUTPUTS);
-    if (MODEL_COUPLING(c->arg, c->res, c->iw, c->w, 0) != 0) {
-        strcpy(c->reason, "the coupling outputs could not be evaluated");
+    c->res[0] = out;
+    int failed;
+    if (du == NULL) {
+        failed = MODEL_COUPLING(c->arg, c->res, c->iw, c->w, 0) != 0;
+    } else {
+        c->arg[MODEL_COUPLING_N_IN] = du;
+        c->arg[MODEL_COUPLING_N_IN + 1] = c->dpiece;
+        failed = MODEL_COUPLING_FWD(c->arg, c->res, c->iw, c->w, 0) != 0;
+    }
+    if (failed) {
+        strcpy(c->reason, du == NULL ? "the coupling outputs could not be evaluated"
+                                     : "the coupling outputs' derivatives could not be evaluated");
         return P3_DISCARD;
     }
     return P3_OK;
 }
 #endif
+
+/* The outputs' derivatives along the inputs' direction du, into dy, at the inputs and the state
+ * the outputs are evaluated at (evaluated first if they changed): P3_OK, or the status of the
+ * evaluation that fails (its reason in c->reason). The state is where the evaluation left it:
+ * for the mechanics, the pose found for these inputs, where Newton's iteration stays. */
+static int p3_derivatives(P3Core *c, const double *du, double *dy)
+{
+    int outcome = p3_evaluate(c);
+    if (outcome != P3_OK)
+        return outcome;
+    c->arg[0] = c->p;
+    c->arg[1] = c->u;
+    c->arg[2] = c->x;
+    c->arg[MODEL_EVALUATE_N_IN] = du;
+    c->res[0] = dy;
+    if (MODEL_EVALUATE_FWD(c->arg, c->res, c->iw, c->w, 0) != 0) {
+        strcpy(c->reason, "the outputs' derivatives could not be evaluated");
+        return P3_DISCARD;
+    }
+#if MODEL_HAS_COUPLING
+    outcome = p3_coupling(c, du, dy + (N_OUTPUTS - N_COUPLING_OUTPUTS));
+    if (outcome != P3_OK)
+        return outcome;
+#endif
+    for (int i = 0; i < N_OUTPUTS; i++) {
+        if (!isfinite(dy[i])) {
+            snprintf(c->reason, sizeof(c->reason), "the derivative of output %s would not be finite (%g)",
+                     OUTPUT_NAME[i], dy[i]);
+            return P3_DISCARD;
+        }
+    }
+    return P3_OK;
+}
+
+/* What a value reference names, for a refusal: "an output (lambda_A)", "a parameter (r)", ... */
+static void p3_describe(unsigned long vr, char *text, size_t size)
+{
+    int index = 0;
+    switch (p3_kind(vr, &index)) {
+    case P3_PARAMETER: snprintf(text, size, "a parameter (%s)", PARAMETER_NAME[index]); break;
+    case P3_INPUT: snprintf(text, size, "an input (%s)", INPUT_NAME[index]); break;
+    case P3_OUTPUT: snprintf(text, size, "an output (%s)", OUTPUT_NAME[index]); break;
+    case P3_TIME: snprintf(text, size, "the time"); break;
+    default: snprintf(text, size, "not a variable of this FMU"); break;
+    }
+}
+
+/* GetDirectionalDerivative: the derivatives of the outputs `unknowns` along the inputs `knowns`
+ * with one seed each (sum_j d unknown_i / d known_j seed_j), into sensitivity. Only outputs by
+ * inputs: a known that is no input, an unknown that is no output, a seed that is not finite are
+ * refused with P3_ERROR and nothing computed. */
+static int p3_directional_derivative(P3Core *c, const char *function, const unsigned int *unknowns, size_t n_unknowns,
+                                     const unsigned int *knowns, size_t n_knowns, const double *seed,
+                                     double *sensitivity)
+{
+    double du[N_INPUTS + 1], dy[N_OUTPUTS + 1];
+    char what[160];
+    memset(du, 0, sizeof(du));
+    for (size_t j = 0; j < n_knowns; j++) {
+        int index = 0;
+        if (p3_kind(knowns[j], &index) != P3_INPUT) {
+            p3_describe(knowns[j], what, sizeof(what));
+            p3_log(c, P3_ERROR, "%s: known %lu, value reference %u, is %s: the derivatives are by the inputs only",
+                   function, (unsigned long)j, knowns[j], what);
+            return P3_ERROR;
+        }
+        if (!isfinite(seed[j])) {
+            p3_log(c, P3_ERROR, "%s: the seed of input %s must be finite, got %g", function, INPUT_NAME[index],
+                   seed[j]);
+            return P3_ERROR;
+        }
+        du[index] += seed[j];
+    }
+    for (size_t i = 0; i < n_unknowns; i++) {
+        int index = 0;
+        if (p3_kind(unknowns[i], &index) != P3_OUTPUT) {
+            p3_describe(unknowns[i], what, sizeof(what));
+            p3_log(c, P3_ERROR, "%s: unknown %lu, value reference %u, is %s: the derivatives are of the outputs only",
+                   function, (unsigned long)i, unknowns[i], what);
+            return P3_ERROR;
+        }
+    }
+    if (n_unknowns == 0)
+        return P3_OK;
+    int outcome = p3_derivatives(c, du, dy);
+    if (outcome != P3_OK)
+        return p3_refuse_evaluation(c, function, outcome);
+    for (size_t i = 0; i < n_unknowns; i++) {
+        int index = 0;
+        p3_kind(unknowns[i], &index);
+        sensitivity[i] = dy[index];
+    }
+    return P3_OK;
+}
 
 /* DoStep: outputs follow the inputs, so a step only checks that they can be evaluated and
  * advances the time; a step whose inputs cannot be evaluated is discarded at the same time. */

@@ -4,7 +4,8 @@
  * Beyond the core's behaviour: calls out of sequence and NULL arrays are refused with fmi2Error;
  * a discarded step leaves the instance in step mode at its last successful time, with
  * fmi2GetBooleanStatus(fmi2Terminated) false, so that the master may set other inputs and step
- * again; fmi2Reset and fmi2FreeInstance are always allowed. Model Exchange is not offered.
+ * again; fmi2Reset and fmi2FreeInstance are always allowed; fmi2GetDirectionalDerivative gives the
+ * outputs' derivatives by the inputs. Model Exchange is not offered.
  */
 #include "fmi2Functions.h"
 #define P3_TIME_DECLARED 0 /* FMI 2.0 has no time variable */
@@ -179,6 +180,19 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     return (fmi2Status)p3_do_step(&s->core, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
 }
 
+/* The outputs' derivatives by the inputs (the core's p3_directional_derivative): where GetReal may
+ * be called, for outputs as unknowns and inputs as knowns. */
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    ENTER("fmi2GetDirectionalDerivative", P3_INITIALIZATION | P3_STEPPING | P3_TERMINATED)
+    ARRAYS("fmi2GetDirectionalDerivative", vUnknown_ref, dvUnknown, nUnknown)
+    ARRAYS("fmi2GetDirectionalDerivative", vKnown_ref, dvKnown, nKnown)
+    return (fmi2Status)p3_directional_derivative(&s->core, "fmi2GetDirectionalDerivative", vUnknown_ref, nUnknown,
+                                                 vKnown_ref, nKnown, dvKnown, dvUnknown);
+}
+
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
     ENTER("fmi2CancelStep", P3_STEPPING)
@@ -238,10 +252,6 @@ UNSUPPORTED(fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte 
             "fmi2SerializeFMUstate")
 UNSUPPORTED(fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *state),
             "fmi2DeSerializeFMUstate")
-UNSUPPORTED(fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                         const fmi2ValueReference z[], size_t nz, const fmi2Real du[],
-                                         fmi2Real dz[]),
-            "fmi2GetDirectionalDerivative")
 UNSUPPORTED(fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], const fmi2Real value[]),
             "fmi2SetRealInputDerivatives")

@@ -4,7 +4,8 @@
  * The same behaviour as the FMI 2.0 glue (pupu3_native_fmi2.c): Float64 variables only, no
  * event mode, no intermediate update; a discarded step returns fmi3Discard with
  * terminateSimulation false and lastSuccessfulTime the instance's time, and leaves the instance
- * in step mode. Model Exchange and Scheduled Execution are not offered.
+ * in step mode; fmi3GetDirectionalDerivative gives the outputs' derivatives by the inputs. Model
+ * Exchange and Scheduled Execution are not offered.
  */
 #include "fmi3Functions.h"
 #define P3_TIME_DECLARED 1 /* FMI 3.0: the independent variable time */
@@ -196,6 +197,21 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     return (fmi3Status)status;
 }
 
+/* The outputs' derivatives by the inputs (the core's p3_directional_derivative): where GetFloat64
+ * may be called, for outputs as unknowns and inputs as knowns, all scalars (one seed per known,
+ * one sensitivity per unknown). */
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
+                                        size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns,
+                                        const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[],
+                                        size_t nSensitivity)
+{
+    ENTER("fmi3GetDirectionalDerivative", P3_INITIALIZATION | P3_STEPPING | P3_TERMINATED)
+    ARRAYS("fmi3GetDirectionalDerivative", unknowns, sensitivity, nUnknowns, nSensitivity)
+    ARRAYS("fmi3GetDirectionalDerivative", knowns, seed, nKnowns, nSeed)
+    return (fmi3Status)p3_directional_derivative(&s->core, "fmi3GetDirectionalDerivative", unknowns, nUnknowns,
+                                                 knowns, nKnowns, seed, sensitivity);
+}
+
 /* Everything else: this FMU has Float64 variables only, no events, no states to save. */
 #define UNSUPPORTED(signature, name)                                                                     \
     signature                                                                                            \
@@ -271,9 +287,6 @@ UNSUPPORTED(fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState
             size_t size), "fmi3SerializeFMUState")
 UNSUPPORTED(fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
             fmi3FMUState* FMUState), "fmi3DeserializeFMUState")
-UNSUPPORTED(fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t
-            nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
-            fmi3Float64 sensitivity[], size_t nSensitivity), "fmi3GetDirectionalDerivative")
 UNSUPPORTED(fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t
             nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
             fmi3Float64 sensitivity[], size_t nSensitivity), "fmi3GetAdjointDerivative")
