@@ -187,9 +187,11 @@ def _inputs(instance: Instance, **values: float) -> np.ndarray:
 @pytest.mark.parametrize("version", [2, 3])
 def test_the_drives_derivatives_are_its_outputs_slopes(native_fmu_dir, version):
     """A drive leaving rest within its coupling step (a step cut into sub-steps, the change of
-    mode located in each), moving, braking against its motion, and held by the screw: only the
-    powers and the interface Jacobian follow the inputs; moving in one mode, the derivatives of
-    lambda_ddot_next by u and f_load are the drive's own lambda_ddot_per_volt and _per_newton."""
+    mode located in each), moving, braking against its motion, leaving rest late in the step, and
+    held by the screw: only the powers and the interface Jacobian follow the inputs; moving in one
+    mode, the derivatives of lambda_ddot_next by u and f_load are the drive's own
+    lambda_ddot_per_volt and _per_newton, leaving rest late they are the step's, well below the
+    moving mode's."""
     rng = np.random.default_rng(5 + version)
     parameters, supply = _drive_parameters()
     path = _native(native_fmu_dir, version, "LeadScrewDrive")
@@ -220,6 +222,11 @@ def test_the_drives_derivatives_are_its_outputs_slopes(native_fmu_dir, version):
 
     check_point(instance, _inputs(instance, u=-0.3 * supply, f_load=-10.0, load_mass=2.5), rng, "braking")
 
+    late = Instance(path, version, parameters)  # a small voltage: the nut leaves rest late in the step
+    jacobian = check_point(late, _inputs(late, u=0.2, f_load=-2.0, load_mass=2.5), rng, "leaving rest late")
+    now = late.get()
+    assert 0.0 < jacobian[row["lambda_ddot_next"], u] < 0.8 * now[row["lambda_ddot_per_volt"]]  # not the end mode's
+
     held = Instance(path, version, parameters)  # the screw's friction holds the nut
     jacobian = check_point(held, _inputs(held, u=0.02, f_load=1.0, load_mass=2.5), rng, "held")
     assert np.all(jacobian[coupling] == 0.0)
@@ -244,6 +251,35 @@ def test_the_description_declares_the_derivatives_and_passes_fmpys_validation(na
     assert [u.variable.name for u in md.outputs] == outputs
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     assert all(u.dependencies is not None and {d.name for d in u.dependencies} <= inputs for u in md.outputs)
+
+
+# ---------------------------------------------------------------------- the FMUs wired in other hosts
+def test_the_wirings_of_docs_fmus_md_in_a_host_that_solves_loops_and_in_libcosim(native_fmu_dir):
+    """docs/fmus.md's two wirings of the mechanics and three drives (tests/wired_hosts.py, the
+    voltages of pupu3's closed loop replayed open loop; a process of its own). A host that solves
+    the step's algebraic loop with the FMUs' directional derivatives gets `pupu3 cosim`'s numbers:
+    to rounding on the vertical start, and on the horizontal one within pupu3's own first-order
+    error where a drive's step changes mode (the host solves the step exactly); the drives'
+    lambda_ddot_per_newton connected too counts the correction twice. libcosim, a step late,
+    with lambda_ddot_free left open costs a little; with lambda_ddot_next connected to it, the
+    exchange diverges and the drive refuses the force."""
+    import wired_hosts
+
+    vertical = {"example": "vertical", "dt": 1e-3, "duration": 0.2}
+    horizontal = {"example": "horizontal", "dt": 1e-3, "duration": 0.3}
+    runs = [{"host": "loop", "wiring": "docs", **vertical}, {"host": "loop", "wiring": "docs", **horizontal},
+            {"host": "loop", "wiring": "per_newton", **horizontal}, {"host": "late", "wiring": "docs", **horizontal},
+            {"host": "late", "wiring": "free", **vertical}]
+    done = subprocess.run([sys.executable, str(HERE / "wired_hosts.py"), str(native_fmu_dir / "fmi2"),
+                           json.dumps(runs)], capture_output=True, text=True, timeout=300, check=False, cwd=HERE)
+    assert done.returncode == 0, done.stderr[-2000:]
+    loop_vertical, loop_horizontal, counted_twice, late, late_free = json.loads(done.stdout.strip().splitlines()[-1])
+    assert max(loop_vertical["iterations"]) <= 2
+    assert max(wired_hosts.gaps(loop_vertical)["current"]) < 1e-12
+    assert max(wired_hosts.gaps(loop_horizontal)["current"]) < 1e-3
+    assert min(wired_hosts.gaps(counted_twice)["current"]) > 5e-2
+    assert 1e-4 < max(wired_hosts.gaps(late)["current"]) < 1e-2
+    assert "failed" in late_free and len(late_free["rows"]) < 200  # before the end of the 0.2 s
 
 
 # ---------------------------------------------------------------------- refusals, in a process of their own
