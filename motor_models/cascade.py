@@ -274,7 +274,8 @@ def design_cascade(drive: Drive, loop: CurrentLoop, mass_matrices, period: float
         candidates = (SPEED_TO_POSITION * position_crossover_hz,)
     else:
         candidates = tuple(f for f in SPEED_CROSSOVERS_HZ if f * period < 0.2)
-    last = "no crossover below a fifth of the controller's rate"
+    last = (f"at a controller period of {period * 1e3:g} ms no speed crossover of {SPEED_CROSSOVERS_HZ[-1]:g} Hz"
+            f" or more lies below a fifth of its rate ({0.2 / period:g} Hz): shorten the step")
     current = [current_margins(drive, loop, p.inertia) for p in kept]
     current_check = _worst("current", plants, [current[i] for i in index])
     for speed_hz in candidates:
@@ -291,9 +292,10 @@ def design_cascade(drive: Drive, loop: CurrentLoop, mass_matrices, period: float
             return _design_at(drive, loop, plants, kept, index, period, speed_hz, phase_margin_deg, current_check)
         except DesignError as error:
             last = str(error)
+    if not candidates:
+        raise DesignError(last)
     wanted = (f"position crossover {position_crossover_hz:g} Hz" if position_crossover_hz is not None
-              else f"any speed crossover from {candidates[-1] if candidates else 0:g} to"
-                   f" {candidates[0] if candidates else 0:g} Hz")
+              else f"any speed crossover from {candidates[-1]:g} to {candidates[0]:g} Hz")
     raise DesignError(f"no cascade with {wanted} keeps {phase_margin_deg:g} deg on every mode of the robot: {last}")
 
 
