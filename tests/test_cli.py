@@ -115,6 +115,17 @@ def test_cosim_takes_the_loops_crossover_and_phase_margin(tmp_path, capsys):
     assert main(["cosim", "--example", "horizontal", "--dt", "0.002", "--crossover-hz", "8", "--phase-margin", "45",
                  "--backend", "python", "--out", str(out)]) == 0
     controller = json.loads((out / "summary.json").read_text())["controller"]
+    assert (controller["position_crossover_hz_target"], controller["phase_margin_deg_target"]) == (8.0, 45.0)
+    loops = {loop["loop"]: loop for loop in controller["loops"]}
+    # the cascade's speed loop at four times the position loop's on the heaviest mode, each loop's
+    # margin met on its worst mode; the position loop crosses over near Kv / (2 pi)
+    assert controller["speed_crossover_hz_target"] == 32.0
+    assert loops["speed"]["phase_margin_deg"] >= 44.5 and loops["position"]["phase_margin_deg"] >= 44.5
+    assert loops["position"]["crossover_hz"] == pytest.approx(8.0, rel=0.25)
+    voltage = tmp_path / "voltage"
+    assert main(["cosim", "--example", "horizontal", "--dt", "0.002", "--crossover-hz", "8", "--phase-margin", "45",
+                 "--control", "voltage", "--backend", "python", "--out", str(voltage)]) == 0
+    controller = json.loads((voltage / "summary.json").read_text())["controller"]
     assert (controller["crossover_hz_target"], controller["phase_margin_deg_target"]) == (8.0, 45.0)
     assert controller["crossover_hz"] == pytest.approx(8.0, rel=0.02)  # the sampled loop's, python-control's
     assert controller["phase_margin_deg"] == pytest.approx(45.0, abs=1.0)

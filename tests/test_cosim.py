@@ -76,24 +76,32 @@ def test_actual_pose_is_where_the_nuts_put_the_platform(runs, name):
     assert result.summary.warnings == ()
 
 
+@pytest.mark.parametrize("control", ["cascade", "voltage"])
 @pytest.mark.parametrize("name", ["vertical", "horizontal"])
-def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(name):
+def test_replaying_the_inputs_reproduces_the_drive_and_closes_its_energy_account(name, control):
     """With the reference load, rebuild every leg's columns independently: the reference from
     the inverse dynamics of the motion, the drive's motion by feeding a fresh drive the recorded
-    voltage and load. Their difference is the tracking error the time series reports; the
-    drive's energy balances."""
+    command (the current set point under the cascade, the voltage under the PID) and load. Their
+    difference is the tracking error the time series reports; the drive's energy balances, and
+    its mean voltage is the recorded u."""
     params = RobotParameters()
-    result = run_cosimulation(params, example(name, params, dt=1e-3), CosimConfig(load="reference"),
+    result = run_cosimulation(params, example(name, params, dt=1e-3), CosimConfig(load="reference", control=control),
                               backend="python", progress=False)
     columns, config = result.columns, result.config
     reference = inverse_dynamics(params, example(name, params, dt=config.dt))
     h = config.dt
     for j, leg in enumerate(LEGS):
-        drive = Drive(config.motor, config.screw, config.gear, lambda0=reference.lambda_[0, j])
+        drive = Drive(config.motor, config.screw, config.gear, lambda0=reference.lambda_[0, j],
+                      current_loop=config.current_loop())
         positions, currents = [drive.position], [drive.current]
         for k in range(len(columns["t"]) - 1):
-            # row k+1 holds the voltage applied before it; the load is held from row k
-            drive.step(columns[f"u_{leg}"][k + 1], columns[f"f10_{leg}"][k], h)
+            # row k holds the set point applied after it, row k+1 the voltage applied before it; the load
+            # is held from row k
+            if control == "cascade":
+                drive.step(0.0, columns[f"f10_{leg}"][k], h, current_ref=columns[f"current_ref_{leg}"][k])
+                assert drive.voltage == columns[f"u_{leg}"][k + 1]
+            else:
+                drive.step(columns[f"u_{leg}"][k + 1], columns[f"f10_{leg}"][k], h)
             positions.append(drive.position)
             currents.append(drive.current)
         np.testing.assert_allclose(columns[f"lambda_ref_{leg}"], reference.lambda_[:, j], rtol=0, atol=1e-12)
@@ -137,7 +145,8 @@ def test_a_motor_too_weak_saturates_and_loses_track_without_crashing():
     legs = result.summary.legs
     for leg in LEGS:
         assert legs[leg].saturated_fraction > 0.1
-        assert legs[leg].peak_voltage == pytest.approx(12.0)
+        # the EPOS4's largest output on the 12 V motor's supply: 0.9 x 12 V - 1 V
+        assert legs[leg].peak_voltage == pytest.approx(0.9 * 12.0 - 1.0)
         assert legs[leg].max_tracking_error_settled > 1e-3
     assert all(np.all(np.isfinite(v)) for v in result.columns.values())
 
@@ -218,7 +227,8 @@ def test_open_loop_voltages_replay_the_closed_loop_on_the_coupled_robot(tmp_path
     the next), drive the coupled robot along the same nut motion with the same currents."""
     params = RobotParameters()
     motion = example("horizontal", params, dt=2e-3)
-    closed = run_cosimulation(params, motion, CosimConfig(dt=2e-3), backend="python", progress=False).columns
+    closed = run_cosimulation(params, motion, CosimConfig(dt=2e-3, control="voltage"), backend="python",
+                              progress=False).columns
     voltages = tmp_path / "u.csv"
     rows = ["t,u_A,u_B,u_C"] + [",".join(repr(float(v)) for v in (closed["t"][k], *(closed[f"u_{leg}"][k + 1]
                                                                                for leg in LEGS)))
