@@ -15,8 +15,16 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete
 
-from motor_models import DEFAULT_AMPLIFIER, DEFAULT_MOTOR, DEFAULT_SCREW, CurrentLoop, Drive, load_amplifier
-from motor_models import load_motor, load_screw
+from motor_models import (
+    DEFAULT_AMPLIFIER,
+    DEFAULT_MOTOR,
+    DEFAULT_SCREW,
+    CurrentLoop,
+    Drive,
+    load_amplifier,
+    load_motor,
+    load_screw,
+)
 from motor_models.cascade import design_cascade
 from pupu3_model.errors import DriveError
 

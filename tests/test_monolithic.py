@@ -1,4 +1,6 @@
-"""The coupled co-simulation against the monolithic ODE of the same robot and drives (Radau)."""
+"""The coupled co-simulation against the monolithic ODE of the same robot and drives (Radau), under
+the voltage-mode PID the monolithic model integrates (the cascade is checked against the
+amplifier's own discrete current loop in test_current_loop.py)."""
 
 from __future__ import annotations
 
@@ -30,8 +32,10 @@ def comparisons():
         part = Trajectory(whole.time[:n], whole.position[:n], whole.velocity[:n], whole.acceleration[:n],
                           name="vertical, first 0.1 s")
         positions, currents = monolithic(params, part, motor, screw, Gear(), dt, rtol=1e-8, atol=1e-10)
-        cosim = run_cosimulation(params, part, CosimConfig(dt=dt), backend="python", progress=False).columns
-        full = run_cosimulation(params, whole, CosimConfig(dt=dt), backend="python", progress=False).columns
+        cosim = run_cosimulation(params, part, CosimConfig(dt=dt, control="voltage"), backend="python",
+                                progress=False).columns
+        full = run_cosimulation(params, whole, CosimConfig(dt=dt, control="voltage"), backend="python",
+                                progress=False).columns
         excursion = np.ptp(_leg_columns(full, "lambda"), axis=0).max()
         peak = np.abs(_leg_columns(full, "current")).max()
         out[dt] = {"time": part.time,
@@ -71,7 +75,7 @@ def test_the_coupling_holds_a_robot_far_heavier_than_its_drives():
     part = Trajectory(whole.time[:n], whole.position[:n], whole.velocity[:n], whole.acceleration[:n],
                       name="vertical, first 30 ms")
     positions, currents = monolithic(params, part, motor, screw, Gear(), dt, rtol=1e-8, atol=1e-10)
-    config = CosimConfig(motor=motor, screw=screw, dt=dt)
+    config = CosimConfig(motor=motor, screw=screw, dt=dt, control="voltage")  # the monolithic model's loop
     cosim = run_cosimulation(params, part, config, backend="python", progress=False).columns
     assert np.abs(_leg_columns(cosim, "current") - currents).max() < 1e-3 * np.abs(currents).max()
     assert np.abs(_leg_columns(cosim, "lambda") - positions).max() < 1e-7  # m: the excursion is 0.27 m
