@@ -120,7 +120,7 @@ def test_the_voltage_stays_within_the_amplifiers_output_and_the_current_falls_sh
 
 def test_a_current_set_point_out_of_range_is_refused_with_its_name():
     drive = Drive(MOTOR, SCREW, current_loop=LOOP)
-    with pytest.raises(DriveError, match="current_ref = 1000.0 A is beyond 150 A"):
+    with pytest.raises(DriveError, match=r"current_ref = 1000\.0 A is beyond 150 A"):
         drive.step(0.0, 0.0, 1e-3, 0.0, current_ref=1000.0)
     with pytest.raises(DriveError, match="peak_current"):
         CurrentLoop(gain=1.0, voltage_max=10.0, continuous_current=2.0, peak_current=1.0, peak_duration=1.0, rate=1e4)
@@ -174,7 +174,7 @@ def test_each_loops_margins_on_its_worst_mode_recompute_from_the_modal_plant():
         kw, ti = design.speed_gain, design.speed_integral_time
         a = kw * period / (2 * ti)
 
-        def pi(z):
+        def pi(z, kw=kw, a=a):
             return kw + a * (z + 1) / (z - 1)
 
         def speed(z, num=num, den=den):
@@ -183,7 +183,7 @@ def test_each_loops_margins_on_its_worst_mode_recompute_from_the_modal_plant():
         worst_pm["speed"] = min(worst_pm["speed"], _margins(lambda z: pi(z) * speed(z), period)[1])
         pnum, pden = _zoh([k * c], np.polymul(np.polymul([inertia, b], [tau, 1.0]), [1.0, 0.0]), period)
 
-        def outer(z, pnum=pnum, pden=pden, speed=speed):
+        def outer(z, pnum=pnum, pden=pden, speed=speed, pi=pi):
             return design.position_gain / c * pi(z) * np.polyval(pnum, z) / np.polyval(pden, z) / (1 + pi(z) * speed(z))
 
         worst_pm["position"] = min(worst_pm["position"], _margins(outer, period)[1])
@@ -192,7 +192,7 @@ def test_each_loops_margins_on_its_worst_mode_recompute_from_the_modal_plant():
         cnum, cden = _zoh([inertia, b], np.polyadd(np.polymul([L, R], [inertia, b]), [k * k]), tc)
         ki = LOOP.gain * R / L
 
-        def current(z, cnum=cnum, cden=cden):
+        def current(z, cnum=cnum, cden=cden, ki=ki, tc=tc):
             return (LOOP.gain + ki * tc / 2 * (z + 1) / (z - 1)) / z * np.polyval(cnum, z) / np.polyval(cden, z)
 
         worst_pm["current"] = min(worst_pm["current"], _margins(current, tc)[1])

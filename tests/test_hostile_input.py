@@ -97,7 +97,8 @@ def test_a_motion_across_the_workspace_boundary_is_refused_not_given_huge_forces
     (["cosim", "--example", "vertical", "--dt", "1e-9"], ["samples", "at most 2e+06"]),
     (["dynamics", "--example", "vertical", "--dt", "inf"], ["--dt", "finite"]),
     (["cosim", "--example", "vertical", "--dt", "0.5"], ["500 ms", "no speed crossover", "shorten the step"]),
-    (["cosim", "--example", "vertical", "--dt", "0.5", "--control", "voltage"], ["500 ms", "unstable", "shorten the step"]),
+    (["cosim", "--example", "vertical", "--dt", "0.5", "--control", "voltage"],
+     ["500 ms", "unstable", "shorten the step"]),
     (["cosim", "--example", "vertical", "--gear", "1e6"], ["gear ratio must lie in [0.001, 1000]"]),
     (["size", "--example", "vertical", "--gears", "1,1"], ["--gears", "repeated"]),
 ])
