@@ -6,7 +6,8 @@ The paper's 3 s vertical example at 1 ms steps, the default drive (RE30-48V on R
 robot in the loop, through the native FMUs: ``pupu3 cosim``'s default (the EPOS4 50/5 cascade: its
 current loop inside each drive's step, speed and position loops per leg, designed on the robot's
 modes) against one voltage-mode PID per leg, in the same run, alternated. Each wall time
-includes the loop's design, as a run pays it; the design alone is timed too. Target (issue #21):
+includes the loop's design, as a run pays it (the cascade's cache of sampled plants cleared
+before each); the design alone is timed too. Target (issue #21):
 cascade at most 1.3x the wall time of voltage mode.
 """
 
@@ -19,7 +20,7 @@ from pathlib import Path
 
 from fmu_src.native.build import build_native_all, host_platform
 from motor_models import DEFAULT_AMPLIFIER, CurrentLoop, Drive, load_amplifier
-from motor_models.cascade import design_cascade
+from motor_models.cascade import _held_plant, design_cascade
 from pupu3.cosim import CosimConfig, run_cosimulation
 from pupu3.cosim.master import _design_mass_matrices, _designed_loop
 from pupu3_model import RobotParameters, example
@@ -41,6 +42,7 @@ def main() -> None:
         walls = {name: [] for name in configs}
         for _ in range(repeats):  # alternated, so that a change of the machine's load hits both
             for name, config in configs.items():
+                _held_plant.cache_clear()  # each run samples its plants afresh, as a new process does
                 start = time.perf_counter()
                 run_cosimulation(params, motion, config, backend="fmu", fmu_dir=fmu_dir, progress=False)
                 walls[name].append(time.perf_counter() - start)
@@ -53,6 +55,7 @@ def main() -> None:
     for name, design in designs.items():
         times = []
         for _ in range(repeats):
+            _held_plant.cache_clear()
             start = time.perf_counter()
             design()
             times.append(time.perf_counter() - start)

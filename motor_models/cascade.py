@@ -128,8 +128,12 @@ def _held_plant(kind: str, figures: tuple, inertia: float, period: float):
         a = [[-resistance / inductance, -k / inductance], [k / inertia, -viscous / inertia]]
         b, c = [[1.0 / inductance], [0.0]], [[1.0, 0.0]]
     else:  # states (i, w, angle): the closed current loop, i' = (i_ref - i) Kp / L
-        a = [[-gain / inductance, 0.0, 0.0], [k / inertia, -viscous / inertia, 0.0], [0.0, 1.0, 0.0]]
-        b, c = [[gain / inductance], [0.0], [0.0]], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        # and a fourth state, decoupled, that nothing drives or sees: scipy's expm (the hold's
+        # exponential of states and input) takes milliseconds on a 4 x 4 matrix and
+        # microseconds on a 5 x 5 one; its pole e^-1 cancels in each output's response
+        a = [[-gain / inductance, 0.0, 0.0, 0.0], [k / inertia, -viscous / inertia, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
+             [0.0, 0.0, 0.0, -1.0 / period]]
+        b, c = [[gain / inductance], [0.0], [0.0], [0.0]], [[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]
     held = control.sample_system(control.ss(a, b, c, np.zeros((len(c), 1))), period, method="zoh")
     numerators, denominator = ss2tf(np.asarray(held.A), np.asarray(held.B), np.asarray(held.C), np.asarray(held.D))
     return numerators, denominator
@@ -266,6 +270,15 @@ def design_cascade(drive: Drive, loop: CurrentLoop, mass_matrices, period: float
     meet ``phase_margin_deg`` on their worst mode (within :data:`PHASE_TOLERANCE_DEG`) with a gain
     margin of at least :data:`MIN_GAIN_MARGIN`. Raises :class:`DesignError` when no crossover does.
     """
+    from threadpoolctl import threadpool_limits
+
+    # the design's matrices are 3 x 3 to 5 x 5: a second BLAS thread only costs (its wake-up took
+    # 2-5 ms a matrix exponential on a loaded 2-core machine, against 30 us on one thread)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _design(drive, loop, mass_matrices, period, position_crossover_hz, phase_margin_deg)
+
+
+def _design(drive, loop, mass_matrices, period, position_crossover_hz, phase_margin_deg) -> CascadeDesign:
     plants = modal_plants(drive, mass_matrices)
     kept, index = _distinct(plants)
     if position_crossover_hz is not None:
