@@ -2,8 +2,8 @@
 user's, loaded by id.
 
 A user's catalog (``pupu3 cosim|size|sweep --catalog FILE.toml``) has tables ``[motors.<id>]``,
-``[screws.<id>]``, ``[gearheads.<id>]``, ``[amplifiers.<id>]`` and ``[brakes.<id>]`` with the keys of the built-in
-files (SI units; docs/sources.md). Its entries
+``[screws.<id>]``, ``[gearheads.<id>]``, ``[amplifiers.<id>]``, ``[brakes.<id>]`` and ``[supplies.<id>]`` with the
+keys of the built-in files (SI units; docs/sources.md). Its entries
 add to the built-in ones, or replace one of the same id. Any derived figure may be given and
 then overrides the derivation (the screw's ``inertia``, the motor's ``coulomb_friction``);
 ``coulomb_friction = 0`` and ``viscous_friction = 0`` mean none. Every entry is validated as the
@@ -22,7 +22,7 @@ from pathlib import Path
 from pupu3_model.errors import ParameterError
 from pupu3_model.files import load_toml, number_problem, shown
 
-from .components import Amplifier, Gearhead
+from .components import Amplifier, Gearhead, Supply
 from .motor import DCMotor
 from .screw import LeadScrew
 
@@ -87,7 +87,10 @@ class Brake:
         return motor_id.split("-", 1)[0] in self.fits
 
 
-_KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier, "brakes": Brake}
+_KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier, "brakes": Brake,
+          "supplies": Supply}
+
+_SINGULAR = {"supplies": "supply"}
 
 
 @cache
@@ -127,6 +130,7 @@ class Catalog:
     gearheads: Mapping[str, dict] = field(default_factory=lambda: dict(_table("gearheads.toml")))
     amplifiers: Mapping[str, dict] = field(default_factory=lambda: dict(_table("amplifiers.toml")))
     brakes: Mapping[str, dict] = field(default_factory=lambda: dict(_table("brakes.toml")))
+    supplies: Mapping[str, dict] = field(default_factory=lambda: dict(_table("supplies.toml")))
     source: str = "the built-in catalog"
     _built: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """Entries built without overrides, by (kind, id): the parts are frozen, so one object serves
@@ -147,6 +151,13 @@ class Catalog:
     def brake_ids(self) -> list[str]:
         return list(self.brakes)
 
+    def supply_ids(self) -> list[str]:
+        return list(self.supplies)
+
+    def supply(self, supply_id: str) -> Supply:
+        """Power supply ``supply_id``, validated."""
+        return self._entry("supplies", supply_id)
+
     def brake(self, brake_id: str) -> Brake:
         """Holding brake ``brake_id``, validated."""
         return self._entry("brakes", brake_id)
@@ -166,7 +177,8 @@ class Catalog:
     def _entry(self, kind: str, item_id: str, overrides: Mapping | None = None):
         entries = getattr(self, kind)
         if item_id not in entries:
-            raise ParameterError(f"unknown {kind[:-1]} {item_id!r} (catalog: {', '.join(entries)})")
+            singular = _SINGULAR.get(kind, kind[:-1])
+            raise ParameterError(f"unknown {singular} {item_id!r} (catalog: {', '.join(entries)})")
         if overrides:
             return _build(kind, item_id, {**entries[item_id], **overrides}, self.source)
         if (kind, item_id) not in self._built:
@@ -186,11 +198,11 @@ def load_catalog(path: str | Path | None) -> Catalog:
     """The built-in catalog with the entries of ``path`` added or replacing (None: built-in only).
 
     Raises :class:`ParameterError` listing every problem of the file, each naming the file, the
-    entry and the field: not TOML, a table other than ``motors``, ``screws``, ``gearheads`` and
-    ``amplifiers``, an entry that is not a table, an unknown or missing field, a figure of the
-    wrong type (a text, a bool, an array where a number belongs, an integer no float holds, NaN),
-    out of its plausible range (docs/refusals.md) or at odds with another (a core diameter above
-    the diameter).
+    entry and the field: not TOML, a table other than ``motors``, ``screws``, ``gearheads``,
+    ``amplifiers``, ``brakes`` and ``supplies``, an entry that is not a table, an unknown or
+    missing field, a figure of the wrong type (a text, a bool, an array where a number belongs,
+    an integer no float holds, NaN), out of its plausible range (docs/refusals.md) or at odds
+    with another (a core diameter above the diameter).
     """
     builtin = Catalog()
     if path is None:

@@ -46,6 +46,13 @@ AMPLIFIER_BOUNDS: dict[str, Bound] = {
     "current_loop_bandwidth": Bound(1.0, 1e6, "Hz"),  # assumed: a twentieth of the current loop's rate
 }
 """The plausible range of each of an amplifier's figures (docs/refusals.md lists them)."""
+SUPPLY_BOUNDS: dict[str, Bound] = {
+    "voltage": Bound(0.01, 1e4, "V"),  # 12 .. 48
+    "tolerance": Bound(0.0, 0.5),  # 0.0063 .. 0.01
+    "overvoltage_threshold": Bound(0.01, 1e4, "V"),  # 14.4 .. 57.6, above voltage (1 + tolerance)
+    "capacitance": Bound(0.0, 1e3, "F"),  # 1.6e-3
+}
+"""The plausible range of each of a supply's figures (docs/sizing.md, Braking)."""
 
 
 def gearhead_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rule]:
@@ -86,6 +93,19 @@ def amplifier_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rul
         rules.append((values["voltage_drop"] < largest,
                       "voltage_drop must be below max_duty x supply_min, got %.15g and %.15g V",
                       (values["voltage_drop"], largest)))
+    return rules
+
+
+def supply_rules(values: Mapping[str, Any], ops: Any = FLOAT_OPS) -> list[Rule]:
+    """The ranges of a supply's figures ``values`` (by name; a None is unknown or of the wrong
+    type, and its rules are skipped), as ``(ok, message, value)``: its threshold above its
+    highest output, or the bus would trip at rest."""
+    rules = bound_rules(SUPPLY_BOUNDS, values, ops, ("capacitance",))
+    if known(values, "overvoltage_threshold", "voltage", "tolerance"):
+        highest = values["voltage"] * (1.0 + values["tolerance"])
+        rules.append((values["overvoltage_threshold"] > highest,
+                      "overvoltage_threshold must exceed voltage x (1 + tolerance), got %.15g and %.15g V",
+                      (values["overvoltage_threshold"], highest)))
     return rules
 
 
@@ -204,6 +224,70 @@ class Amplifier:
     def controller_rate(self) -> float:
         """[Hz] the rate of its speed (and position) loop, :data:`DEFAULT_SPEED_LOOP_RATE` when unknown."""
         return self.speed_loop_rate or DEFAULT_SPEED_LOOP_RATE
+
+
+@dataclass(frozen=True)
+class Supply:
+    """The supply that feeds the amplifiers' shared bus (SI units): a switch-mode power supply
+    takes no current back, so the energy the drives return while braking lifts the bus until it
+    reaches ``overvoltage_threshold``, where the supply trips (or is damaged) unless a brake
+    resistor or the bus capacitance takes it.
+
+    ``voltage`` [V] its nominal output, the drives' bus (pupu3 feeds each motor at its nominal
+    voltage: a supply serves the motors of its voltage); ``tolerance`` the fraction by which its
+    output may lie off ``voltage`` (the bus at rest is at most ``voltage (1 + tolerance)``);
+    ``overvoltage_threshold`` [V] the highest voltage the bus may reach when the drives feed
+    energy back (its overvoltage protection, or the back-fed voltage its maker allows);
+    ``capacitance`` [F] its own output capacitance where the maker gives it (None: unknown,
+    counted as none). ``assumed`` names the figures that are pupu3's assumptions, not a maker's.
+    """
+
+    name: str
+    voltage: float
+    tolerance: float
+    overvoltage_threshold: float
+    capacitance: float | None = None
+    assumed: tuple[str, ...] = ()
+    notes: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        _accept(self, f"supply {self.name}", self.check)
+        object.__setattr__(self, "assumed", tuple(self.assumed))
+
+    @classmethod
+    def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        """The figures ``values`` (by field name; a required one may be missing) checked, every
+        problem at once: types, then :func:`supply_rules`. Returns the values to keep and the
+        problems; the catalog asks this of an entry."""
+        return _checked(cls, values, supply_rules)
+
+    @classmethod
+    def default_for(cls, voltage: float) -> Supply:
+        """The supply pupu3 assumes for a motor of nominal ``voltage`` [V] when none is named:
+        :data:`DEFAULT_SUPPLY_TOLERANCE` and an overvoltage threshold of
+        :data:`DEFAULT_OVERVOLTAGE_RATIO` times its voltage, both assumptions (docs/sizing.md)."""
+        return cls(name=f"{voltage:g} V supply (assumed)", voltage=voltage, tolerance=DEFAULT_SUPPLY_TOLERANCE,
+                   overvoltage_threshold=DEFAULT_OVERVOLTAGE_RATIO * voltage,
+                   assumed=("tolerance", "overvoltage_threshold"),
+                   notes="pupu3's assumed supply: no supply was named (pupu3 size --supply)")
+
+    @property
+    def highest_output(self) -> float:
+        """[V] the highest voltage its output sits at, at rest: ``voltage (1 + tolerance)``."""
+        return self.voltage * (1.0 + self.tolerance)
+
+    def serves(self, voltage: float) -> bool:
+        """Whether a motor of nominal ``voltage`` [V] runs on it: within its tolerance of its voltage."""
+        return abs(voltage - self.voltage) <= self.tolerance * self.voltage + 1e-9
+
+
+DEFAULT_SUPPLY_TOLERANCE = 0.01
+"""The output tolerance of a supply pupu3 assumes (pupu3's assumption: switch-mode supplies'
+sheets give +-0.2 % to +-1.5 %, docs/sizing.md)."""
+DEFAULT_OVERVOLTAGE_RATIO = 1.2
+"""The overvoltage threshold of a supply pupu3 assumes, over its voltage (pupu3's assumption:
+switch-mode supplies' overvoltage protection trips at 120-130 % of their rated output, the lower
+end taken; docs/sizing.md)."""
 
 
 CURRENT_BANDWIDTH_FRACTION = 0.05

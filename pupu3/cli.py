@@ -292,11 +292,17 @@ def build_parser() -> argparse.ArgumentParser:
     size.add_argument("--amplifiers", type=_id_list, default=["all"], metavar="IDS|all|none",
                       help="catalog servo amplifiers to pair with each drive (default all; none: no amplifier"
                            " checks)")
+    size.add_argument("--supply", type=_id_list, default=None, metavar="IDS",
+                      help="catalog power supplies that feed the bus: each motor runs on the one at its nominal"
+                           " voltage, motors at none of their voltages are left out (default: for each motor an"
+                           " assumed supply at its voltage, +-1 %%, tripping at 120 %%; docs/sizing.md)")
     size.add_argument("--bus-capacitance", type=_positive_float, default=1e-3, metavar="FARAD",
-                      help="capacitance on the supply bus that takes the braking energy (default 0.001 F)")
+                      help="capacitance on the supply bus besides the supply's own that takes the braking energy"
+                           " (default 0.001 F, an assumption: the amplifiers give none)")
     size.add_argument("--no-brake-resistor", dest="brake_resistor_fitted", action="store_false",
-                      help="no shunt on the bus: check that braking keeps it below the amplifiers' supply limit"
-                           " (default: a brake resistor is fitted where needed, its size reported)")
+                      help="no shunt on the bus: check that braking keeps it below the supply's overvoltage"
+                           " threshold and the amplifiers' supply limit (default: a brake resistor is fitted where"
+                           " needed, its size reported)")
     size.add_argument("--thrust-bearing", action="store_true",
                       help="the screws have their own thrust bearings: a gearhead's output bearing carries no"
                            " axial load")
@@ -455,6 +461,7 @@ def run_size(args: argparse.Namespace) -> int:
     if args.repeat is not None:
         duty = dataclasses.replace(duty, repeat=None if args.repeat == "continuous" else args.repeat)
     catalog = load_catalog(args.catalog)
+    supplies = [catalog.supply(i) for i in args.supply] if args.supply else None
     motors = []
     for motor_id in args.motors or catalog.motor_ids():
         # a built-in entry's 25 degC is its sheet's reference, not a site: the default ambient replaces it
@@ -469,13 +476,24 @@ def run_size(args: argparse.Namespace) -> int:
     amplifier_ids = {"all": catalog.amplifier_ids(), "none": []}.get(",".join(args.amplifiers), args.amplifiers)
     amplifiers = [catalog.amplifier(i) for i in amplifier_ids] or [None]
     brakes = {motor.name: next(iter(catalog.brakes_for(motor.name)), None) for motor in motors}
-    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a, brake=brakes[m.name]) for m in motors
-                  for s in screws for gear, head in gears for a in amplifiers]
+    left_out = []
+    fed = {motor.name: None for motor in motors}  # None: pupu3's assumed supply at the motor's voltage
+    if supplies is not None:
+        fed = {m.name: next((s for s in supplies if s.serves(m.supply_voltage)), None) for m in motors}
+        if not any(fed.values()):
+            raise UserError(f"--supply {', '.join(f'{s.name} ({s.voltage:g} V)' for s in supplies)} feeds none of the"
+                            f" motors: {', '.join(f'{m.name} ({m.supply_voltage:g} V)' for m in motors)}")
+        left_out += [f"{m.name}: its {m.supply_voltage:g} V is no --supply's voltage" for m in motors
+                     if not fed[m.name]]
+        motors = [m for m in motors if fed[m.name]]
+    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a, brake=brakes[m.name],
+                            supply=fed[m.name])
+                  for m in motors for s in screws for gear, head in gears for a in amplifiers]
     thresholds = Thresholds(limit_screw_life=args.life, bus_capacitance=args.bus_capacitance,
                             brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing,
                             reserves=size_reserves(args))
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
-                       confirm=args.confirm, objective=args.objective)
+                       confirm=args.confirm, objective=args.objective, left_out=left_out)
     write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt))
     if (short := selection.short_run()) is not None:  # a verdict on a winding still climbing: said where a user looks
         print(f"pupu3: warning: {short}", file=sys.stderr)
@@ -484,7 +502,8 @@ def run_size(args: argparse.Namespace) -> int:
         print(f"pupu3: no candidate passes every check; the best by {args.objective}, {first}, fails {why};"
               f" wrote {args.out}/report.html, summary.json, candidates.csv", file=sys.stderr)
         return EXIT_NO_CANDIDATE
-    print(f"screened {len(candidates)} candidates, co-simulated {len(selection.confirmed)}; recommended:"
+    dropped = f" ({len(left_out)} left out: see the report)" if left_out else ""
+    print(f"screened {len(candidates)} candidates{dropped}, co-simulated {len(selection.confirmed)}; recommended:"
           f" {selection.recommended.candidate.label} (objective {args.objective}); wrote {args.out}/report.html,"
           " summary.json, candidates.csv")
     return 0

@@ -381,12 +381,27 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("amplifier", "", "catalog id of the servo amplifier feeding each motor (null: none checked)"),
         ("bus", "", "the supply bus the three drives share, when they brake"),
         ("energy_braking", "J", "most energy the three drives return together in one stretch"),
-        ("voltage_bus_peak", "V", "bus voltage once the bus capacitance has taken energy_braking"),
+        ("voltage_bus_peak", "V", "bus voltage energy_braking would lift the bus to on its capacitance alone, without a"
+         " brake resistor, from the supply's highest output"),
         ("power_regenerative_bus", "W", "largest power the three drives return together"),
-        ("brake_resistor", "Ohm", "largest shunt resistance that holds the bus at the amplifier's supply limit at"
-         " power_regenerative_bus, where the capacitance alone would not (null: none needed or no amplifier)"),
+        ("brake_resistor", "Ohm", "largest shunt resistance that holds the bus at voltage_bus_limit at"
+         " power_regenerative_bus, where the capacitance alone would not (null: none needed)"),
         ("power_brake_resistor", "W", "mean power the drives return over the duty cycle: what a shunt dissipates"
          " at most"),
+        ("energy_drawn", "J", "energy per cycle the three drives draw from the bus where they motor (the positive"
+         " part of their power together, dwell included): what the supply delivers when a brake resistor burns"
+         " what they return"),
+        ("energy_net", "J", "energy per cycle the three drives draw from the bus net of what they return (their"
+         " energy_per_cycle together)"),
+        ("voltage_supply_max", "V", "the supply's highest output, voltage x (1 + tolerance): the bus at rest"),
+        ("voltage_supply_min", "V", "the supply's lowest output, voltage x (1 - tolerance)"),
+        ("voltage_bus_limit", "V", "highest voltage the bus may reach when the drives brake: the lower of the"
+         " supply's overvoltage threshold and the amplifier's supply maximum"),
+        ("capacitance_bus", "F", "capacitance on the bus: the supply's own output capacitance and bus_capacitance"),
+        ("capacitance_needed", "F", "least bus capacitance that keeps the bus below voltage_bus_limit without a"
+         " brake resistor, 2 energy_braking / (voltage_bus_limit^2 - voltage_supply_max^2) (null: none can)"),
+        ("supply", "", "catalog id of the power supply that feeds the bus (an assumed one: its voltage and"
+         " '(assumed)')"),
         ("thresholds", "", "the sizing limits in force"),
         ("limit_rms_torque", "1", "RMS torque limit as a fraction of the nominal torque"),
         ("limit_rms_current", "1", "RMS current limit as a fraction of the nominal current"),
@@ -399,9 +414,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("limit_screw_life", "h", "least L10 life a ball screw must reach at this duty"),
         ("limit_static_safety", "1", "least static safety factor C0a / F_max of a screw"),
         ("operating_factor", "1", "HIWIN's operating-condition factor f_p on the mean load in the life"),
-        ("bus_capacitance", "F", "capacitance on the supply bus that takes the braking energy"),
+        ("bus_capacitance", "F", "capacitance on the supply bus besides the supply's own (the amplifiers' and any"
+         " added; pupu3's assumption unless given) that takes the braking energy"),
         ("brake_resistor_fitted", "", "whether a shunt (brake resistor) is fitted where braking would lift the bus"
-         " above the amplifier's supply limit (else the bus voltage is checked)"),
+         " above voltage_bus_limit (else the bus voltage is checked)"),
         ("thrust_bearing", "", "whether the screw has its own thrust bearing (else a gearhead's output bearing"
          " carries the axial load)"),
         ("bound", "", "whether a check's value must be 'at most' or 'at least' its limit"),
@@ -418,6 +434,8 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("recommended", "", "the recommended candidate (null: none passes every check)"),
         ("runners_up", "", "the candidates ranked before the recommendation and why each lost"),
         ("reason", "", "why a candidate lost"),
+        ("left_out", "", "what was not made a candidate, and why (a motor no --supply feeds, a gearhead maxon does"
+         " not list for the motor)"),
         ("screening", "", "every candidate's screening"),
         ("co_simulation", "", "the co-simulated candidates: sizing and co-simulation summary"),
         ("sizing", "", "a candidate's figures and checks"),

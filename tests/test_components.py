@@ -88,19 +88,20 @@ def test_a_gearhead_scales_speed_not_the_screw_torque_and_its_limits_judge(paper
 
 def test_the_bus_when_braking(paper):
     """Lowering the platform returns energy: on a 1 mF bus it would lift the bus far above 56 V, so a
-    brake resistor is sized (V_max^2 / P_peak), or, without one, the bus check fails; a bus big
-    enough takes it: C >= 2 E / (V_max^2 - V^2)."""
+    brake resistor is sized (V_max^2 / P_peak; on a 48 V bus the amplifier's 56 V lies below the
+    assumed supply's 57.6 V threshold), or, without one, the bus check fails; a bus big enough
+    takes it: C >= 2 E / (V_max^2 - V_rest^2), V_rest the supply's highest output, 48 V + 1 %."""
     forces = inverse_dynamics(paper, builtin_cycle("vertical-cycle", paper, dt=2e-3).trajectory)
     candidate = Candidate(CATALOG.motor("RE30-48V"), CATALOG.screw("R12-05"),
                           amplifier=CATALOG.amplifier("ESCON-50-5"))
     fitted = screen_all([candidate], paper, forces)[0]
     bus = fitted.bus
-    assert bus.energy_braking > 1.0 and bus.voltage_bus_peak > 56.0
+    assert bus.energy_braking > 1.0 and bus.voltage_bus_peak > 56.0 and bus.voltage_bus_limit == 56.0
     assert bus.brake_resistor == pytest.approx(56.0**2 / bus.power_regenerative_bus)
     assert all(c.check != "bus voltage when braking" for c in fitted.checks)
     bare = screen_all([candidate], paper, forces, Thresholds(brake_resistor_fitted=False))[0]
     assert not next(c for c in bare.checks if c.check == "bus voltage when braking").passed
-    enough = 1.01 * 2.0 * bus.energy_braking / (56.0**2 - 48.0**2)
+    enough = 1.01 * 2.0 * bus.energy_braking / (56.0**2 - 48.48**2)
     big = screen_all([candidate], paper, forces, Thresholds(brake_resistor_fitted=False, bus_capacitance=enough))[0]
     assert big.bus.voltage_bus_peak < 56.0 and big.bus.brake_resistor is None
     assert next(c for c in big.checks if c.check == "bus voltage when braking").passed

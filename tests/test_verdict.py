@@ -218,8 +218,9 @@ def test_the_screening_error_is_measured_and_within_the_stated_bound(default_run
     worst = 0.0
     for confirmed in default_run["summary"]["co_simulation"]:
         label = confirmed["sizing"]["candidate"]
-        def energy(sizing):
-            return sum(leg["energy_per_cycle"] for leg in sizing["legs"].values())
+        def energy(sizing):  # what the supply delivers: drawn where a brake resistor burns the return
+            bus = sizing["bus"]
+            return bus["energy_drawn"] if bus["brake_resistor"] is not None else bus["energy_net"]
         worst = max(worst, abs(energy(screening[label]) / energy(confirmed["sizing"]) - 1.0))
     assert worst == pytest.approx(error["energy_per_cycle"], rel=1e-9)
     assert f"{100 * error['energy_per_cycle']:.1f} %" in default_run["report"]

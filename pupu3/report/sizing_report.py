@@ -285,17 +285,59 @@ def _thermal_block(selection: Selection) -> str:
             + (f" <span class='fail'>Warning: {html.escape(short)}.</span>" if short else "") + "</p>")
 
 
-def _bus_block(sizing: Sizing) -> str:
-    bus, worst = sizing.bus, sizing.worst
+def _assumed(item, name: str) -> str:
+    """" (assumed)" where ``name`` is one of ``item``'s assumed figures."""
+    return " (assumed)" if name in getattr(item, "assumed", ()) else ""
+
+
+def _bus_block(sizing: Sizing, thresholds: Thresholds) -> str:
+    """The supply, the bus's limit and what braking asks of it, said as what each figure is; the
+    energy per cycle drawn and net."""
+    bus = sizing.bus
     if bus is None:
         return ""
-    resistor = ("no brake resistor needed" if bus.brake_resistor is None else
-                f"a brake resistor of at most {bus.brake_resistor:.0f} Ohm, rated for at least"
-                f" {bus.power_regenerative_bus:.1f} W peak and {bus.power_brake_resistor:.2f} W mean")
-    return (f"<p><b>Braking.</b> The three drives return {bus.energy_braking:.2f} J in their largest braking stretch"
-            f" (at most {bus.power_regenerative_bus:.1f} W); on the bus capacitance that lifts the bus to"
-            f" {bus.voltage_bus_peak:.1f} V. Needed: {resistor}. Per actuator, {worst.energy_regenerated:.2f} J"
-            " per cycle returned at most.</p>")
+    supply, amplifier = sizing.candidate.bus_supply, sizing.candidate.amplifier
+    binding = ("the supply's overvoltage threshold" if amplifier is None
+               or supply.overvoltage_threshold <= amplifier.supply_max else f"the {amplifier.name}'s supply maximum")
+    given = f"--bus-capacitance {1e3 * thresholds.bus_capacitance:g} mF, an assumption unless given"
+    parts = f"the supply's own {1e3 * supply.capacitance:g} mF and {given}" if supply.capacitance else given
+    text = (f"<p><b>Supply and braking.</b> The bus is fed by {html.escape(supply.name)}: {supply.voltage:g} V"
+            f" &plusmn; {100 * supply.tolerance:.2g} %{_assumed(supply, 'tolerance')} (at rest up to"
+            f" {bus.voltage_supply_max:.2f} V), overvoltage threshold {supply.overvoltage_threshold:.3g} V"
+            f"{_assumed(supply, 'overvoltage_threshold')}"
+            + (f"; the {html.escape(amplifier.name)} takes at most {amplifier.supply_max:g} V" if amplifier else "")
+            + f". The bus must stay at or below {bus.voltage_bus_limit:.3g} V ({binding}).")
+    if bus.energy_braking <= 0.0:
+        text += " The drives return no energy to it."
+    else:
+        text += (f" In their largest braking stretch the three drives return {bus.energy_braking:.2f} J, at up to"
+                 f" {bus.power_regenerative_bus:.1f} W. On the bus capacitance alone ({1e3 * bus.capacitance_bus:g} mF:"
+                 f" {parts})")
+        if bus.brake_resistor is None:
+            text += (f" that lifts the bus to {bus.voltage_bus_peak:.1f} V, within its limit: no brake resistor is"
+                     " needed.")
+        else:
+            needed = ("" if bus.capacitance_needed is None else
+                      f"; without one the bus would need at least {_capacitance(bus.capacitance_needed)}")
+            verdict = ("a brake resistor is needed" if thresholds.brake_resistor_fitted else
+                       "the bus voltage check fails: no brake resistor is fitted (--no-brake-resistor)")
+            text += (f" it would rise to {bus.voltage_bus_peak:.0f} V, above its {bus.voltage_bus_limit:.3g} V limit:"
+                     f" {verdict}. A brake resistor of at most {bus.brake_resistor:.0f} Ohm holds it there (its"
+                     f" switch-on voltage between {bus.voltage_supply_max:.2f} V and {bus.voltage_bus_limit:.3g} V),"
+                     f" rated for {bus.power_regenerative_bus:.1f} W peak and {bus.power_brake_resistor:.2f} W mean"
+                     f"{needed}.")
+    returned = bus.energy_drawn - bus.energy_net
+    delivered = ("a brake resistor burns what they return, so the supply delivers the energy drawn"
+                 if bus.brake_resistor is not None else "the bus capacitance keeps what they return, so the supply"
+                 " delivers the net energy")
+    text += (f" <b>Energy per cycle</b> (three actuators): {bus.energy_drawn:.1f} J drawn where they motor,"
+             f" {bus.energy_net:.1f} J net of the {returned:.1f} J they return; {delivered}"
+             " (the energy objective ranks by it).</p>")
+    return text
+
+
+def _capacitance(farad: float) -> str:
+    return f"{farad:.3g} F" if farad >= 0.1 else f"{1e3 * farad:.3g} mF"
 
 
 def _candidates_table(selection: Selection) -> str:
@@ -391,7 +433,7 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
         verdict = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p><p>{', '.join(parts)}; the screw"
                    f" {html.escape(recommended.holding)}. Worst margin {100 * worst_margin(recommended):.0f} %"
                    f" ({html.escape(tightest.check)}).</p>"
-                   + _thermal_block(selection) + _bus_block(recommended) + _checks_table(recommended))
+                   + _thermal_block(selection) + _bus_block(recommended, thresholds) + _checks_table(recommended))
         comparison = ("<h2>The recommendation and its two runners-up</h2>"
                       + _side_by_side([recommended, *_runners_up(selection)]))
     finalists = []

@@ -15,6 +15,7 @@ thermal model's periodic steady state. Every name is the quantity table's (``doc
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -23,9 +24,9 @@ import numpy as np
 
 from motor_models import Amplifier, DCMotor, Gear, Gearhead, LeadScrew
 from motor_models.catalog import Brake
-from motor_models.components import bus_voltage_after, largest_braking_energy, longest_stretch_above
+from motor_models.components import Supply, bus_voltage_after, longest_stretch_above
 from motor_models.drive import Drive, efficiency_factor
-from motor_models.sampled import held_sum
+from motor_models.sampled import held_sum, longest_stretch
 from motor_models.screw import l10_life_hours, mean_cubic_load, sliding_speed
 from motor_models.thermal import periodic_winding_temperatures
 from pupu3_model import LEGS, RobotParameters
@@ -150,10 +151,16 @@ class Candidate:
     gearhead: Gearhead | None = None
     amplifier: Amplifier | None = None
     brake: Brake | None = None  # a holding brake on the motor, checked where the screw back-drives
+    supply: Supply | None = None  # the bus's supply (None: pupu3's assumed one at the motor's voltage)
 
     def __post_init__(self) -> None:
         if self.gearhead is not None:
             object.__setattr__(self, "gear", self.gearhead.gear)
+
+    @property
+    def bus_supply(self) -> Supply:
+        """The supply of the bus: ``supply``, or pupu3's assumed one at the motor's nominal voltage."""
+        return self.supply if self.supply is not None else default_supply(self.motor.supply_voltage)
 
     @property
     def label(self) -> str:
@@ -166,21 +173,46 @@ class Candidate:
         return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear,
                 "gearhead": None if self.gearhead is None else self.gearhead.name,
                 "amplifier": None if self.amplifier is None else self.amplifier.name,
-                "brake": None if self.brake is None else self.brake.name}
+                "brake": None if self.brake is None else self.brake.name, "supply": self.bus_supply.name}
+
+
+@functools.cache
+def default_supply(voltage: float) -> Supply:
+    """:meth:`Supply.default_for` ``voltage`` [V], one object per voltage."""
+    return Supply.default_for(voltage)
 
 
 @dataclass(frozen=True)
 class BusFigures:
     """The supply bus the three drives share, when they brake (SI units; names in the glossary).
 
+    The supply (:class:`~motor_models.components.Supply`) takes no current back: what the drives
+    return charges the bus capacitance until a brake resistor (shunt) burns it, and the bus must
+    stay below ``voltage_bus_limit``, the lower of the supply's overvoltage threshold and the
+    amplifier's supply maximum.
+
     ``energy_braking`` [J]: the most energy the three return together in one stretch;
-    ``voltage_bus_peak`` [V]: the bus voltage once the bus capacitance has taken it;
+    ``voltage_bus_peak`` [V]: the voltage that stretch would lift the bus to on its capacitance
+    alone, without a brake resistor, from the supply's highest output (what a resistor prevents,
+    not what the bus reaches with one);
     ``power_regenerative_bus`` [W]: the largest power the three return together;
-    ``brake_resistor`` [Ohm]: the largest shunt resistance that holds the bus at the amplifier's
-    supply limit at that power, V_max^2 / P, where the capacitance alone would let the bus rise
-    above that limit (None: no amplifier, or no shunt needed);
+    ``brake_resistor`` [Ohm]: the largest shunt resistance that holds the bus at
+    ``voltage_bus_limit`` at that power, limit^2 / P, where the capacitance alone would let the bus
+    rise above it (None: no shunt needed);
     ``power_brake_resistor`` [W]: the mean power the drives return over the cycle, what such a
-    shunt dissipates (an upper bound: the capacitance takes some of it).
+    shunt dissipates (an upper bound: the capacitance gives back what it holds below the shunt's
+    switch-on voltage);
+    ``energy_drawn`` [J]: the energy per cycle the three draw from the bus where they motor (the
+    positive part of their power together, the dwell's copper loss included): what the supply
+    delivers when a brake resistor burns what they return;
+    ``energy_net`` [J]: the same net of what they return (the three legs' ``energy_per_cycle``):
+    what the supply delivers when the capacitance stores the returned energy for the next motoring;
+    ``voltage_supply_max`` [V]: the supply's highest output, the bus at rest;
+    ``voltage_bus_limit`` [V]: the highest the bus may reach;
+    ``capacitance_bus`` [F]: the capacitance on the bus (the supply's own and ``bus_capacitance``);
+    ``capacitance_needed`` [F]: the least capacitance that keeps the bus below its limit without a
+    brake resistor, 2 E / (limit^2 - V_max^2) (None: the limit is not above the supply's output,
+    and no capacitance helps).
     """
 
     energy_braking: float
@@ -188,38 +220,60 @@ class BusFigures:
     power_regenerative_bus: float
     brake_resistor: float | None
     power_brake_resistor: float
+    energy_drawn: float = 0.0
+    energy_net: float = 0.0
+    voltage_supply_max: float = 0.0
+    voltage_bus_limit: float = 0.0
+    capacitance_bus: float = 0.0
+    capacitance_needed: float | None = 0.0
+
+    @property
+    def energy_supplied(self) -> float:
+        """[J] what the supply delivers per cycle: ``energy_drawn`` where a brake resistor burns
+        the returned energy, ``energy_net`` where the capacitance keeps it."""
+        return self.energy_drawn if self.brake_resistor is not None else self.energy_net
 
 
-def bus_flows(t: np.ndarray, p_el: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The shared bus of each of K drives from their legs' electrical power (N, 3 K) [W] at
-    ``t`` [s], legs side by side: (the most energy returned in one stretch [J], the largest
-    power returned [W], the energy returned over the cycle [J]), each (K,)."""
-    total = np.sum(p_el.reshape(p_el.shape[0], -1, len(LEGS)), axis=2)
-    energy = np.atleast_1d(largest_braking_energy(t, total))
+def bus_flows(t: np.ndarray, power: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The shared bus of each of K drives from their legs' electrical power over each sample
+    interval (N - 1, 3 K) [W] (:func:`~pupu3.cosim.summary.held_power`, as the energy per cycle
+    counts it) at ``t`` [s], legs side by side: (the most energy returned in one stretch [J], the
+    largest power returned [W], the energy returned over the cycle [J]), each (K,)."""
+    total = np.sum(power.reshape(power.shape[0], -1, len(LEGS)), axis=2)
+    returned = np.maximum(-total, 0.0) * np.diff(np.asarray(t, dtype=float))[:, None]
     regenerative = np.maximum(0.0, -np.min(total, axis=0))
-    returned = -np.asarray(held_sum(np.minimum(0.5 * (total[1:] + total[:-1]), 0.0), t))
-    return energy, regenerative, returned
+    return np.atleast_1d(longest_stretch(returned)), regenerative, np.sum(returned, axis=0)
 
 
-def bus_of(candidate: Candidate, energy: float, regenerative: float, returned: float, thresholds: Thresholds,
-           period: float) -> BusFigures:
-    """:class:`BusFigures` of one drive's :func:`bus_flows`; the bus at the motors' supply
-    voltage, ``period`` [s] the cycle's."""
-    supply = candidate.motor.supply_voltage
-    limit = candidate.amplifier.supply_max if candidate.amplifier is not None else None
-    peak = bus_voltage_after(energy, supply, thresholds.bus_capacitance)
-    needed = limit is not None and regenerative > 0.0 and peak > limit
+def bus_of(candidate: Candidate, energy: float, regenerative: float, returned: float, net: float,
+           thresholds: Thresholds, period: float) -> BusFigures:
+    """:class:`BusFigures` of one drive's :func:`bus_flows` and its three legs' net energy per
+    cycle ``net`` [J]; ``period`` [s] the cycle's. The bus at rest sits at the supply's highest
+    output; its limit is the lower of the supply's overvoltage threshold and the amplifier's
+    supply maximum."""
+    supply = candidate.bus_supply
+    rest = supply.highest_output
+    limit = supply.overvoltage_threshold
+    if candidate.amplifier is not None:
+        limit = min(limit, candidate.amplifier.supply_max)
+    capacitance = thresholds.bus_capacitance + (supply.capacitance or 0.0)
+    peak = bus_voltage_after(energy, rest, capacitance)
+    needed = regenerative > 0.0 and peak > limit
+    room = limit**2 - rest**2  # positive: a supply's threshold lies above its output, validated
     return BusFigures(energy_braking=energy, voltage_bus_peak=peak, power_regenerative_bus=regenerative,
                       brake_resistor=limit**2 / regenerative if needed else None,
-                      power_brake_resistor=returned / period)
+                      power_brake_resistor=returned / period, energy_drawn=net + returned, energy_net=net,
+                      voltage_supply_max=rest, voltage_bus_limit=limit, capacitance_bus=capacitance,
+                      capacitance_needed=2.0 * energy / room if room > 0 else None)
 
 
-def bus_figures(candidate: Candidate, t: np.ndarray, p_el: np.ndarray, thresholds: Thresholds,
+def bus_figures(candidate: Candidate, t: np.ndarray, power: np.ndarray, net: float, thresholds: Thresholds,
                 period: float) -> BusFigures:
-    """:class:`BusFigures` from the three drives' electrical power (N, 3) [W] at ``t`` [s]; the
-    bus at the motors' supply voltage, ``period`` [s] the cycle's."""
-    energy, regenerative, returned = (float(flow[0]) for flow in bus_flows(t, p_el))
-    return bus_of(candidate, energy, regenerative, returned, thresholds, period)
+    """:class:`BusFigures` from the three drives' electrical power over each sample interval
+    (N - 1, 3) [W] at ``t`` [s] and their net energy per cycle ``net`` [J]; ``period`` [s] the
+    cycle's."""
+    energy, regenerative, returned = (float(flow[0]) for flow in bus_flows(t, power))
+    return bus_of(candidate, energy, regenerative, returned, net, thresholds, period)
 
 
 @dataclass(frozen=True)
@@ -639,27 +693,30 @@ def amplifier_checks(candidate: Candidate, worst: LegFigures, thresholds: Thresh
     motor, amplifier = candidate.motor, candidate.amplifier
     out: list[Check] = []
     if amplifier is not None:
-        supply = motor.supply_voltage
+        supply = candidate.bus_supply
 
         def check(key, *rest, **bound):
             return _check(thresholds, key, *rest, **bound)
 
-        # the supply range is the amplifier's absolute rating: no reserve, nothing a margin could absorb
-        out += [Check("amplifier supply (most)", "motor.supply_voltage", supply, amplifier.supply_max, "V"),
-                Check("amplifier supply (least)", "motor.supply_voltage", supply, amplifier.supply_min, "V",
-                      bound="at least"),
+        # the supply range is the amplifier's absolute rating: no reserve, nothing a margin could absorb;
+        # the supply's output anywhere in its tolerance must lie within it
+        out += [Check("amplifier supply (most)", "voltage_supply_max", supply.highest_output, amplifier.supply_max,
+                      "V"),
+                Check("amplifier supply (least)", "voltage_supply_min", supply.voltage * (1.0 - supply.tolerance),
+                      amplifier.supply_min, "V", bound="at least"),
                 check("amplifier_continuous_current", "amplifier continuous current", "rms_current",
                       worst.rms_current, amplifier.continuous_current, "A"),
                 check("amplifier_peak_current", "amplifier peak current", "peak_current", worst.peak_current,
                       amplifier.peak_current, "A"),
                 check("amplifier_output_voltage", "amplifier output voltage (PWM duty)", "peak_voltage",
-                      worst.peak_voltage, amplifier.max_output_voltage(supply), "V")]
+                      worst.peak_voltage, amplifier.max_output_voltage(motor.supply_voltage), "V")]
         if worst.peak_current_duration is not None:
             out.append(check("amplifier_peak_duration", "amplifier peak current duration", "peak_current_duration",
                              worst.peak_current_duration, amplifier.peak_duration, "s"))
-        if bus is not None and not thresholds.brake_resistor_fitted:
-            out.append(check("bus_voltage", "bus voltage when braking", "voltage_bus_peak", bus.voltage_bus_peak,
-                             amplifier.supply_max, "V"))
+    if bus is not None and not thresholds.brake_resistor_fitted:
+        # no shunt: the bus capacitance alone must take the largest braking stretch below the bus's limit
+        out.append(_check(thresholds, "bus_voltage", "bus voltage when braking", "voltage_bus_peak",
+                          bus.voltage_bus_peak, bus.voltage_bus_limit, "V"))
     return out
 
 
@@ -741,7 +798,9 @@ def size_from_cosimulation(candidate: Candidate, params: RobotParameters, column
     t = np.asarray(columns["t"])
     legs = leg_figures(candidate, t, stack("torque"), stack("current"), stack("speed"), stack("u"), stack("f10"),
                        stack("power_electrical"), stack("power_mechanical"), thresholds, error=stack("error"))
-    bus = bus_figures(candidate, t, stack("power_electrical"), thresholds, float(t[-1] - t[0]) + thresholds.dwell)
+    net = sum(figures.energy_per_cycle for figures in legs.values())
+    bus = bus_figures(candidate, t, held_power(stack("u"), stack("current")), net, thresholds,
+                      float(t[-1] - t[0]) + thresholds.dwell)
     if loads is None:
         loads = RobotLoads.along(params, stack("lambda"))
     sized = sizing_of(candidate, loads, "co-simulation", legs, thresholds, bus)

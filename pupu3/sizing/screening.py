@@ -23,6 +23,7 @@ import numpy as np
 from motor_models.drive import DriveColumns, motion_direction
 from pupu3_model import LEGS, InverseDynamics, RobotParameters
 
+from ..cosim.summary import held_power
 from .figures import (
     ActuatorColumns,
     Candidate,
@@ -129,8 +130,9 @@ def screen_all(candidates: list[Candidate], params: RobotParameters, forces: Inv
         legs, worst, flows = figures[drive]
         if drive not in shared:
             shared[drive] = drive_checks(candidate, loads, worst, thresholds)
+        net = sum(figures.energy_per_cycle for figures in legs.values())
         out.append(sizing_of(candidate, loads, "screening", legs, thresholds,
-                             bus_of(candidate, *flows, thresholds, period), worst, shared[drive]))
+                             bus_of(candidate, *flows, net, thresholds, period), worst, shared[drive]))
     return out
 
 
@@ -184,7 +186,7 @@ class _ScrewTerms:
                                     self.hold_torque[index], self.thresholds))
         legs = figures_of(values, 0, legs_count * count)
         worst = figures_of(worst_columns(values), 0, count)
-        flows = [np.asarray(flow).tolist() for flow in bus_flows(t, power)]
+        flows = [np.asarray(flow).tolist() for flow in bus_flows(t, held_power(voltage, current))]
         return [(dict(zip(LEGS, legs[legs_count * k:legs_count * (k + 1)], strict=True)), worst[k],
                  tuple(flow[k] for flow in flows)) for k in range(count)]
 

@@ -19,7 +19,7 @@ listed with the check it failed.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,7 +37,12 @@ def _motor_size(sizing: Sizing) -> tuple[float, float]:
 
 
 def energy_per_cycle(sizing: Sizing) -> float:
-    """[J] electrical energy the three actuators draw per cycle (the sum of the legs')."""
+    """[J] the electrical energy the supply delivers to the three actuators per cycle: what they
+    draw where they motor, when a brake resistor burns what they return (the bus's
+    ``energy_drawn``), or net of it, when the bus capacitance keeps it (``energy_net``, the sum of
+    the legs' ``energy_per_cycle``)."""
+    if sizing.bus is not None:
+        return sizing.bus.energy_supplied
     return sum(figures.energy_per_cycle for figures in sizing.legs.values())
 
 
@@ -128,6 +133,7 @@ class Selection:
     recommended: Sizing | None
     by_objective: tuple[str, ...] = ()
     loads: RobotLoads | None = None  # the robot's along the motion: the nut's reflected mass, the static forces
+    left_out: tuple[str, ...] = ()  # what was not made a candidate, and why (a motor no --supply feeds, say)
     """Every candidate's label by the objective alone (ties broken by the worst margin), feasible
     or not; ``screened`` is the final ranking, feasible first by the best evidence (the
     co-simulation where it ran, else the screening), then this order."""
@@ -202,6 +208,7 @@ class Selection:
             "thresholds": self.thresholds,
             "recommended": self.recommended,
             "runners_up": [{"candidate": label, "reason": reason} for label, reason in self.reasons().items()],
+            "left_out": list(self.left_out),
             "screening": list(self.screened),
             "co_simulation": list(self.confirmed.values()),
         }
@@ -224,13 +231,14 @@ def failure(check: Check) -> str:
 def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidates: list[Candidate],
            thresholds: Thresholds | None = None, dt: float = 1e-3, confirm: int = 3, backend: str = "fmu",
            fmu_dir: str | Path | None = None, progress: bool | None = None,
-           objective: str = DEFAULT_OBJECTIVE) -> Selection:
+           objective: str = DEFAULT_OBJECTIVE, left_out: Sequence[str] = ()) -> Selection:
     """Screen ``candidates``, rank them by ``objective`` (:data:`OBJECTIVES`), confirm the best by
     co-simulation, recommend one (or none).
 
     ``trajectory`` is a duty cycle (:class:`~pupu3_model.cycles.DutyCycle`: its repetition and,
     for a one-way motion, its dwell replace ``thresholds``'), or a trajectory sized as a one-way
-    motion repeated with ``thresholds.dwell``.
+    motion repeated with ``thresholds.dwell``. ``left_out`` says what the caller did not make a
+    candidate, and why (the report lists it).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -282,4 +290,5 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
                                                   if z.candidate.label in confirmed else z.passed))
     return Selection(trajectory=motion, duty=duty, forces=forces, thresholds=thresholds, objective=objective,
                      screened=tuple(final), confirmed=confirmed, undesignable=undesignable, recommended=recommended,
-                     by_objective=tuple(z.candidate.label for z in by_objective), loads=loads)
+                     by_objective=tuple(z.candidate.label for z in by_objective), loads=loads,
+                     left_out=tuple(left_out))
