@@ -2,8 +2,8 @@
 user's, loaded by id.
 
 A user's catalog (``pupu3 cosim|size|sweep --catalog FILE.toml``) has tables ``[motors.<id>]``,
-``[screws.<id>]``, ``[gearheads.<id>]``, ``[amplifiers.<id>]``, ``[brakes.<id>]`` and ``[supplies.<id>]`` with the
-keys of the built-in files (SI units; docs/sources.md). Its entries
+``[screws.<id>]``, ``[gearheads.<id>]``, ``[amplifiers.<id>]``, ``[brakes.<id>]``, ``[supplies.<id>]`` and
+``[combinations.<motor family>]`` with the keys of the built-in files (SI units; docs/sources.md). Its entries
 add to the built-in ones, or replace one of the same id. Any derived figure may be given and
 then overrides the derivation (the screw's ``inertia``, the motor's ``coulomb_friction``);
 ``coulomb_friction = 0`` and ``viscous_friction = 0`` mean none. Every entry is validated as the
@@ -84,13 +84,52 @@ class Brake:
         return clean, problems
 
     def fits_motor(self, motor_id: str) -> bool:
-        return motor_id.split("-", 1)[0] in self.fits
+        return family(motor_id) in self.fits
+
+
+@dataclass(frozen=True)
+class Combination:
+    """The gearheads a maker lists with one motor family (maxon's modular system).
+
+    ``name``: the motor family, the part of a motor id before its first "-" (``RE25``);
+    ``gearheads``: the gearhead families listed with it, each the part of a gearhead id before its
+    first "-" (``GP32C``); ``source``: where the table says so."""
+
+    name: str
+    gearheads: tuple[str, ...]
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        values, problems = self.check(self.__dict__)
+        if problems:
+            raise ParameterError([f"combination {self.name}: {problem}" for problem in problems])
+        object.__setattr__(self, "gearheads", values["gearheads"])
+
+    @classmethod
+    def check(cls, values: Mapping) -> tuple[dict, list[str]]:
+        """The entry ``values`` checked, every problem at once; the values to keep (lists as tuples)."""
+        problems, clean = [], {}
+        items = values.get("gearheads")
+        if items is None:
+            problems.append("gearheads is missing (a required list)")
+        elif not (isinstance(items, (list, tuple)) and all(isinstance(i, str) and i for i in items)):
+            problems.append(f"gearheads must be a list of gearhead families (GP32C), got {shown(items)}")
+        else:
+            clean["gearheads"] = tuple(items)
+        if not isinstance(values.get("source", ""), str):
+            problems.append(f"source must be a text, got {shown(values['source'])}")
+        return clean, problems
+
+
+def family(part_id: str) -> str:
+    """The family of a catalog part: its id's part before the first "-" (``RE25``, ``GP32C``)."""
+    return part_id.split("-", 1)[0]
 
 
 _KINDS = {"motors": DCMotor, "screws": LeadScrew, "gearheads": Gearhead, "amplifiers": Amplifier, "brakes": Brake,
-          "supplies": Supply}
+          "supplies": Supply, "combinations": Combination}
 
-_SINGULAR = {"supplies": "supply"}
+_SINGULAR = {"supplies": "supply", "combinations": "combination"}
 
 
 @cache
@@ -131,6 +170,7 @@ class Catalog:
     amplifiers: Mapping[str, dict] = field(default_factory=lambda: dict(_table("amplifiers.toml")))
     brakes: Mapping[str, dict] = field(default_factory=lambda: dict(_table("brakes.toml")))
     supplies: Mapping[str, dict] = field(default_factory=lambda: dict(_table("supplies.toml")))
+    combinations: Mapping[str, dict] = field(default_factory=lambda: dict(_table("combinations.toml")))
     source: str = "the built-in catalog"
     _built: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """Entries built without overrides, by (kind, id): the parts are frozen, so one object serves
@@ -157,6 +197,17 @@ class Catalog:
     def supply(self, supply_id: str) -> Supply:
         """Power supply ``supply_id``, validated."""
         return self._entry("supplies", supply_id)
+
+    def combination(self, motor_id: str) -> Combination | None:
+        """The maker's list of gearheads for motor ``motor_id``'s family, or None where the
+        catalog has none (the pairing is then unconfirmed)."""
+        name = family(motor_id)
+        return self._entry("combinations", name) if name in self.combinations else None
+
+    def listed(self, motor_id: str, gearhead_id: str) -> bool:
+        """Whether the maker lists gearhead ``gearhead_id``'s family with motor ``motor_id``'s."""
+        combination = self.combination(motor_id)
+        return combination is not None and family(gearhead_id) in combination.gearheads
 
     def brake(self, brake_id: str) -> Brake:
         """Holding brake ``brake_id``, validated."""
@@ -199,7 +250,7 @@ def load_catalog(path: str | Path | None) -> Catalog:
 
     Raises :class:`ParameterError` listing every problem of the file, each naming the file, the
     entry and the field: not TOML, a table other than ``motors``, ``screws``, ``gearheads``,
-    ``amplifiers``, ``brakes`` and ``supplies``, an entry that is not a table, an unknown or
+    ``amplifiers``, ``brakes``, ``supplies`` and ``combinations``, an entry that is not a table, an unknown or
     missing field, a figure of the wrong type (a text, a bool, an array where a number belongs,
     an integer no float holds, NaN), out of its plausible range (docs/refusals.md) or at odds
     with another (a core diameter above the diameter).

@@ -132,7 +132,8 @@ class Gearhead:
     ``inertia`` [kg m^2] at the input; limits: ``max_continuous_torque`` and
     ``max_intermittent_torque`` [N m] at the output, ``max_input_speed`` [rad/s] (max
     continuous input speed), ``max_axial_load`` [N] (the output bearing, dynamic), None when the
-    sheet found gives none.
+    sheet found gives none. ``assumed`` names the figures that are no source's for this order
+    number (a family's figure applied to its sibling ratios, say).
     """
 
     name: str
@@ -143,10 +144,12 @@ class Gearhead:
     max_intermittent_torque: float
     max_input_speed: float | None = None
     max_axial_load: float | None = None
+    assumed: tuple[str, ...] = ()
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         _accept(self, f"gearhead {self.name}", self.check)
+        object.__setattr__(self, "assumed", tuple(self.assumed))
 
     @classmethod
     def check(cls, values: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:

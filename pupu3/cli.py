@@ -287,8 +287,11 @@ def build_parser() -> argparse.ArgumentParser:
                       help="comma-separated gear ratios, motor turns per screw turn, without limits (default 1:"
                            " direct drive)")
     size.add_argument("--gearheads", type=_id_list, default=[], metavar="IDS|all",
-                      help="catalog gearheads to try as well, their limits checked (maxon GP; default none). Each"
-                           " is paired with every motor: list those that mount on your motors (docs/sizing.md)")
+                      help="catalog gearheads to try as well, their limits checked (maxon GP; default none), each"
+                           " with the motors maxon's modular system lists it with (docs/sizing.md)")
+    size.add_argument("--any-gearhead", action="store_true",
+                      help="pair every gearhead with every motor: the pairs maxon does not list are marked"
+                           " '[unconfirmed pair]' wherever they appear")
     size.add_argument("--amplifiers", type=_id_list, default=["all"], metavar="IDS|all|none",
                       help="catalog servo amplifiers to pair with each drive (default all; none: no amplifier"
                            " checks)")
@@ -446,21 +449,16 @@ def size_reserves(args: argparse.Namespace):
     return reserves
 
 
-def run_size(args: argparse.Namespace) -> int:
-    from motor_models import Gear, load_catalog
+def size_candidates(args: argparse.Namespace, catalog) -> tuple[list, list[str]]:
+    """The candidates of ``pupu3 size``: every motor, screw, gear or gearhead and amplifier of
+    ``args`` from ``catalog``, each motor on the ``--supply`` at its voltage; and what was left
+    out, and why, in words: motors no ``--supply`` feeds, and, without ``--any-gearhead``,
+    motor-gearhead pairs the maker's combination table does not list (with it they are kept,
+    marked unconfirmed)."""
+    from motor_models import Gear
 
-    from .record import run_inputs
-    from .report.sizing_report import write_selection
-    from .sizing import Candidate, Thresholds, select
+    from .sizing import Candidate
 
-    one_way_motion = bool(args.example or args.trajectory)
-    if args.dwell is not None and not one_way_motion:
-        raise UserError("--dwell is for a one-way --example or --trajectory; a duty cycle's rests are its own"
-                        " dwell segments")
-    params, duty = load_duty(args, args.dt, DEFAULT_CYCLE, dwell=args.dwell or 0.0)
-    if args.repeat is not None:
-        duty = dataclasses.replace(duty, repeat=None if args.repeat == "continuous" else args.repeat)
-    catalog = load_catalog(args.catalog)
     supplies = [catalog.supply(i) for i in args.supply] if args.supply else None
     motors = []
     for motor_id in args.motors or catalog.motor_ids():
@@ -486,9 +484,36 @@ def run_size(args: argparse.Namespace) -> int:
         left_out += [f"{m.name}: its {m.supply_voltage:g} V is no --supply's voltage" for m in motors
                      if not fed[m.name]]
         motors = [m for m in motors if fed[m.name]]
-    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a, brake=brakes[m.name],
-                            supply=fed[m.name])
-                  for m in motors for s in screws for gear, head in gears for a in amplifiers]
+    pairs = [(m, gear, head) for m in motors for gear, head in gears]
+    unlisted = [(m, head) for m, _, head in pairs if head is not None and not catalog.listed(m.name, head.name)]
+    if unlisted and not args.any_gearhead:
+        by_motor: dict[str, list[str]] = {}
+        for m, head in unlisted:
+            by_motor.setdefault(m.name, []).append(head.name)
+        left_out += [f"{name} with {', '.join(heads)}: maxon's modular system does not list these pairs"
+                     " (--any-gearhead tries them, marked unconfirmed)" for name, heads in by_motor.items()]
+        pairs = [(m, gear, head) for m, gear, head in pairs if (m, head) not in unlisted]  # --gears' stay
+    candidates = [Candidate(m, s, gear or Gear(), gearhead=head, amplifier=a, brake=brakes[m.name], supply=fed[m.name],
+                            unconfirmed=(m, head) in unlisted)
+                  for m, gear, head in pairs for s in screws for a in amplifiers]
+    return candidates, left_out
+
+
+def run_size(args: argparse.Namespace) -> int:
+    from motor_models import load_catalog
+
+    from .record import run_inputs
+    from .report.sizing_report import write_selection
+    from .sizing import Thresholds, select
+
+    one_way_motion = bool(args.example or args.trajectory)
+    if args.dwell is not None and not one_way_motion:
+        raise UserError("--dwell is for a one-way --example or --trajectory; a duty cycle's rests are its own"
+                        " dwell segments")
+    params, duty = load_duty(args, args.dt, DEFAULT_CYCLE, dwell=args.dwell or 0.0)
+    if args.repeat is not None:
+        duty = dataclasses.replace(duty, repeat=None if args.repeat == "continuous" else args.repeat)
+    candidates, left_out = size_candidates(args, load_catalog(args.catalog))
     thresholds = Thresholds(limit_screw_life=args.life, bus_capacitance=args.bus_capacitance,
                             brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing,
                             reserves=size_reserves(args))
@@ -503,9 +528,11 @@ def run_size(args: argparse.Namespace) -> int:
               f" wrote {args.out}/report.html, summary.json, candidates.csv", file=sys.stderr)
         return EXIT_NO_CANDIDATE
     dropped = f" ({len(left_out)} left out: see the report)" if left_out else ""
-    print(f"screened {len(candidates)} candidates{dropped}, co-simulated {len(selection.confirmed)}; recommended:"
-          f" {selection.recommended.candidate.label} (objective {args.objective}); wrote {args.out}/report.html,"
-          " summary.json, candidates.csv")
+    pick = selection.recommended.candidate
+    verdict = ("recommended, unconfirmed (maxon's modular system does not list its motor with its gearhead):"
+               if pick.unconfirmed else "recommended:")
+    print(f"screened {len(candidates)} candidates{dropped}, co-simulated {len(selection.confirmed)}; {verdict}"
+          f" {pick.label} (objective {args.objective}); wrote {args.out}/report.html, summary.json, candidates.csv")
     return 0
 
 

@@ -378,6 +378,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("rms_screw_torque", "N.m", "RMS torque at the screw shaft (a gearhead's output) over the duty cycle"),
         ("peak_current_duration", "s", "longest stretch the current stays above the amplifier's continuous current"),
         ("gearhead", "", "catalog id of the gearhead between motor and screw (null: the gear given by its ratio)"),
+        ("combination", "", "whether the maker's combination table (maxon's modular system) lists the motor with"
+         " the gearhead: 'listed', or 'unconfirmed' (pupu3 size --any-gearhead; null: no gearhead)"),
+        ("unchecked", "", "the checks a candidate's parts call for that are not made, no source giving their limit,"
+         " each in words with the value it would judge"),
         ("amplifier", "", "catalog id of the servo amplifier feeding each motor (null: none checked)"),
         ("bus", "", "the supply bus the three drives share, when they brake"),
         ("energy_braking", "J", "most energy the three drives return together in one stretch"),

@@ -203,6 +203,10 @@ def _checks_table(sizing: Sizing) -> str:
         rows.append(f"<tr><td>{html.escape(c.check)}</td><td class='n'>{value} {unit}</td>"
                     f"<td class='n'>{limit} {unit}</td><td class='n'>{100 * c.margin:.0f} %</td>"
                     f"<td>{_verdict(c.passed)}</td></tr>")
+    for u in sizing.unchecked:  # said where the checks are: a missing limit is no pass
+        rows.append(f"<tr><td>{html.escape(u.check)}</td><td class='n'>{u.value:.4g} {html.escape(u.unit)}</td>"
+                    f"<td>no published limit for {html.escape(u.missing)}</td><td class='n'>&ndash;</td>"
+                    "<td>not checked</td></tr>")
     return ("<div class='scroll'><table><tr><th>check (worst leg)</th><th>value</th><th>limit</th><th>margin</th>"
             f"<th>verdict</th></tr>{''.join(rows)}</table></div>")
 
@@ -363,6 +367,14 @@ def _candidates_table(selection: Selection) -> str:
             " ran, else of the screening.</p>")
 
 
+def _left_out(selection: Selection) -> str:
+    """What was not made a candidate, and why."""
+    if not selection.left_out:
+        return ""
+    items = "".join(f"<li>{html.escape(line)}</li>" for line in selection.left_out)
+    return f"<p><b>Left out</b> (not candidates):</p><ul>{items}</ul>"
+
+
 def _reserves_table(thresholds: Thresholds) -> str:
     """Each check's reserve and where its default comes from."""
     from ..sizing.reserves import RESERVES, Reserves
@@ -430,7 +442,12 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
         if c.amplifier:
             parts.append(f"amplifier <b>{html.escape(c.amplifier.name)}</b>")
         tightest = min(recommended.checks, key=lambda k: k.margin)
-        verdict = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p><p>{', '.join(parts)}; the screw"
+        heading = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p>" if not c.unconfirmed else
+                   f"<p class='fail'><b>Recommended, unconfirmed: {html.escape(c.label)}</b></p><p class='fail'>maxon's"
+                   f" modular system does not list the {html.escape(c.gearhead.name)} with the"
+                   f" {html.escape(c.motor.name)} (docs/sources.md): ask maxon whether the pair mounts before relying"
+                   " on it (--any-gearhead let it compete).</p>")
+        verdict = (f"{heading}<p>{', '.join(parts)}; the screw"
                    f" {html.escape(recommended.holding)}. Worst margin {100 * worst_margin(recommended):.0f} %"
                    f" ({html.escape(tightest.check)}).</p>"
                    + _thermal_block(selection) + _bus_block(recommended, thresholds) + _checks_table(recommended))
@@ -469,7 +486,7 @@ with its reserve (Settings).</p>
 {_reasons_table(selection)}
 <h2>Trajectory and forces</h2><div class='figures'><img alt="trajectory" src="{_figure_trajectory(selection)}">
 <img alt="actuator and joint forces" src="{_figure_forces(selection)}"></div>
-<h2>All candidates</h2>{_candidates_table(selection)}
+<h2>All candidates</h2>{_candidates_table(selection)}{_left_out(selection)}
 <h2>Settings</h2>{_thresholds_table(thresholds)}{_reserves_table(thresholds)}
 </body></html>
 """

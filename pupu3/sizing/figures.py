@@ -152,6 +152,7 @@ class Candidate:
     amplifier: Amplifier | None = None
     brake: Brake | None = None  # a holding brake on the motor, checked where the screw back-drives
     supply: Supply | None = None  # the bus's supply (None: pupu3's assumed one at the motor's voltage)
+    unconfirmed: bool = False  # a motor-gearhead pair the maker's combination table does not list
 
     def __post_init__(self) -> None:
         if self.gearhead is not None:
@@ -167,13 +168,21 @@ class Candidate:
         gear = (f" / {self.gearhead.name}" if self.gearhead is not None
                 else "" if self.gear.ratio == 1.0 else f" / gear {self.gear.ratio:g}")
         amplifier = f" / {self.amplifier.name}" if self.amplifier is not None else ""
-        return f"{self.motor.name} + {self.screw.name}{gear}{amplifier}"
+        # part of the label, so that the pair is marked wherever the candidate is named
+        unconfirmed = f" {UNCONFIRMED}" if self.unconfirmed else ""
+        return f"{self.motor.name} + {self.screw.name}{gear}{amplifier}{unconfirmed}"
 
     def to_json(self) -> dict:
         return {"candidate": self.label, "motor": self.motor.name, "screw": self.screw.name, "gear": self.gear,
                 "gearhead": None if self.gearhead is None else self.gearhead.name,
                 "amplifier": None if self.amplifier is None else self.amplifier.name,
-                "brake": None if self.brake is None else self.brake.name, "supply": self.bus_supply.name}
+                "brake": None if self.brake is None else self.brake.name, "supply": self.bus_supply.name,
+                "combination": None if self.gearhead is None else "unconfirmed" if self.unconfirmed else "listed"}
+
+
+UNCONFIRMED = "[unconfirmed pair]"
+"""How a candidate whose motor-gearhead pair the maker's combination table does not list is
+marked, in its label and so wherever it is named (``pupu3 size --any-gearhead``)."""
 
 
 @functools.cache
@@ -359,6 +368,7 @@ class Sizing:
     holding: str  # how the screw holds the end pose
     bus: BusFigures | None = None
     end_stops: tuple[StopContact, ...] = ()  # a co-simulation's contacts with the rails' end stops
+    unchecked: tuple[Unchecked, ...] = ()  # the checks no source's limit allows (a gearhead's input speed)
     tolerance: float = 0.0  # screening's: how far past a limit a candidate is still co-simulated
     passed: bool = field(init=False)
 
@@ -382,7 +392,7 @@ class Sizing:
     def to_json(self) -> dict:
         return {**self.candidate.to_json(), "source": self.source, "passed": self.passed, "holding": self.holding,
                 "legs": dict(self.legs), "worst": self.worst, "bus": self.bus, "checks": list(self.checks),
-                "end_stops": list(self.end_stops)}
+                "unchecked": list(self.unchecked), "end_stops": list(self.end_stops)}
 
 
 REFLECTED_MASS_SPACING = 10
@@ -667,7 +677,8 @@ def drive_checks(candidate: Candidate, loads: RobotLoads, worst: LegFigures,
     gearhead = candidate.gearhead
     if gearhead is not None:
         if gearhead.max_input_speed is not None:
-            out.append(check("gearhead_input_speed", "gearhead input speed", "peak_speed", worst.peak_speed,
+            assumed = " (the family's figure, assumed)" if "max_input_speed" in gearhead.assumed else ""
+            out.append(check("gearhead_input_speed", f"gearhead input speed{assumed}", "peak_speed", worst.peak_speed,
                              gearhead.max_input_speed, "rad/s"))
         out += [check("gearhead_continuous_torque", "gearhead output torque (continuous)", "rms_screw_torque",
                       worst.rms_screw_torque, gearhead.max_continuous_torque, "N.m"),
@@ -684,6 +695,42 @@ def drive_checks(candidate: Candidate, loads: RobotLoads, worst: LegFigures,
     held = holding_check(candidate, loads, thresholds)
     if held is not None:
         out.append(held)
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class Unchecked:
+    """A check that is not made because no source gives its limit: its ``check`` name, the
+    ``quantity`` and ``value`` (in ``unit``) it would judge, and whose figure is missing."""
+
+    check: str
+    quantity: str
+    value: float
+    unit: str
+    missing: str
+
+    def describe(self, value: str | None = None) -> str:
+        """In words; ``value`` as the caller shows it (default: SI)."""
+        shown = value if value is not None else f"{self.value:.4g} {self.unit}"
+        return f"{self.check}: not checked, no published limit for {self.missing} (its value {shown})"
+
+    def to_json(self) -> str:
+        return self.describe()
+
+
+def unchecked_of(candidate: Candidate, worst: LegFigures, thresholds: Thresholds) -> tuple[Unchecked, ...]:
+    """The checks a candidate's parts call for that no source's figure allows: a catalog
+    gearhead without an input speed or an output bearing load (its bearing checked only without
+    ``thrust_bearing``)."""
+    gearhead = candidate.gearhead
+    out = []
+    if gearhead is not None:
+        if gearhead.max_input_speed is None:
+            out.append(Unchecked("gearhead input speed", "peak_speed", worst.peak_speed, "rad/s",
+                                 f"the {gearhead.name}'s max input speed"))
+        if gearhead.max_axial_load is None and not thresholds.thrust_bearing:
+            out.append(Unchecked("gearhead output bearing axial load", "peak_axial_force", worst.peak_axial_force,
+                                 "N", f"the {gearhead.name}'s output bearing"))
     return tuple(out)
 
 
@@ -783,7 +830,8 @@ def sizing_of(candidate: Candidate, loads: RobotLoads, source: str, legs: dict[s
     cosimulated = source == "co-simulation"
     return Sizing(candidate, source, legs, worst,
                   checks(candidate, loads, worst, thresholds, tracking=cosimulated, bus=bus, drive=drive),
-                  holding(candidate, loads), bus, tolerance=0.0 if cosimulated else thresholds.screening_tolerance)
+                  holding(candidate, loads), bus, tolerance=0.0 if cosimulated else thresholds.screening_tolerance,
+                  unchecked=unchecked_of(candidate, worst, thresholds))
 
 
 def size_from_cosimulation(candidate: Candidate, params: RobotParameters, columns: Mapping[str, np.ndarray],
