@@ -41,3 +41,46 @@ def render_in_chromium(page: Path, shot_name: str) -> str:
     assert found, dom.stderr[-2000:]
     assert int(found.group(1)) <= 0, f"the page is {found.group(1)} px wider than a 1366 px window"
     return page.read_text()
+
+
+_PROBE = """<script>window.addEventListener('load', () => {
+  const out = {width: document.documentElement.scrollWidth - window.innerWidth, images: [], scrolling: [], wide: []};
+  for (const img of document.images) {
+    const box = img.getBoundingClientRect();
+    out.images.push([img.alt, img.naturalWidth, img.naturalHeight, box.width, box.height]);
+  }
+  for (const el of document.body.querySelectorAll('*')) {
+    const style = getComputedStyle(el);
+    const scrolls = ['auto', 'scroll'].includes(style.overflowY) || ['auto', 'scroll'].includes(style.overflowX);
+    if (scrolls && (el.scrollHeight > el.clientHeight + 1 || el.scrollWidth > el.clientWidth + 1)) {
+      out.scrolling.push([el.tagName, el.className, el.clientWidth, el.clientHeight, el.scrollWidth, el.scrollHeight]);
+    }
+    const box = el.getBoundingClientRect();
+    if (box.right > window.innerWidth + 1) out.wide.push([el.tagName, el.className, Math.round(box.right)]);
+  }
+  document.body.setAttribute('data-layout', btoa(unescape(encodeURIComponent(JSON.stringify(out)))));
+})</script></body>"""
+
+
+def layout_in_chromium(page: Path, width: int = 1366) -> dict:
+    """How headless chromium lays ``page`` out at ``width`` px: ``width`` the page's overflow
+    beyond the window [px], ``images`` (alt, natural width, natural height, shown width, shown
+    height) [px], ``scrolling`` the elements that scroll their content (tag, class, client and
+    scroll sizes), ``wide`` the elements reaching past the window's right edge."""
+    import base64
+    import json
+
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert browser, "chromium is needed to check the report (.ci/run installs it)"
+    ARTIFACTS.mkdir(exist_ok=True)
+    probe = page.with_name("layout-probe.html")
+    probe.write_text(page.read_text().replace("</body>", _PROBE))
+    done = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                           "--hide-scrollbars", f"--user-data-dir={ARTIFACTS / 'chromium-profile'}",
+                           f"--window-size={width},3000", "--virtual-time-budget=10000", "--dump-dom",
+                           probe.as_uri()], capture_output=True, text=True, timeout=180, check=False)
+    probe.unlink()
+    found = re.search(r'data-layout="([^"]+)"', done.stdout)
+    assert found, done.stderr[-2000:]
+    return json.loads(base64.b64decode(found.group(1)).decode())

@@ -177,17 +177,21 @@ def test_recommended_pair_passes_and_no_earlier_pair_does(cosims, paper, tmp_pat
 @pytest.mark.browser
 def test_the_sizing_report_fits_a_laptop_screen_in_chromium(tmp_path, paper):
     """Rendered by a real browser at 1366 px wide (a laptop): no console error, nothing wider than
-    the window (wide tables scroll inside their box), the verdict words and units on the page."""
+    the window, the verdict words and engineers' units on the page."""
     motion = example("horizontal", paper, dt=2e-3)
     candidates = [Candidate(load_motor(m), load_screw(s), amplifier=load_catalog(None).amplifier("ESCON-50-5"))
                   for m in ("RE25-118743-12V", "RE30-48V", "RE40-48V") for s in ("R12-05", "R16-05")]
     unheld = Thresholds(holding_required=False)  # the page's layout, apart from the brakes the RE 30 lacks
     write_selection(select(paper, motion, candidates, unheld, dt=2e-3, backend="python", progress=False), tmp_path)
     text = render_in_chromium(tmp_path / "report.html", "sizing_report.png")
-    for words in ("Recommended: RE30-48V", "runner-up 1", "runner-up 2", "pass</span>", " mm</td>", " N.m</td>",
-                  "Why the candidates the objective prefers lost", "alt='winding temperature over the cycles'"):
+    for words in ("Recommended: RE30-48V", "runner-up 1", "runner-up 2", "pass</span>", " mm</td>", " mN m</td>",
+                  " rpm</td>", "Why the candidates the objective prefers lost",
+                  "alt='winding temperature over the cycles'"):
         assert words in text, words
-    assert "True" not in text and "False" not in text
+    import re
+
+    words = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", text)  # the pictures' bytes spell anything
+    assert "True" not in words and "False" not in words
 
 
 def test_pupu3_size_command(tmp_path):

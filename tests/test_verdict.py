@@ -305,3 +305,116 @@ def test_holding_with_the_amplifier_off(paper_module):
     assert not fails.passed and "needs a brake" in fails.check and "drops" in bare.holding
     ok = locking.check("holding_torque_unpowered")
     assert ok.passed and ok.value == 0.0 and "self-locking" in locking.holding
+
+
+def _visible_text(report: str) -> str:
+    """The page's words: tags, entities and the pictures' bytes taken out."""
+    import html
+    import re
+
+    report = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", report)
+    return html.unescape(re.sub(r"<[^>]+>", " ", report))
+
+
+def _section(report: str, heading: str) -> str:
+    start = report.index(heading)
+    end = report.find("<h2>", start + len(heading))
+    return report[start:end if end > 0 else None]
+
+
+@pytest.mark.browser
+def test_the_report_lays_out_for_screen_and_print_at_1366_px(default_run):
+    """The default run's page in headless chromium at 1366 px: every figure at its natural
+    aspect ratio (within 1 %) and never blown up, no element that scrolls its content (every
+    table row on the page, in print too), nothing wider than the window, no console error."""
+    from pathlib import Path
+
+    from browser import layout_in_chromium, render_in_chromium
+
+    page = Path(default_run["out"]) / "report.html"
+    render_in_chromium(page, "sizing_report_default.png")
+    layout = layout_in_chromium(page)
+    assert layout["width"] <= 0 and not layout["wide"], layout["wide"][:5]
+    assert not layout["scrolling"], layout["scrolling"]
+    assert len(layout["images"]) >= 5
+    for alt, natural_width, natural_height, width, height in layout["images"]:
+        assert width / height == pytest.approx(natural_width / natural_height, rel=0.01), alt
+        assert width <= natural_width + 1, alt
+
+
+def test_the_report_speaks_engineers_units_and_groups_by_drive(default_run):
+    """rpm, mN m, mm, hours and years on the page (SI stays in the files); no ratio with a "1"
+    for a unit, no exponent; an at-least check shown as a multiple of its least, not as ~100 %;
+    the reasons one row per drive (motor, screw, gear), not once per amplifier."""
+    import re
+
+    report, rows = default_run["report"], default_run["rows"]
+    text = _visible_text(report)
+    assert " rpm" in text and " mN m" in text and " mm" in text and " years)" in text
+    assert "rad/s" not in text and "N.m" not in text
+    assert not re.search(r"\d 1(?=[\s,;)])", text), re.search(r".{40}\d 1(?=[\s,;)]).{10}", text)
+    assert not re.search(r"\de[+-]?\d", text), re.search(r".{40}\de[+-]?\d.{10}", text)
+    checks = _section(report, "<h2>Recommendation")
+    least = [line for line in checks.split("<tr>") if any(name in line for name in (
+        "amplifier supply (least)", "screw L10 life", "static safety"))]
+    assert least and all("the least" in line and "100 %" not in line for line in least)
+    assert {row["unit"] for row in rows} >= {"rad/s", "N.m"}  # the files keep SI
+    reasons = _section(report, "Why the candidates")
+    drives = {(s["motor"], s["screw"], s["gearhead"] or s["gear"]["ratio"])
+              for s in default_run["summary"]["screening"] if s["candidate"] in
+              {r["candidate"] for r in default_run["summary"]["runners_up"]}}
+    assert reasons.count("<tr") - 1 == len(drives) < len(default_run["summary"]["runners_up"])
+    for motor, screw, _ in drives:
+        assert reasons.count(f">{motor} + {screw}<") == 1, (motor, screw)
+
+
+def test_the_supply_line_is_the_amplifiers_output_on_a_hot_winding(screened):
+    """The speed-torque plane's voltage limit: maxon's supply rule, 0.9 x 24 V - 1 V = 20.6 V out
+    of an EPOS4 50/5, over the winding's resistance at its hottest, R (1 + 3.92e-3 (T - 25))."""
+    from pupu3.report.sizing_report import _supply_line
+
+    sizing = next(s for s in screened if s.candidate.motor.name == "RE30-268214-24V"
+                  and s.candidate.screw.name == "R12-05")
+    voltage, resistance, words = _supply_line(sizing)
+    hot = sizing.worst.temperature_winding_peak
+    assert voltage == pytest.approx(20.6) and hot > 30.0
+    assert resistance == pytest.approx(0.611 * (1 + 3.92e-3 * (hot - 25.0)), rel=1e-9)
+    assert "20.6 V" in words and f"{hot:.0f} degC" in words
+
+
+def test_a_tracking_failure_is_named_the_controllers(screened):
+    """A candidate whose co-simulation fails only on tracking lost to its controller's tuning:
+    the reason says so, apart from the drive's checks (no co-simulation: a confirmation made of a
+    screening with the tracking check failed)."""
+    import dataclasses
+
+    from pupu3.report.sizing_report import _failure
+    from pupu3.sizing.figures import _check
+    from pupu3.sizing.selection import Confirmation, Selection
+
+    first, second = [s for s in screened if s.passed][:2]
+    thresholds = Thresholds(holding_required=False)
+    tracking = _check(thresholds, "tracking_error", "the controller's tracking error after settling",
+                      "max_tracking_error_settled", 1.5e-4, thresholds.limit_tracking_error, "m")
+    failed = dataclasses.replace(first, source="co-simulation", checks=(*first.checks, tracking))
+    selection = Selection(trajectory=None, duty=None, forces=None, thresholds=thresholds, objective="size",
+                          screened=(first, second), confirmed={first.candidate.label: Confirmation(failed, None)},
+                          undesignable={}, recommended=second,
+                          by_objective=(first.candidate.label, second.candidate.label))
+    (reason,) = selection.reasons(_failure).values()
+    assert reason.startswith("co-simulation, the controller (its loops' tuning, not the drive's size):")
+    assert "0.15 mm > 0.1 mm" in reason
+
+
+def test_engineers_units_read_as_the_sheets_print_them():
+    """maxon's GP 42 C input speed, 8000 rpm, stored as 837.76 rad/s; the RE 25's nominal torque,
+    28.6 mNm, stored as 0.0286 N m, while a gearhead's output torque reads in N m as its sheet's;
+    HIWIN's 20 000 h life is 2.282 years of 8766 h; a ratio shows no unit; never an exponent."""
+    from pupu3.report.units import number, shown
+
+    assert shown(8000 * math.pi / 30, "rad/s") == "8000 rpm"
+    assert shown(0.0286, "N.m", "rms_torque") == "28.6 mN m"
+    assert shown(7.5, "N.m", "rms_screw_torque") == "7.5 N m"
+    assert shown(20000.0, "h") == "20\u202f000 h (2.282 years)"
+    assert shown(10.0, "1") == "10" and shown(1e-3, "F") == "1 mF" and shown(1.5e-7, "m") == "0.00015 mm"
+    assert number(8.01e7) == "80\u202f100\u202f000" and number(1.2346e-6) == "0.000001235"

@@ -16,9 +16,10 @@ from pupu3_model.quantities import quantity
 from ..io import atomic_open, check_names, write_json, write_units
 from ..record import RunInputs, html_line
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
-from ..sizing.figures import LIFE_CAP
-from ..sizing.selection import SCREENING_ERROR, Confirmation, energy_per_cycle, runaway, worst_margin
+from ..sizing.figures import LIFE_CAP, UNCONFIRMED
+from ..sizing.selection import SCREENING_ERROR, Confirmation, energy_per_cycle, runaway
 from .plots import FAMILY_TITLES, LEG_STYLES, plot_legs, png_data_uri
+from .units import number, shown
 
 CANDIDATE_COLUMNS = ("rank", "candidate", "motor", "screw", "gear.ratio", "source", "check", "quantity", "value",
                      "limit", "unit", "margin", "passed", "recommended", "limit_maker", "reserve")
@@ -88,34 +89,50 @@ def _figure_forces(selection: Selection) -> str:
     return png_data_uri(figure)
 
 
+def _supply_line(sizing: Sizing) -> tuple[float, float, str]:
+    """The voltage the amplifier can put on the motor at most [V] (max duty x supply - its drop,
+    or the supply without an amplifier), the winding's resistance when hot [Ohm] (at the hottest
+    winding temperature of the duty, else the sheet's limit) and both in words."""
+    motor, amplifier = sizing.candidate.motor, sizing.candidate.amplifier
+    voltage = amplifier.max_output_voltage(motor.supply_voltage) if amplifier else motor.supply_voltage
+    hot = sizing.worst.temperature_winding_peak
+    hot = hot if hot is not None else motor.max_winding_temperature or motor.ambient_temperature
+    who = f"the {amplifier.name}'s max output" if amplifier else "the supply"
+    return voltage, motor.resistance_at(hot), f"{who}, {voltage:.1f} V, winding at {hot:.0f} degC"
+
+
 def _figure_operating_points(confirmation: Confirmation, thresholds: Thresholds) -> str:
-    """Speed-torque plane: operating points over the continuous and intermittent areas, the
-    supply's line; the legend below the axes, off the data."""
+    """Speed-torque plane in rpm and mN m: operating points over the continuous and intermittent
+    areas, and the line the amplifier's largest output voltage draws with a hot winding (a cold
+    one at the full supply would promise torque the drive cannot give); the legend below the axes."""
     import matplotlib.pyplot as plt
 
     sizing, columns = confirmation.sizing, confirmation.result.columns
     motor = sizing.candidate.motor
+    rpm, mnm = 30.0 / np.pi, 1e3
     speed_limit = motor.max_speed if motor.max_speed is not None else motor.no_load_speed
     peak = min(thresholds.limit_peak_torque * motor.nominal_torque, motor.stall_torque)
     figure, axes = plt.subplots(figsize=(6.1, 4.6), layout="constrained")
-    axes.fill_between([0, speed_limit], 0, motor.nominal_torque, color="tab:green", alpha=0.15,
+    axes.fill_between([0, speed_limit * rpm], 0, motor.nominal_torque * mnm, color="tab:green", alpha=0.15,
                       label="continuous area (nominal torque)")
-    axes.fill_between([0, speed_limit], motor.nominal_torque, peak, color="tab:orange", alpha=0.12,
+    axes.fill_between([0, speed_limit * rpm], motor.nominal_torque * mnm, peak * mnm, color="tab:orange", alpha=0.12,
                       label=f"intermittent area (up to {thresholds.limit_peak_torque:g} x nominal)")
-    w = np.linspace(0, motor.no_load_speed, 50)
-    axes.plot(w, motor.torque_constant * (motor.supply_voltage - motor.torque_constant * w) / motor.resistance,
-              color="red", linewidth=1.0, label=f"supply limit at {motor.supply_voltage:g} V (25 degC)")
-    axes.axvline(speed_limit, color="black", linewidth=0.8, linestyle="--",
+    voltage, resistance, words = _supply_line(sizing)
+    k = motor.torque_constant
+    w = np.linspace(0, voltage / k, 50)
+    axes.plot(w * rpm, k * (voltage - k * w) / resistance * mnm, color="red", linewidth=1.0,
+              label=f"voltage limit: {words}")
+    axes.axvline(speed_limit * rpm, color="black", linewidth=0.8, linestyle="--",
                  label="max permissible speed" if motor.max_speed is not None else "no-load speed")
     for leg in LEGS:
         color, _ = LEG_STYLES[leg]
-        axes.plot(np.abs(columns[f"speed_{leg}"]), np.abs(columns[f"torque_{leg}"]), ".", markersize=2, color=color,
-                  label=f"leg {leg}")
-    axes.set(xlim=(0, speed_limit * 1.05), ylim=(0, peak * 1.15), xlabel="|motor speed| [rad/s]",
-             ylabel="|motor torque| [N m]", title=f"Operating points: {sizing.candidate.label}")
+        axes.plot(np.abs(columns[f"speed_{leg}"]) * rpm, np.abs(columns[f"torque_{leg}"]) * mnm, ".", markersize=2,
+                  color=color, label=f"leg {leg}")
+    axes.set(xlim=(0, speed_limit * rpm * 1.05), ylim=(0, peak * mnm * 1.15), xlabel="|motor speed| [rpm]",
+             ylabel="|motor torque| [mN m]", title=f"Operating points: {sizing.candidate.label}")
     axes.title.set_fontsize(9)
     axes.grid(True, alpha=0.4)
-    figure.legend(loc="outside lower center", ncol=3, fontsize=7, markerscale=4)
+    figure.legend(loc="outside lower center", ncol=2, fontsize=7, markerscale=4)
     return png_data_uri(figure)
 
 
@@ -149,10 +166,13 @@ def _figure_thermal(confirmation: Confirmation, thresholds: Thresholds, repeat: 
 
 
 def _figure_time(confirmation: Confirmation) -> str:
+    """One cycle of the three legs: current, voltage (against the amplifier's largest output),
+    winding temperature, tracking error."""
     import matplotlib.pyplot as plt
 
     result = confirmation.result
-    columns, supply = result.columns, result.config.motor.supply_voltage
+    columns = result.columns
+    voltage, _, words = _supply_line(confirmation.sizing)
     panels = (("current", "current [A]", 1.0), ("u", "voltage u [V]", 1.0),
               ("temperature_winding", "winding [degC]", 1.0), ("error", "tracking error [mm]", 1e3))
     figure, axes = plt.subplots(len(panels), 1, figsize=(6.1, 7.5), layout="constrained", sharex=True)
@@ -161,7 +181,8 @@ def _figure_time(confirmation: Confirmation) -> str:
         axis.set_ylabel(label)
         axis.grid(True, alpha=0.4)
     for sign in (1, -1):
-        axes[1].axhline(sign * supply, color="red", linewidth=0.8, linestyle="--", label="supply" if sign > 0 else None)
+        axes[1].axhline(sign * voltage, color="red", linewidth=0.8, linestyle="--",
+                        label=words.rsplit(", winding", 1)[0] if sign > 0 else None)
     axes[-1].set_xlabel("time t [s]")
     axes[0].set_title(f"{result.summary.motor} + {result.summary.screw}: one cycle (winding from a cold start)",
                       fontsize=9)
@@ -171,25 +192,57 @@ def _figure_time(confirmation: Confirmation) -> str:
 
 
 # ---------------------------------------------------------------------- the page
-_DISPLAY = {"m": ("mm", 1e3), "rad/s": ("rad/s", 1.0)}
-"""Units shown differently from the SI ones stored (a tracking error reads best in mm)."""
+def _figure(value: float, check_or_unit, quantity: str = "") -> str:
+    """A figure in engineers' units (:mod:`pupu3.report.units`), escaped for the page."""
+    if isinstance(check_or_unit, Check):
+        return html.escape(shown(value, check_or_unit.unit, check_or_unit.quantity))
+    return html.escape(shown(value, check_or_unit, quantity))
 
 
-def _number(value: float) -> str:
-    if value >= 1e6:
-        return f"{value:.3g}"
-    return f"{value:.4g}"
+def _yes_no(check: Check) -> bool:
+    """A check with nothing to grade: it holds or not (its maker's limit and its value 0: held
+    with the amplifier off by the screw itself, no end stop reached)."""
+    return check.limit_maker == 0.0 and check.bound == "at most"
 
 
-def _shown(check: Check) -> tuple[str, str, str]:
-    """(value, limit, unit) of a check as the report prints them."""
-    unit, scale = _DISPLAY.get(check.unit, (check.unit, 1.0))
-    unit = "" if unit == "1" else unit
+def _shown(check: Check) -> tuple[str, str]:
+    """(value, limit) of a check as the report prints them, each with its unit."""
     sign = "&ge;" if check.bound == "at least" else "&le;"
-    value = "thermal runaway" if runaway(check) else _number(check.value * scale)
-    if check.quantity == "screw_life" and check.value >= LIFE_CAP:
-        value = f"&gt; {LIFE_CAP:.0e}"
-    return value, f"{sign} {_number(check.limit * scale)}", html.escape(unit)
+    if runaway(check):
+        value = "thermal runaway"
+    elif check.quantity == "screw_life" and check.value >= LIFE_CAP:
+        value = f"over {_figure(LIFE_CAP, check)}"
+    else:
+        value = _figure(check.value, check)
+    return value, f"{sign} {_figure(check.limit, check)}"
+
+
+def _margin(check: Check) -> str:
+    """A check's margin as it reads: "12 %" below an at-most limit; an at-least check's value as
+    a multiple of its least ("2 400 x the least"), never a near-100 %; none for a yes/no check."""
+    if _yes_no(check):
+        return "&ndash;"
+    if check.bound == "at least":
+        return f"{number(check.value / check.limit)} &times; the least" if check.limit > 0 else "&ndash;"
+    return f"{100 * check.margin:.0f} %"
+
+
+def _failure(check: Check) -> str:
+    """A failed check in words, engineers' units (the reasons on the page)."""
+    if runaway(check):
+        return f"{check.check}: thermal runaway (no steady state below the {shown(check.limit, check.unit)} limit)"
+    relation = "<" if check.bound == "at least" else ">"
+    return (f"{check.check} {shown(check.value, check.unit, check.quantity)} {relation}"
+            f" {shown(check.limit, check.unit, check.quantity)}")
+
+
+def _graded(sizing: Sizing) -> list[Check]:
+    """The checks that have a margin to speak of (not the yes/no ones)."""
+    return [c for c in sizing.checks if not _yes_no(c)] or list(sizing.checks)
+
+
+def _tightest(sizing: Sizing) -> Check:
+    return min(_graded(sizing), key=lambda c: c.margin)
 
 
 def _verdict(passed: bool) -> str:
@@ -199,16 +252,15 @@ def _verdict(passed: bool) -> str:
 def _checks_table(sizing: Sizing) -> str:
     rows = []
     for c in sizing.checks:
-        value, limit, unit = _shown(c)
-        rows.append(f"<tr><td>{html.escape(c.check)}</td><td class='n'>{value} {unit}</td>"
-                    f"<td class='n'>{limit} {unit}</td><td class='n'>{100 * c.margin:.0f} %</td>"
-                    f"<td>{_verdict(c.passed)}</td></tr>")
+        value, limit = _shown(c)
+        rows.append(f"<tr><td>{html.escape(c.check)}</td><td class='n'>{value}</td><td class='n'>{limit}</td>"
+                    f"<td class='n'>{_margin(c)}</td><td>{_verdict(c.passed)}</td></tr>")
     for u in sizing.unchecked:  # said where the checks are: a missing limit is no pass
-        rows.append(f"<tr><td>{html.escape(u.check)}</td><td class='n'>{u.value:.4g} {html.escape(u.unit)}</td>"
+        rows.append(f"<tr><td>{html.escape(u.check)}</td><td class='n'>{_figure(u.value, u.unit, u.quantity)}</td>"
                     f"<td>no published limit for {html.escape(u.missing)}</td><td class='n'>&ndash;</td>"
                     "<td>not checked</td></tr>")
-    return ("<div class='scroll'><table><tr><th>check (worst leg)</th><th>value</th><th>limit</th><th>margin</th>"
-            f"<th>verdict</th></tr>{''.join(rows)}</table></div>")
+    return ("<table><tr><th>check (worst leg)</th><th>value</th><th>limit</th><th>margin</th>"
+            f"<th>verdict</th></tr>{''.join(rows)}</table>")
 
 
 def _side_by_side(sizings: list[Sizing]) -> str:
@@ -224,15 +276,15 @@ def _side_by_side(sizings: list[Sizing]) -> str:
             if c is None:
                 cells.append("<td class='n'>&ndash;</td>")
                 continue
-            value, _, unit = _shown(c)
-            cells.append(f"<td class='n {'' if c.passed else 'fail'}'>{value} {unit}<br><small>margin"
-                         f" {100 * c.margin:.0f} %</small></td>")
+            value, _ = _shown(c)
+            cells.append(f"<td class='n {'' if c.passed else 'fail'}'>{value}<br><small>margin"
+                         f" {_margin(c)}</small></td>")
         body.append(f"<tr><td>{html.escape(name)}</td>{''.join(cells)}</tr>")
     energy = "".join(f"<td class='n'>{energy_per_cycle(s):.1f} J</td>" for s in sizings)
-    body.append(f"<tr><td>energy per cycle (three actuators)</td>{energy}</tr>")
-    return (f"<div class='scroll'><table><tr><th>check</th>{head}</tr>{''.join(body)}</table></div>"
+    body.append(f"<tr><td>energy per cycle from the supply (three actuators)</td>{energy}</tr>")
+    return (f"<table><tr><th>check</th>{head}</tr>{''.join(body)}</table>"
             "<p class='note'>&ndash;: no such check for that candidate (no gearhead or amplifier, or the catalog"
-            " gives no limit).</p>")
+            " gives no limit), or no margin to grade.</p>")
 
 
 def _runners_up(selection: Selection) -> list[Sizing]:
@@ -262,15 +314,77 @@ def _drive(candidate) -> tuple:
     return candidate.motor.name, candidate.screw.name, candidate.gear
 
 
+def _drive_label(candidate) -> str:
+    """The drive, its amplifier left out: motor + screw / gearhead or gear (and the mark of an
+    unconfirmed pair)."""
+    gear = (f" / {candidate.gearhead.name}" if candidate.gearhead is not None
+            else "" if candidate.gear.ratio == 1.0 else f" / gear {candidate.gear.ratio:g}")
+    return f"{candidate.motor.name} + {candidate.screw.name}{gear}" + (f" {UNCONFIRMED}" if candidate.unconfirmed
+                                                                         else "")
+
+
+def _ranks(ranks: list[int]) -> str:
+    """1, 2, 3, 5 -> "1-3, 5"."""
+    runs: list[list[int]] = []
+    for rank in sorted(ranks):
+        if runs and rank == runs[-1][-1] + 1:
+            runs[-1].append(rank)
+        else:
+            runs.append([rank])
+    return ", ".join(f"{run[0]}" if len(run) == 1 else f"{run[0]}&ndash;{run[-1]}" for run in runs)
+
+
+def _grouped_rows(selection: Selection, entries: dict[str, str], head: str, cells) -> str:
+    """A table of ``entries`` (candidate label -> what to say of it) grouped by drive (motor,
+    screw, gear): one row per drive and what its amplifiers share, the amplifiers named, so that
+    nothing is repeated once per amplifier. ``cells(text, labels)`` gives a group's own cells."""
+    rank = {s.candidate.label: k for k, s in enumerate(selection.screened, start=1)}
+    candidate = {s.candidate.label: s.candidate for s in selection.screened}
+    every = {s.candidate.amplifier.name for s in selection.screened if s.candidate.amplifier is not None}
+    groups: dict[str, dict[str, list[str]]] = {}
+    for label, text in entries.items():
+        groups.setdefault(_drive_label(candidate[label]), {}).setdefault(text, []).append(label)
+    rows = []
+    for drive, by_text in sorted(groups.items(), key=lambda item: min(rank[label] for labels in item[1].values()
+                                                                        for label in labels)):
+        for k, (text, labels) in enumerate(by_text.items()):
+            named = [candidate[label].amplifier.name for label in labels if candidate[label].amplifier is not None]
+            amplifiers = ("all" if len(every) > 1 and set(named) == every else ", ".join(named) or "&ndash;")
+            first = (f"<td rowspan='{len(by_text)}'>{html.escape(drive)}</td>" if k == 0 else "")
+            pick = selection.recommended is not None and selection.recommended.candidate.label in labels
+            rows.append(f"<tr{' class=recommended' if pick else ''}>"
+                        f"<td class='n'>{_ranks([rank[label] for label in labels])}</td>{first}"
+                        f"<td>{html.escape(amplifiers) if amplifiers != '&ndash;' else amplifiers}</td>"
+                        f"{cells(text, labels)}</tr>")
+    return f"<table><tr><th>rank</th><th>drive</th><th>amplifiers</th>{head}</tr>{''.join(rows)}</table>"
+
+
 def _reasons_table(selection: Selection) -> str:
-    reasons = selection.reasons()
+    """Why each candidate ranked before the recommendation lost, one row per drive: the checks
+    its amplifiers fail alike, then what each amplifier fails on top (its own checks)."""
+    reasons = selection.reasons(_failure)
     if not reasons:
         return "<p>None: the recommendation is the first candidate in the ranking.</p>"
-    rank = {s.candidate.label: k for k, s in enumerate(selection.screened, start=1)}
-    rows = "".join(f"<tr><td class='n'>{rank[label]}</td><td>{html.escape(label)}</td>"
-                   f"<td>{html.escape(reason)}</td></tr>" for label, reason in reasons.items())
-    return ("<div class='scroll tall'><table><tr><th>rank</th><th>candidate</th><th>stage: the checks it fails"
-            f"</th></tr>{rows}</table></div>")
+    sizing = {s.candidate.label: s for s in selection.screened}
+    by_drive: dict[str, list[str]] = {}
+    for label in reasons:
+        by_drive.setdefault(_drive_label(sizing[label].candidate), []).append(label)
+    merged = dict(reasons)
+    for labels in by_drive.values():
+        screened_out = [label for label in labels if not sizing[label].screened_in]
+        if len(screened_out) < 2:
+            continue
+        failed = {label: sizing[label].failed for label in screened_out}
+        shared = set.intersection(*({c.check for c in checks} for checks in failed.values()))
+        common = [c for c in failed[screened_out[0]] if c.check in shared]
+        own = [(sizing[label].candidate.amplifier, [c for c in failed[label] if c.check not in shared])
+               for label in screened_out]
+        text = "screening: " + (", ".join(_failure(c) for c in common) or "(no check alike)") + "".join(
+            f"; with the {amplifier.name if amplifier else 'no amplifier'} also {', '.join(map(_failure, checks))}"
+            for amplifier, checks in own if checks)
+        merged.update(dict.fromkeys(screened_out, text))
+    return _grouped_rows(selection, merged, "<th>stage: the checks it fails</th>",
+                         lambda text, labels: f"<td>{html.escape(text)}</td>")
 
 
 def _thermal_block(selection: Selection) -> str:
@@ -345,26 +459,32 @@ def _capacitance(farad: float) -> str:
 
 
 def _candidates_table(selection: Selection) -> str:
-    recommended = selection.recommended.candidate.label if selection.recommended else None
-    body = []
-    for rank, sizing in enumerate(selection.screened, start=1):
+    """Every candidate, grouped by drive: the amplifiers whose verdicts, failed checks and energy
+    agree share a row, with the worst margin among them."""
+    final = {}
+    entries = {}
+    for sizing in selection.screened:
         label = sizing.candidate.label
         confirmed = selection.confirmed.get(label)
-        final = confirmed.sizing if confirmed else sizing
+        final[label] = confirmed.sizing if confirmed else sizing
         cosim = ("not run" if confirmed is None else "pass" if confirmed.sizing.passed else "fail")
-        worst = min(final.checks, key=lambda c: c.margin)
-        failed = ", ".join(c.check for c in final.failed) or "&ndash;"
-        css = " class='recommended'" if label == recommended else ""
-        body.append(f"<tr{css}><td class='n'>{rank}</td><td>{html.escape(label)}</td>"
-                    f"<td>{_verdict(sizing.passed)}</td><td>{cosim}</td>"
-                    f"<td class='n'>{100 * worst.margin:.0f} %</td><td>{html.escape(worst.check)}</td>"
-                    f"<td>{failed if failed == '&ndash;' else html.escape(failed)}</td>"
-                    f"<td class='n'>{energy_per_cycle(final):.1f} J</td></tr>")
-    return ("<div class='scroll tall'><table><tr><th>rank</th><th>candidate</th><th>screening</th>"
-            "<th>co-simulation</th><th>worst margin</th><th>of check</th><th>failed checks</th>"
-            f"<th>energy per cycle</th></tr>{''.join(body)}</table></div><p class='note'>not run: screened out, or"
-            " ranked after the recommendation; &ndash;: no check failed. Margins are of the co-simulation where it"
-            " ran, else of the screening.</p>")
+        failed = ", ".join(c.check for c in final[label].failed)
+        entries[label] = "\t".join((str(sizing.passed), cosim, failed, f"{energy_per_cycle(final[label]):.1f} J"))
+
+    def cells(text: str, labels: list[str]) -> str:
+        screened, cosim, failed, energy = text.split("\t")
+        worst = min((_tightest(final[label]) for label in labels), key=lambda c: c.margin)
+        return (f"<td>{_verdict(screened == 'True')}</td><td>{cosim}</td><td class='n'>{_margin(worst)}</td>"
+                f"<td>{html.escape(worst.check)}</td><td>{html.escape(failed) if failed else '&ndash;'}</td>"
+                f"<td class='n'>{energy}</td>")
+
+    head = ("<th>screening</th><th>co-simulation</th><th>worst margin</th><th>of check</th><th>failed checks</th>"
+            "<th>energy from the supply per cycle</th>")
+    return (_grouped_rows(selection, entries, head, cells)
+            + "<p class='note'>A drive's amplifiers share a row where their verdicts, failed checks and energy agree;"
+            " its worst margin is then the lowest among them. not run: screened out, or ranked after the"
+            " recommendation; &ndash;: no check failed. Margins are of the co-simulation where it ran, else of the"
+            " screening.</p>")
 
 
 def _left_out(selection: Selection) -> str:
@@ -394,14 +514,11 @@ def _thresholds_table(thresholds: Thresholds) -> str:
     for name, value in vars(thresholds).items():
         if name == "reserves":
             continue
-        shown = ("continuous" if value is None else ("yes" if value else "no") if isinstance(value, bool)
-                 else f"{value:g}")
-        unit = quantity(name).unit
-        unit = "" if unit in ("", "1") else unit
-        rows.append(f"<tr><td><code>{html.escape(name)}</code></td><td class='n'>{shown} {html.escape(unit)}</td>"
+        described = ("continuous" if value is None else ("yes" if value else "no") if isinstance(value, bool)
+                     else html.escape(shown(value, quantity(name).unit, name)))
+        rows.append(f"<tr><td><code>{html.escape(name)}</code></td><td class='n'>{described}</td>"
                     f"<td>{html.escape(quantity(name).description)}</td></tr>")
-    return ("<div class='scroll'><table><tr><th>setting</th><th>value</th><th>meaning</th></tr>"
-            f"{''.join(rows)}</table></div>")
+    return f"<table><tr><th>setting</th><th>value</th><th>meaning</th></tr>{''.join(rows)}</table>"
 
 
 def _noise_text(selection: Selection) -> str:
@@ -424,9 +541,10 @@ def _duty_text(selection: Selection) -> str:
 
 
 def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
-    """One self-contained HTML page (images embedded as data URIs) that fits a 1366 px screen:
-    wide tables scroll inside their box, never the page. ``inputs`` (:mod:`pupu3.record`) say,
-    under the title, what produced it."""
+    """One self-contained HTML page (images embedded as data URIs) that reads on a 1366 px screen
+    and prints: every figure at its own aspect ratio, every table's rows on the page (none in a
+    scrolling box; long ones grouped by drive), nothing wider than the page, engineers' units.
+    ``inputs`` (:mod:`pupu3.record`) say, under the title, what produced it."""
     thresholds = selection.thresholds
     recommended = selection.recommended
     objective = f"{html.escape(selection.objective)} ({html.escape(OBJECTIVES[selection.objective][0])})"
@@ -441,14 +559,14 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
                   "direct drive" if c.gear.ratio == 1.0 else f"gear ratio {c.gear.ratio:g}")]
         if c.amplifier:
             parts.append(f"amplifier <b>{html.escape(c.amplifier.name)}</b>")
-        tightest = min(recommended.checks, key=lambda k: k.margin)
+        tightest = _tightest(recommended)
         heading = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p>" if not c.unconfirmed else
                    f"<p class='fail'><b>Recommended, unconfirmed: {html.escape(c.label)}</b></p><p class='fail'>maxon's"
                    f" modular system does not list the {html.escape(c.gearhead.name)} with the"
                    f" {html.escape(c.motor.name)} (docs/sources.md): ask maxon whether the pair mounts before relying"
                    " on it (--any-gearhead let it compete).</p>")
         verdict = (f"{heading}<p>{', '.join(parts)}; the screw"
-                   f" {html.escape(recommended.holding)}. Worst margin {100 * worst_margin(recommended):.0f} %"
+                   f" {html.escape(recommended.holding)}. Worst margin {_margin(tightest)}"
                    f" ({html.escape(tightest.check)}).</p>"
                    + _thermal_block(selection) + _bus_block(recommended, thresholds) + _checks_table(recommended))
         comparison = ("<h2>The recommendation and its two runners-up</h2>"
@@ -464,11 +582,13 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
             + (f"<img alt='winding temperature over the cycles' src='{thermal}'>" if thermal else "")
             + f"<img alt='one cycle of {html.escape(label)}' src='{_figure_time(confirmation)}'></div>")
     style = """body{font-family:sans-serif;max-width:1280px;margin:1em auto;padding:0 1em;color:#222;font-size:14px}
-h1{font-size:22px}h2{font-size:17px;margin-top:1.4em}.scroll{max-width:100%;overflow:auto;margin:0.5em 0}
-.tall{max-height:24em}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px;
-vertical-align:top;text-align:left}th{background:#f3f3f3;position:sticky;top:0}td.n{text-align:right;white-space:nowrap}
+h1{font-size:22px}h2{font-size:17px;margin-top:1.4em}table{border-collapse:collapse;margin:0.5em 0}
+td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px;vertical-align:top;text-align:left}
+th{background:#f3f3f3}td.n{text-align:right;white-space:nowrap}
 .fail{color:#b00}.pass{color:#060}tr.recommended{background:#e6ffe6}.note{font-size:12px;color:#555}
-.figures{display:flex;flex-wrap:wrap;gap:8px}.figures img{max-width:100%;height:auto}img{max-width:100%}"""
+.figures{display:flex;flex-wrap:wrap;gap:8px;align-items:flex-start}img{max-width:100%;height:auto;flex:none}
+@media print{body{max-width:none;margin:0;font-size:11px}td,th{font-size:10px}tr,img{break-inside:avoid}
+h2{break-after:avoid}}"""
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
 <title>pupu3 actuator sizing: {html.escape(selection.trajectory.name)}</title>

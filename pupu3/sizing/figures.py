@@ -623,7 +623,8 @@ def checks(candidate: Candidate, loads: RobotLoads, worst: LegFigures, threshold
     drive = drive if drive is not None else drive_checks(candidate, loads, worst, thresholds)
     out = list(drive) + amplifier_checks(candidate, worst, thresholds, bus)
     if tracking and worst.max_tracking_error_settled is not None:
-        out.append(_check(thresholds, "tracking_error", "tracking error after settling", "max_tracking_error_settled",
+        out.append(_check(thresholds, "tracking_error", "the controller's tracking error after settling",
+                          "max_tracking_error_settled",
                           worst.max_tracking_error_settled, thresholds.limit_tracking_error, "m"))
     return tuple(out)
 

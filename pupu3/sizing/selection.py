@@ -19,7 +19,7 @@ listed with the check it failed.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -138,9 +138,12 @@ class Selection:
     or not; ``screened`` is the final ranking, feasible first by the best evidence (the
     co-simulation where it ran, else the screening), then this order."""
 
-    def reasons(self) -> dict[str, str]:
+    def reasons(self, describe: Callable[[Check], str] | None = None) -> dict[str, str]:
         """Why each candidate the objective prefers to the recommendation lost (all of them if
-        none passes)."""
+        none passes); ``describe`` says a failed check in words (default :func:`failure`, SI
+        units; the report gives engineers' units). A co-simulation's failed tracking is named as
+        the controller's (its loops' tuning), apart from the drive's failures."""
+        describe = describe or failure
         out = {}
         sizing_of = {s.candidate.label: s for s in self.screened}
         for label in self.by_objective or [s.candidate.label for s in self.screened]:
@@ -149,14 +152,19 @@ class Selection:
                 break
             confirmed = self.confirmed.get(label)
             if not sizing.screened_in:
-                out[label] = "screening: " + ", ".join(failure(c) for c in sizing.failed)
+                out[label] = "screening: " + ", ".join(describe(c) for c in sizing.failed)
             elif label in self.undesignable:
                 out[label] = "no position loop: " + self.undesignable[label]
             elif confirmed is not None and confirmed.sizing.passed:  # within the objective's noise of the pick
                 out[label] = ("a tie with the recommendation on the objective, ranked after it by its smaller worst"
                               f" margin ({100 * worst_margin(confirmed.sizing):.0f} %)")
             elif confirmed is not None:
-                out[label] = "co-simulation: " + ", ".join(failure(c) for c in confirmed.sizing.failed)
+                failed = confirmed.sizing.failed
+                drive = [describe(c) for c in failed if c.quantity not in CONTROLLER_QUANTITIES]
+                control = [describe(c) for c in failed if c.quantity in CONTROLLER_QUANTITIES]
+                controller = "co-simulation, the controller (its loops' tuning, not the drive's size): "
+                out[label] = "; ".join(([f"co-simulation: {', '.join(drive)}"] if drive else [])
+                                       + ([controller + ", ".join(control)] if control else []))
             else:
                 out[label] = "not co-simulated"
         return out
@@ -220,12 +228,18 @@ def runaway(check: Check) -> bool:
     return check.quantity == "temperature_rise_winding" and check.value > 5.0 * check.limit
 
 
+CONTROLLER_QUANTITIES = frozenset({"max_tracking_error_settled"})
+"""The checks that judge the controller (its loops' tuning) rather than the drive's size."""
+
+
 def failure(check: Check) -> str:
-    """One failed check in words (a ratio without a unit: "10", not "10 1")."""
+    """One failed check in words, SI units (a ratio without a unit: "10", not "10 1"); an at-least
+    check's value is below its limit."""
     unit = "" if check.unit in ("", "1") else f" {check.unit}"
     if runaway(check):
         return f"{check.check}: thermal runaway (no steady state below the {check.limit:.4g}{unit} limit)"
-    return f"{check.check} {check.value:.4g} > {check.limit:.4g}{unit}"
+    relation = "<" if check.bound == "at least" else ">"
+    return f"{check.check} {check.value:.4g} {relation} {check.limit:.4g}{unit}"
 
 
 def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidates: list[Candidate],
