@@ -73,10 +73,10 @@ def test_the_gearhead_input_speed_against_its_figure_or_said_unchecked(cycle_for
     """The input speed is the nut's speed through the screw's lead and the ratio, |lambda_dot|
     2 pi / lead N; the GP 42 C's 8000 rpm is order 203116's (a maker's figure) and its siblings'
     by assumption, said in the check; a GP 22 C has none: not checked, and said so. An RE 25 on
-    an R12-05 through the GP 42 C 12:1 and 15:1 turns its input past 8000 rpm."""
+    an R12-05 turns the input of a GP 42 C past 8000 rpm from 4.33:1 on (8024 rpm, #22)."""
     params, _, forces = cycle_forces
     motor, screw = CATALOG.motor("RE25-118752-24V"), CATALOG.screw("R12-05")
-    heads = [CATALOG.gearhead(i) for i in ("GP42C-203116", "GP42C-203115", "GP22C-143974")]
+    heads = [CATALOG.gearhead(i) for i in ("GP42C-203116", "GP42C-203114", "GP22C-143974")]
     sizings = screen_all([Candidate(motor, screw, gearhead=head, unconfirmed=True) for head in heads], params,
                          screening_forces(forces), Thresholds(holding_required=False))
     nut = np.max(np.abs(forces.lambda_dot))
@@ -90,7 +90,7 @@ def test_the_gearhead_input_speed_against_its_figure_or_said_unchecked(cycle_for
             assert "GP22C-143974" in note.describe() and "not checked" in note.describe()
             continue
         assert check.limit_maker == pytest.approx(8000 * RPM) and not check.passed  # past 8000 rpm
-        assert speed > 8000 * RPM
+        assert speed > 8000 * RPM and (head.ratio > 5 or speed < 8050 * RPM)  # 4.33:1 just past it
         assert ("assumed" in check.check) == (head.name != "GP42C-203116")
 
 
