@@ -19,7 +19,7 @@ listed with the check it failed.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,7 +37,12 @@ def _motor_size(sizing: Sizing) -> tuple[float, float]:
 
 
 def energy_per_cycle(sizing: Sizing) -> float:
-    """[J] electrical energy the three actuators draw per cycle (the sum of the legs')."""
+    """[J] the electrical energy the supply delivers to the three actuators per cycle: what they
+    draw where they motor, when a brake resistor burns what they return (the bus's
+    ``energy_drawn``), or net of it, when the bus capacitance keeps it (``energy_net``, the sum of
+    the legs' ``energy_per_cycle``)."""
+    if sizing.bus is not None:
+        return sizing.bus.energy_supplied
     return sum(figures.energy_per_cycle for figures in sizing.legs.values())
 
 
@@ -128,13 +133,17 @@ class Selection:
     recommended: Sizing | None
     by_objective: tuple[str, ...] = ()
     loads: RobotLoads | None = None  # the robot's along the motion: the nut's reflected mass, the static forces
+    left_out: tuple[str, ...] = ()  # what was not made a candidate, and why (a motor no --supply feeds, say)
     """Every candidate's label by the objective alone (ties broken by the worst margin), feasible
     or not; ``screened`` is the final ranking, feasible first by the best evidence (the
     co-simulation where it ran, else the screening), then this order."""
 
-    def reasons(self) -> dict[str, str]:
+    def reasons(self, describe: Callable[[Check], str] | None = None) -> dict[str, str]:
         """Why each candidate the objective prefers to the recommendation lost (all of them if
-        none passes)."""
+        none passes); ``describe`` says a failed check in words (default :func:`failure`, SI
+        units; the report gives engineers' units). A co-simulation's failed tracking is named as
+        the controller's (its loops' tuning), apart from the drive's failures."""
+        describe = describe or failure
         out = {}
         sizing_of = {s.candidate.label: s for s in self.screened}
         for label in self.by_objective or [s.candidate.label for s in self.screened]:
@@ -143,14 +152,19 @@ class Selection:
                 break
             confirmed = self.confirmed.get(label)
             if not sizing.screened_in:
-                out[label] = "screening: " + ", ".join(failure(c) for c in sizing.failed)
+                out[label] = "screening: " + ", ".join(describe(c) for c in sizing.failed)
             elif label in self.undesignable:
                 out[label] = "no controller: " + self.undesignable[label]
             elif confirmed is not None and confirmed.sizing.passed:  # within the objective's noise of the pick
                 out[label] = ("a tie with the recommendation on the objective, ranked after it by its smaller worst"
                               f" margin ({100 * worst_margin(confirmed.sizing):.0f} %)")
             elif confirmed is not None:
-                out[label] = "co-simulation: " + ", ".join(failure(c) for c in confirmed.sizing.failed)
+                failed = confirmed.sizing.failed
+                drive = [describe(c) for c in failed if c.quantity not in CONTROLLER_QUANTITIES]
+                control = [describe(c) for c in failed if c.quantity in CONTROLLER_QUANTITIES]
+                controller = "co-simulation, the controller (its loops' tuning, not the drive's size): "
+                out[label] = "; ".join(([f"co-simulation: {', '.join(drive)}"] if drive else [])
+                                       + ([controller + ", ".join(control)] if control else []))
             else:
                 out[label] = "not co-simulated"
         return out
@@ -202,6 +216,7 @@ class Selection:
             "thresholds": self.thresholds,
             "recommended": self.recommended,
             "runners_up": [{"candidate": label, "reason": reason} for label, reason in self.reasons().items()],
+            "left_out": list(self.left_out),
             "screening": list(self.screened),
             "co_simulation": list(self.confirmed.values()),
         }
@@ -213,25 +228,32 @@ def runaway(check: Check) -> bool:
     return check.quantity == "temperature_rise_winding" and check.value > 5.0 * check.limit
 
 
+CONTROLLER_QUANTITIES = frozenset({"max_tracking_error_settled"})
+"""The checks that judge the controller (its loops' tuning) rather than the drive's size."""
+
+
 def failure(check: Check) -> str:
-    """One failed check in words (a ratio without a unit: "10", not "10 1")."""
+    """One failed check in words, SI units (a ratio without a unit: "10", not "10 1"); an at-least
+    check's value is below its limit."""
     unit = "" if check.unit in ("", "1") else f" {check.unit}"
     if runaway(check):
         return f"{check.check}: thermal runaway (no steady state below the {check.limit:.4g}{unit} limit)"
-    return f"{check.check} {check.value:.4g} > {check.limit:.4g}{unit}"
+    relation = "<" if check.bound == "at least" else ">"
+    return f"{check.check} {check.value:.4g} {relation} {check.limit:.4g}{unit}"
 
 
 def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidates: list[Candidate],
            thresholds: Thresholds | None = None, dt: float = 1e-3, confirm: int = 3, backend: str = "fmu",
            fmu_dir: str | Path | None = None, progress: bool | None = None,
-           objective: str = DEFAULT_OBJECTIVE, crossover_hz: float | None = None,
+           objective: str = DEFAULT_OBJECTIVE, left_out: Sequence[str] = (), crossover_hz: float | None = None,
            phase_margin_deg: float = 60.0) -> Selection:
     """Screen ``candidates``, rank them by ``objective`` (:data:`OBJECTIVES`), confirm the best by
     co-simulation, recommend one (or none).
 
     ``trajectory`` is a duty cycle (:class:`~pupu3_model.cycles.DutyCycle`: its repetition and,
     for a one-way motion, its dwell replace ``thresholds``'), or a trajectory sized as a one-way
-    motion repeated with ``thresholds.dwell``. Each finalist is co-simulated under its
+    motion repeated with ``thresholds.dwell``. ``left_out`` says what the caller did not make a
+    candidate, and why (the report lists it). Each finalist is co-simulated under its
     amplifier's cascade (``pupu3.cosim``), its position loop at ``crossover_hz`` [Hz] (None: the
     highest the drive allows) with ``phase_margin_deg`` [deg] on the robot's worst mode.
     """
@@ -270,7 +292,7 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
             try:
                 runs[drive] = run_cosimulation(params, motion, config, backend=backend, fmu_dir=fmu_dir,
                                                progress=progress)
-            except DesignError as error:  # no position loop for this drive: it cannot do the job
+            except DesignError as error:  # no controller for this drive: it cannot do the job
                 runs[drive] = error
         result = runs[drive]
         if isinstance(result, DesignError):
@@ -286,4 +308,5 @@ def select(params: RobotParameters, trajectory: Trajectory | DutyCycle, candidat
                                                   if z.candidate.label in confirmed else z.passed))
     return Selection(trajectory=motion, duty=duty, forces=forces, thresholds=thresholds, objective=objective,
                      screened=tuple(final), confirmed=confirmed, undesignable=undesignable, recommended=recommended,
-                     by_objective=tuple(z.candidate.label for z in by_objective), loads=loads)
+                     by_objective=tuple(z.candidate.label for z in by_objective), loads=loads,
+                     left_out=tuple(left_out))
