@@ -18,7 +18,7 @@ from pupu3_model import ParameterError
 SWEEP = """
 [sweep]
 motors = ["RE25-118743-12V", "RE30-48V", "RE40-48V"]
-screws = ["R12-05", "R16-10"]
+screws = ["Tr12x3", "R16-10"]  # the self-locking screw holds with the amplifier off (no brake fits an RE 30)
 payloads = [0.0, 4.0]
 durations = [2.0, 3.0]
 trajectories = ["vertical"]

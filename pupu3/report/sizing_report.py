@@ -13,6 +13,7 @@ from motor_models.thermal import winding_temperature_history
 from pupu3_model import FORCE_FAMILIES, LEGS
 from pupu3_model.quantities import quantity
 
+from ..cosim.summary import CascadeSummary
 from ..io import atomic_open, check_names, write_json, write_units
 from ..record import RunInputs, html_line
 from ..sizing import OBJECTIVES, Check, Selection, Sizing, Thresholds
@@ -540,6 +541,33 @@ def _duty_text(selection: Selection) -> str:
     return f"{html.escape(duty.name)}: {kind}, {duty.period:g} s per cycle, run {repeat}"
 
 
+def _controller_block(confirmation: Confirmation) -> str:
+    """The recommended drive's loops as its amplifier runs them: each loop's crossover and margins
+    on the robot's worst mode, and which pose and mode that is (docs/drives.md)."""
+    controller = confirmation.result.summary.controller
+    if not isinstance(controller, CascadeSummary):
+        return ""
+    rows = []
+    for loop in controller.loops:
+        margin = "none reached" if loop.gain_margin is None else f"{loop.gain_margin:.2f}"
+        crossover = "-" if loop.crossover_hz is None else f"{loop.crossover_hz:.1f}"
+        phase = "-" if loop.phase_margin_deg is None else f"{loop.phase_margin_deg:.1f}"
+        rows.append(f"<tr><td>{html.escape(loop.loop)}</td><td class='n'>{crossover}</td><td class='n'>{phase}</td>"
+                    f"<td class='n'>{margin}</td><td>{html.escape(loop.pose)} pose, mode {loop.mode}"
+                    f" ({loop.mass_mode:.2f} kg)</td></tr>")
+    assumed = (f" {html.escape(', '.join(controller.assumed))} of the {html.escape(controller.amplifier)} are"
+               " pupu3's assumptions (no maker publishes them)." if controller.assumed else "")
+    return (f"<h3>The {html.escape(controller.amplifier)}'s loops on the robot's modes</h3>"
+            f"<p>{html.escape(controller.structure)}; position loop aimed at"
+            f" {controller.position_crossover_hz_target:g} Hz, speed loop at"
+            f" {controller.speed_crossover_hz_target:g} Hz on the heaviest mode,"
+            f" {controller.phase_margin_deg_target:g} deg on the worst; current loop"
+            f" {controller.current_loop.bandwidth_hz:.0f} Hz at {controller.current_loop.rate / 1e3:g} kHz."
+            f"{assumed}</p>"
+            "<table><tr><th>loop</th><th>crossover [Hz]</th><th>phase margin [deg]</th><th>gain margin</th>"
+            "<th>worst mode</th></tr>" + "".join(rows) + "</table>")
+
+
 def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
     """One self-contained HTML page (images embedded as data URIs) that reads on a 1366 px screen
     and prints: every figure at its own aspect ratio, every table's rows on the page (none in a
@@ -580,7 +608,8 @@ def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
         finalists.append(
             f"<div class='figures'><img alt='operating points of {html.escape(label)}' src='{plane}'>"
             + (f"<img alt='winding temperature over the cycles' src='{thermal}'>" if thermal else "")
-            + f"<img alt='one cycle of {html.escape(label)}' src='{_figure_time(confirmation)}'></div>")
+            + f"<img alt='one cycle of {html.escape(label)}' src='{_figure_time(confirmation)}'></div>"
+            + _controller_block(confirmation))
     style = """body{font-family:sans-serif;max-width:1280px;margin:1em auto;padding:0 1em;color:#222;font-size:14px}
 h1{font-size:22px}h2{font-size:17px;margin-top:1.4em}table{border-collapse:collapse;margin:0.5em 0}
 td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px;vertical-align:top;text-align:left}
