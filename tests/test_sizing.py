@@ -187,7 +187,8 @@ def test_the_sizing_report_fits_a_laptop_screen_in_chromium(tmp_path, paper):
     text = render_in_chromium(tmp_path / "report.html", "sizing_report.png")
     for words in ("Recommended: RE30-48V", "runner-up 1", "runner-up 2", "pass</span>", " mm</td>", " mN m</td>",
                   " rpm</td>", "Why the candidates the objective prefers lost",
-                  "alt='winding temperature over the cycles'"):
+                  "alt='winding temperature over the cycles'", "ESCON-50-5's loops on the robot's modes</h3>",
+                  "P position loop in the host", "<td>position</td>"):
         assert words in text, words
     words_only = re.sub(r"data:image/[a-z]+;base64,[A-Za-z0-9+/=]+", "", text)  # a picture's bytes may spell anything
     assert "True" not in words_only and "False" not in words_only
