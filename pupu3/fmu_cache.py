@@ -170,6 +170,7 @@ def native_key(fmi_version: int, platforms: tuple[str, ...], compilers: dict[str
         "pythonfmu": _version("pythonfmu"),  # the model description starts from its XML
         "numpy": _version("numpy"),
         "sources": sources_digest(),
+        "derivatives": DERIVATIVES,
     }
     digest = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
     return f"fmi{fmi_version}-{'-'.join(platforms)}-{digest[:24]}", inputs
@@ -227,12 +228,17 @@ def _touch(entry: Path) -> None:
         pass  # a read-only cache is still a cache
 
 
+DERIVATIVES = False
+"""Whether the cached FMUs have directional derivatives: a co-simulation never asks for them, and
+their C is most of a build's compiler time (``pupu3 build-fmu --native`` builds them)."""
+
+
 def build_native_all(out_dir: Path, fmi_version: int, platforms: tuple[str, ...]) -> None:
-    """The build itself (``fmu_src.native.build.build_native_all``); a name of this module so
-    that the tests can replace it."""
+    """The build itself (``fmu_src.native.build.build_native_all``, without the derivatives:
+    :data:`DERIVATIVES`); a name of this module so that the tests can replace it."""
     from fmu_src.native.build import build_native_all as build
 
-    build(out_dir, fmi_version, platforms)
+    build(out_dir, fmi_version, platforms, derivatives=DERIVATIVES)
 
 
 def _temporary_build(fmi_version: int, platforms: tuple[str, ...]) -> NativeBuild:

@@ -431,5 +431,41 @@ def test_bad_derivative_calls_are_refused_in_words(native_fmu_dir, version, mode
         assert len(call["log"]) == 1 and "WorkspaceError" in call["log"][0] and "at t = 0 s" in call["log"][0]
 
 
+
+def cache_build_refusal(path: str) -> dict:
+    """The cached drive FMU asked for a derivative after initialization."""
+    raw = RawDerivatives(path, 2)
+    raw.initialize()
+    raw.fmu.exitInitializationMode()
+    out = raw([raw.refs["lambda_ddot_next"]], [raw.refs["f_load"]], [1.0])
+    raw.fmu.terminate()
+    raw.fmu.freeInstance()
+    return out
+
+
+def test_pupu3_cosims_cached_build_leaves_the_derivatives_out_and_says_so():
+    """The cache pupu3 cosim builds into (a co-simulation never asks for derivatives) declares none,
+    and a host that asks anyway is refused in words, not given numbers."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    from pupu3.fmi import built_fmu, process_fmu_dir
+
+    path = built_fmu("LeadScrewDrive", process_fmu_dir("native"))
+    with zipfile.ZipFile(path) as archive:
+        root = ET.fromstring(archive.read("modelDescription.xml"))
+        assert not any(name.endswith("_derivatives.c") for name in archive.namelist())
+    assert root.find("CoSimulation").get("providesDirectionalDerivative") == "false"
+    done = subprocess.run([sys.executable, __file__, str(path), "cache"], capture_output=True, text=True, timeout=120,
+                          check=False, cwd=HERE)
+    assert done.returncode == 0, done.stderr[-2000:]
+    call = json.loads(done.stdout.strip().splitlines()[-1])
+    assert call["status"] == ERROR and call["values"] == [SENTINEL]
+    assert len(call["log"]) == 1 and "has no directional derivatives" in call["log"][0]
+
+
 if __name__ == "__main__":
-    print(json.dumps(refusals(sys.argv[1], int(sys.argv[2]))))
+    if sys.argv[2] == "cache":
+        print(json.dumps(cache_build_refusal(sys.argv[1])))
+    else:
+        print(json.dumps(refusals(sys.argv[1], int(sys.argv[2]))))

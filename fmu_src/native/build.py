@@ -41,7 +41,7 @@ from .. import builder
 from ..guard.build import fmi_headers
 from ..staging import check_targets, scratch_folder, staged_folder
 from .binary_check import binary_problem, exit_status
-from .models import MAX_CHECK_VALUES, TRACERS, TracedModel
+from .models import FOLLOWING, MAX_CHECK_VALUES, TRACERS, TracedModel
 
 HERE = Path(__file__).resolve().parent
 GLUE = HERE / "glue"
@@ -105,21 +105,29 @@ def _renamed(function: ca.Function, name: str) -> ca.Function:
 
 
 def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple[str, int, str, float]],
-                     token: str, folder: Path) -> list[Path]:
+                     token: str, folder: Path, derivatives: bool = True) -> list[Path]:
     """Write the C of one native FMU into ``folder``: CasADi's model, its tables, the glue.
 
     ``variables`` are (name, value reference, causality, start) in the model description's
-    order. Returns the sources, headers included.
+    order. Without ``derivatives`` the FMU has no directional derivatives (the glue refuses the
+    call): what ``pupu3 cosim``'s cache builds, which never asks for them, in a third of the
+    compiler's time. Returns the sources, headers included.
     """
     folder.mkdir(parents=True, exist_ok=True)
     functions = {role: _renamed(f, f"{identifier}_{role}") for role, f in traced.functions().items()}
-    derivatives = {role: _renamed(f, f"{identifier}_{role}") for role, f in traced.derivatives().items()}
-    for name, group in (("model", functions), ("derivatives", derivatives)):
+    forward = ({role: _renamed(f, f"{identifier}_{role}") for role, f in traced.derivatives().items()}
+               if derivatives else {})
+    # without derivatives, each forward role a stand-in that fails: the glue refuses before calling one
+    absent = "".join(f"#define MODEL_{role.upper()}_FWD(arg, res, iw, w, mem) 1\n"
+                     for role in traced.functions() if role in FOLLOWING and not derivatives)
+    for name, group in (("model", functions), ("derivatives", forward)):
+        if not group:
+            continue
         generator = ca.CodeGenerator(f"{identifier}_{name}.c", {"with_header": True, "casadi_int": "long long int"})
         for function in group.values():
             generator.add(function)
         generator.generate(str(folder) + "/")
-    functions.update(derivatives)
+    functions.update(forward)
 
     kinds = {"parameter": (0, traced.parameters), "input": (1, traced.inputs_names), "output": (2, traced.outputs)}
     by_name = {name: (vr, causality, start) for name, vr, causality, start in variables}
@@ -147,8 +155,9 @@ def generate_sources(identifier: str, traced: TracedModel, variables: list[tuple
 #ifndef PUPU3_NATIVE_MODEL_H
 #define PUPU3_NATIVE_MODEL_H
 #include "{identifier}_model.h"
-#include "{identifier}_derivatives.h"
-
+{f'#include "{identifier}_derivatives.h"' if derivatives else ""}
+#define MODEL_HAS_DERIVATIVES {int(derivatives)}
+{absent}
 #define MODEL_IDENTIFIER_STRING {_c_string(identifier)}
 #define INSTANTIATION_TOKEN {_c_string(token)}
 #define N_PARAMETERS {len(traced.parameters)}
@@ -287,7 +296,8 @@ def _variables(root: ET.Element) -> list[tuple[str, int, str, float]]:
     return out
 
 
-def _fmi2_description(root: ET.Element, identifier: str, token: str, sources: list[str]) -> bytes:
+def _fmi2_description(root: ET.Element, identifier: str, token: str, sources: list[str],
+                      derivatives: bool = True) -> bytes:
     root.set("guid", token)
     root.set("generationTool", f"pupu3 {pupu3_model.__version__} build_fmu.py --native (CasADi {ca.__version__})")
     cosim = root.find("CoSimulation")
@@ -297,7 +307,7 @@ def _fmi2_description(root: ET.Element, identifier: str, token: str, sources: li
                          "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
                          "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
                          "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false",
-                         "providesDirectionalDerivative": "true"})
+                         "providesDirectionalDerivative": "true" if derivatives else "false"})
     files = ET.SubElement(cosim, "SourceFiles")
     for name in sources:
         if name.endswith(".c") and name != GLUE_SOURCE[3]:
@@ -306,7 +316,7 @@ def _fmi2_description(root: ET.Element, identifier: str, token: str, sources: li
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def _fmi3_description(root2: ET.Element, identifier: str, token: str) -> bytes:
+def _fmi3_description(root2: ET.Element, identifier: str, token: str, derivatives: bool = True) -> bytes:
     """The FMI 2.0 description's content in FMI 3.0's schema."""
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "3.0", "modelName": root2.get("modelName"), "instantiationToken": token,
@@ -318,7 +328,8 @@ def _fmi3_description(root2: ET.Element, identifier: str, token: str) -> bytes:
         "generationDateAndTime": root2.get("generationDateAndTime"), "variableNamingConvention": "structured"})
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": identifier, "needsExecutionTool": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canGetAndSetFMUState": "false", "canSerializeFMUState": "false", "providesDirectionalDerivatives": "true",
+        "canGetAndSetFMUState": "false", "canSerializeFMUState": "false",
+        "providesDirectionalDerivatives": "true" if derivatives else "false",
         "providesAdjointDerivatives": "false", "canHandleVariableCommunicationStepSize": "true",
         "providesIntermediateUpdate": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
         "hasEventMode": "false"})
@@ -394,7 +405,7 @@ def build_native_fmu(source: builder.FmuSource, out_dir: Path, fmi_version: int 
 
 
 def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi_version: int = 2,
-                      platforms: tuple[str, ...] = ("linux64", "win64")) -> list[Path]:
+                      platforms: tuple[str, ...] = ("linux64", "win64"), derivatives: bool = True) -> list[Path]:
     """Build the native ``sources`` FMUs into ``out_dir``, all replacing the older ones or none.
 
     The models are traced and generated one after the other (CasADi in one thread), then every
@@ -421,11 +432,11 @@ def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi
             root2 = _python_description(source)
             token = "{" + str(uuid.uuid4()) + "}"
             generated = generate_sources(identifier, TRACERS[identifier](), _variables(root2), token,
-                                         folder / "sources")
+                                         folder / "sources", derivatives)
             binaries = {platform: folder / PLATFORMS[fmi_version][platform] / f"{identifier}{SUFFIX[platform]}"
                         for platform in platforms}
             jobs += [(platform, folder / "sources", binary) for platform, binary in binaries.items()]
-            prepared.append((source, root2, token, generated, binaries))
+            prepared.append((source, root2, token, generated, binaries, derivatives))
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
             compiling = [pool.submit(compile_binary, platform, folder, fmi_version, binary)
                          for platform, folder, binary in jobs]
@@ -440,12 +451,12 @@ def build_native_fmus(sources: list[builder.FmuSource], out_dir: str | Path, fmi
         with staged_folder(out_dir, names) as stage:
             for item, name in zip(prepared, names, strict=True):
                 with stage.file(name) as destination:
-                    _package(*item, fmi_version, destination)
+                    _package(*item, fmi_version=fmi_version, destination=destination)
     return [out_dir / name for name in names]
 
 
 def _package(source: builder.FmuSource, root2: ET.Element, token: str, generated: list[Path],
-             binaries: dict[str, Path], fmi_version: int, destination: Path) -> None:
+             binaries: dict[str, Path], derivatives: bool, fmi_version: int, destination: Path) -> None:
     """Pack one native FMU into the file ``destination``."""
     identifier = source.model_name
     names = [path.name for path in generated]
@@ -457,16 +468,17 @@ def _package(source: builder.FmuSource, root2: ET.Element, token: str, generated
                 continue  # the other FMI version's glue
             fmu.write(path, f"sources/{path.name}")
         if fmi_version == 2:
-            description = _fmi2_description(root2, identifier, token, names)
+            description = _fmi2_description(root2, identifier, token, names, derivatives)
         else:
-            description = _fmi3_description(root2, identifier, token)
+            description = _fmi3_description(root2, identifier, token, derivatives)
             fmu.writestr("sources/buildDescription.xml", _build_description(identifier, names))
         fmu.writestr("modelDescription.xml", description)
         fmu.writestr("documentation/index.html", _documentation(source, root2, fmi_version, list(binaries)))
 
 
 def build_native_all(out_dir: str | Path, fmi_version: int = 2,
-                     platforms: tuple[str, ...] = ("linux64", "win64")) -> list[Path]:
-    """Build every FMU that has a native build; returns their paths."""
+                     platforms: tuple[str, ...] = ("linux64", "win64"), derivatives: bool = True) -> list[Path]:
+    """Build every FMU that has a native build (with directional derivatives unless told not
+    to: :func:`generate_sources`); returns their paths."""
     return build_native_fmus([source for source in builder.FMUS if source.model_name in TRACERS], out_dir,
-                             fmi_version, platforms)
+                             fmi_version, platforms, derivatives)

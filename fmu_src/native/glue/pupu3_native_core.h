@@ -552,6 +552,11 @@ static int p3_directional_derivative(P3Core *c, const char *function, const unsi
 {
     double du[N_INPUTS + 1], dy[N_OUTPUTS + 1];
     char what[160];
+    if (!MODEL_HAS_DERIVATIVES) {
+        p3_log(c, P3_ERROR, "%s: this build of the FMU has no directional derivatives (pupu3 build-fmu --native"
+               " builds them; pupu3 cosim's cache leaves them out)", function);
+        return P3_ERROR;
+    }
     memset(du, 0, sizeof(du));
     for (size_t j = 0; j < n_knowns; j++) {
         int index = 0;
