@@ -369,6 +369,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="FMI version of the native FMUs: 2 (default) or 3, co-simulation")
     build.add_argument("--platforms", default="linux64,win64", metavar="LIST",
                        help="native binaries to build, comma-separated from linux64, win64 (default both)")
+    build.add_argument("--no-derivatives", action="store_true",
+                       help="native FMUs without directional derivatives: a third of the compiler's time, for hosts"
+                            " that never ask for them (pupu3 cosim's own cache builds so)")
     build.set_defaults(run=run_build_fmu)
 
     glossary = commands.add_parser(
@@ -618,6 +621,8 @@ def run_build_fmu(args: argparse.Namespace) -> None:
     if not args.native:
         if args.fmi_version != 2:
             raise UserError("--fmi-version 3 needs --native: the pythonfmu FMUs are FMI 2.0")
+        if args.no_derivatives:
+            raise UserError("--no-derivatives is for --native: the pythonfmu FMUs have no directional derivatives")
         from fmu_src.builder import build_all
 
         for path in build_all(args.out or Path("build") / "fmu"):
@@ -630,7 +635,7 @@ def run_build_fmu(args: argparse.Namespace) -> None:
     if unknown or not platforms:
         raise UserError(f"--platforms: {', '.join(unknown) or 'none given'}: choose from {', '.join(PLATFORMS[2])}")
     out = args.out or Path("build") / ("fmu-native" if args.fmi_version == 2 else "fmu-native-fmi3")
-    for path in build_native_all(out, args.fmi_version, platforms):
+    for path in build_native_all(out, args.fmi_version, platforms, derivatives=not args.no_derivatives):
         print(f"built {path} (native, FMI {args.fmi_version}.0, {', '.join(platforms)})")
 
 

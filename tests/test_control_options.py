@@ -53,3 +53,8 @@ def test_every_problem_of_the_controller_table_at_once(tmp_path):
 def test_the_cascades_options_refuse_what_cannot_be(tmp_path, arguments, words):
     refused(pupu3("cosim", "--example", "vertical", "--out", str(tmp_path / "out"), *arguments), *words)
     assert not (tmp_path / "out").exists()
+
+
+def test_no_derivatives_is_for_the_native_build(tmp_path):
+    refused(pupu3("build-fmu", "--no-derivatives", "--out", str(tmp_path / "out")), "--no-derivatives", "--native")
+    assert not (tmp_path / "out").exists()

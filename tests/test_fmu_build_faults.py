@@ -45,6 +45,9 @@ FAKE_COMPILERS = {
                    "it wrote a library that does not export fmi2CancelStep"),
 }
 
+NATIVE = ["--native", "--no-derivatives", "--platforms", "linux64"]
+"""A native build for these tests: the faults are the build's, not the derivatives' (a third of the compiling)."""
+
 
 def _fake_compiler(tmp_path: Path, body: str) -> dict[str, str]:
     """An environment whose PATH finds a ``gcc`` that runs ``body`` (sh) first."""
@@ -96,14 +99,14 @@ def test_a_faulty_compiler_leaves_the_folder_as_it_was_and_says_what_it_did(good
     body, said = FAKE_COMPILERS[fault]
     env = _fake_compiler(tmp_path, body)
     before = _contents(good_native)
-    done = _pupu3(["build-fmu", "--native", "--platforms", "linux64", "--out", str(good_native)], env, tmp_path)
+    done = _pupu3(["build-fmu", *NATIVE, "--out", str(good_native)], env, tmp_path)
     assert done.returncode == 2
     line = _one_line(done.stderr)
     assert line.startswith("pupu3: error: ") and "failed to compile the native" in line and said in line, line
     assert _contents(good_native) == before  # the good FMUs byte for byte, and nothing else
 
     new = tmp_path / "new" / "deeper"
-    done = _pupu3(["build-fmu", "--native", "--platforms", "linux64", "--out", str(new)], env, tmp_path)
+    done = _pupu3(["build-fmu", *NATIVE, "--out", str(new)], env, tmp_path)
     assert done.returncode == 2 and said in _one_line(done.stderr)
     assert not (tmp_path / "new").exists()  # neither folder the build would have made
 
@@ -127,7 +130,7 @@ def test_ctrl_c_while_compiling_leaves_the_folder_as_it_was(good_native, tmp_pat
     env = _fake_compiler(tmp_path, "kill -INT $PPID\nexit 1\n")
     before = _contents(good_native)
     for out in (good_native, tmp_path / "new" / "deeper"):
-        done = _pupu3(["build-fmu", "--native", "--platforms", "linux64", "--out", str(out)], env, tmp_path)
+        done = _pupu3(["build-fmu", *NATIVE, "--out", str(out)], env, tmp_path)
         assert done.returncode == 130 and "interrupted" in _one_line(done.stderr)
     assert _contents(good_native) == before
     assert not (tmp_path / "new").exists()
@@ -171,7 +174,7 @@ _WRITE_FAULT = textwrap.dedent("""
 
 def _build_with_write_fault(out: Path, stem: str, fault: str, native: bool, cwd: Path,
                             env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
-    options = ["--native", "--platforms", "linux64"] if native else []
+    options = NATIVE if native else []
     return subprocess.run([sys.executable, "-c", _WRITE_FAULT, str(out), stem, fault, *options], capture_output=True,
                           text=True, cwd=cwd, env=env, check=False, timeout=900)
 
@@ -265,7 +268,7 @@ def test_four_concurrent_builds_into_one_folder_all_succeed(tmp_path):
 @needs_gcc
 @pytest.mark.slow
 def test_four_concurrent_native_builds_into_one_folder_all_succeed(tmp_path):
-    results = _concurrent_builds(tmp_path / "same", ["--native", "--platforms", "linux64"], tmp_path)
+    results = _concurrent_builds(tmp_path / "same", NATIVE, tmp_path)
     assert results == [(0, "")] * 4
     _assert_whole_fmus(tmp_path / "same", NATIVE_MODELS)
 
