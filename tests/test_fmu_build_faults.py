@@ -127,7 +127,8 @@ def test_cosim_falls_back_to_pythonfmu_when_the_compiler_writes_a_broken_binary(
 
 def test_ctrl_c_while_compiling_leaves_the_folder_as_it_was(good_native, tmp_path):
     """Ctrl-C reaches the build while a compiler runs (here the compiler sends it to its parent)."""
-    env = _fake_compiler(tmp_path, "kill -INT $PPID\nexit 1\n")
+    # the signal first: a compiler that also exits at once races its own failure against the Ctrl-C
+    env = _fake_compiler(tmp_path, "kill -INT $PPID\nsleep 5\nexit 1\n")
     before = _contents(good_native)
     for out in (good_native, tmp_path / "new" / "deeper"):
         done = _pupu3(["build-fmu", *NATIVE, "--out", str(out)], env, tmp_path)
