@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
@@ -58,9 +59,15 @@ def _fake_compiler(tmp_path: Path, body: str) -> dict[str, str]:
     return dict(os.environ, PATH=f"{folder}{os.pathsep}{os.environ['PATH']}")
 
 
+def _default_interrupt() -> None:
+    # a pytest-xdist worker ignores SIGINT, and an ignored signal stays ignored across exec: the
+    # command under test must take Ctrl-C as a user's shell gives it
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _pupu3(args: list[str], env: dict[str, str] | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "pupu3", *args], capture_output=True, text=True, env=env, cwd=cwd,
-                          check=False, timeout=900)
+                          check=False, timeout=900, preexec_fn=_default_interrupt)
 
 
 def _contents(folder: Path) -> dict[str, bytes]:
