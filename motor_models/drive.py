@@ -66,7 +66,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from types import SimpleNamespace
 
 import numpy as np
@@ -125,8 +125,8 @@ class CurrentLoop:
     rate: float
 
     def __post_init__(self) -> None:
-        for name in ("gain", "voltage_max", "continuous_current", "peak_current", "peak_duration", "rate"):
-            value = getattr(self, name)
+        for item in fields(CurrentLoop):  # its own figures; a subclass's added ones are not a loop's
+            name, value = item.name, getattr(self, item.name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
                 raise DriveError(f"current loop: {name} must be a positive finite number, got {value!r}")
         if self.peak_current < self.continuous_current:

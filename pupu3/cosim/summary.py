@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motor_models import Gear
+from motor_models import CurrentLoop, Gear
 from motor_models.control_design import LoopMargins, PidDesign
 from motor_models.sampled import held_sum, per_column, trapezoid
 from pupu3_model import LEGS
@@ -127,16 +127,10 @@ class LoopModeMargins:
 
 
 @dataclass(frozen=True)
-class CurrentLoopSummary:
-    """The amplifier's current loop as the drives close it (``motor_models.drive.CurrentLoop``),
-    and its closed-loop ``bandwidth_hz`` [Hz] on the motor."""
+class CurrentLoopSummary(CurrentLoop):
+    """The amplifier's current loop as the drives close it (its fields), and its closed-loop
+    ``bandwidth_hz`` [Hz] on the motor."""
 
-    gain: float
-    voltage_max: float
-    continuous_current: float
-    peak_current: float
-    peak_duration: float
-    rate: float
     bandwidth_hz: float
 
 
