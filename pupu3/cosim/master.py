@@ -122,6 +122,10 @@ class CosimConfig:
     (the reference's forces). ``controller_params`` is the robot the controller believes in
     (its reference forces and feedforward; default: the plant's). ``voltages`` drives the
     plant open loop with these terminal voltages instead of the controllers.
+    ``controller_drive`` is the (motor, screw, gear) the controller believes in: its loops'
+    design, its current loop's tuning and its feedforward (default: the plant's ``motor``,
+    ``screw``, ``gear``). A Monte Carlo case drives a sampled plant under the loops commissioned on
+    the catalog's drive (``pupu3.sizing.odds``).
     """
 
     motor: DCMotor = field(default_factory=lambda: load_motor(DEFAULT_MOTOR))
@@ -137,12 +141,18 @@ class CosimConfig:
     voltages: VoltageSchedule | None = None
     control: str = "cascade"
     amplifier: Amplifier | None = None
+    controller_drive: tuple[DCMotor, LeadScrew, Gear] | None = None
 
     def __post_init__(self) -> None:
         if self.load not in LOADS:
             raise ValueError(f"load must be one of {', '.join(LOADS)}, got {self.load!r}")
         if self.control not in CONTROLS:
             raise ValueError(f"control must be one of {', '.join(CONTROLS)}, got {self.control!r}")
+
+    @property
+    def believed_drive(self) -> tuple[DCMotor, LeadScrew, Gear]:
+        """The (motor, screw, gear) the controller believes in: ``controller_drive``, else the plant's."""
+        return self.controller_drive or (self.motor, self.screw, self.gear)
 
     @property
     def cascaded(self) -> bool:
@@ -154,7 +164,7 @@ class CosimConfig:
         if not self.cascaded:
             return None
         amplifier = self.amplifier or load_amplifier(DEFAULT_AMPLIFIER)
-        return CurrentLoop.of(amplifier, self.motor, current_limit=self.current_limit)
+        return CurrentLoop.of(amplifier, self.believed_drive[0], current_limit=self.current_limit)
 
 
 @dataclass
@@ -386,10 +396,10 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
     coupled = config.load == "coupled"
     first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
     lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
-    design_drive = Drive(config.motor, config.screw, config.gear)
+    design_drive = Drive(*config.believed_drive)
     # the plant the controller believes in: with the robot in the loop, each drive carries its
     # diagonal mass of M; designed at the start pose, checked at the middle and end poses
-    motor = config.motor
+    motor = config.believed_drive[0]
     current_loop = config.current_loop()
     pose_margins = None
     if current_loop is not None:
@@ -461,7 +471,7 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                     if isinstance(design, CascadeDesign)
                     else ControllerSummary.of(design, config.feedforward, config.current_limit, *pose_margins)),
         legs=summarize(columns, config.motor.supply_voltage if current_loop is None else current_loop.voltage_max),
-        end_stops=stop_contacts(columns, design_drive, *stops),
+        end_stops=stop_contacts(columns, Drive(config.motor, config.screw, config.gear), *stops),
         warnings=run_warnings(columns, config.motor, config.current_limit, actual.condition),
         inputs=run_inputs(None, params, config.controller_params, (), config.dt,
                           drive={part: entry(getattr(config, part)) for part in ("motor", "screw", "gear")}
@@ -526,9 +536,9 @@ def _loop(times, inputs, h, reference, plant, drives, controllers, carried, conf
     n = len(times)
     rows = []  # one tuple per step: the per-leg columns of A, then B, then C
     feedforward = config.feedforward
-    inverse = Drive(config.motor, config.screw, config.gear)  # the feedforward's inverse model
+    inverse = Drive(*config.believed_drive)  # the feedforward's inverse model
     voltage_demand, torque_demand = inverse.voltage_demand, inverse.torque_demand
-    torque_constant = config.motor.torque_constant
+    torque_constant = inverse.motor.torque_constant
     # the coupling outputs after the drive's own (COUPLING_OUTPUTS): next, per volt, per newton, per ampere
     nxt = len(DRIVE_OUTPUTS)
     per_command = nxt + (3 if cascaded else 1)
