@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pupu3_model.scalar_ops import FLOAT_OPS
+
 from .control_design import DesignError, LoopMargins
 from .drive import CurrentLoop, Drive
 
@@ -395,25 +397,29 @@ class CascadeController:
     in the direction the error pushes: anti-windup).
     """
 
-    def __init__(self, design: CascadeDesign, travel_per_radian: float, current_limit: float):
+    def __init__(self, design: CascadeDesign, travel_per_radian: float, current_limit: float, ops=FLOAT_OPS):
         self.design = design
         self.travel = travel_per_radian
         self.limit = current_limit
+        self._ops = ops
         self.reset()
 
     def reset(self) -> None:
-        self.integral = 0.0
-        self.previous_error = 0.0
+        self.integral = 0.0 * self.limit
+        self.previous_error = 0.0 * self.limit
 
     def update(self, reference: float, velocity: float, measured: float, speed: float, feedforward: float) -> float:
-        d = self.design
+        """One controller period; floats, or with ``ops`` = ``ARRAY_OPS`` (pupu3_model.scalar_ops)
+        arrays of many legs at once, the design's gains and the limit arrays of theirs."""
+        d, ops, limit = self.design, self._ops, self.limit
         speed_ref = (velocity + d.position_gain * (reference - measured)) / self.travel
         error = speed_ref - speed
         b0, b1, a1 = d.integral
         integral = b0 * error + b1 * self.previous_error - a1 * self.integral
         wanted = feedforward + d.speed_gain * error + integral
-        current = min(max(wanted, -self.limit), self.limit)
-        if current == wanted or (wanted > self.limit and error < 0) or (wanted < -self.limit and error > 0):
-            self.integral = integral
+        current = ops.fmin(ops.fmax(wanted, -limit), limit)
+        free = ops.any_of(current == wanted, ops.all_of(wanted > limit, error < 0),
+                          ops.all_of(wanted < -limit, error > 0))
+        self.integral = ops.where(free, integral, self.integral)
         self.previous_error = error
         return current

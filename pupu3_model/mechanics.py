@@ -338,21 +338,24 @@ class PlatformPoses:
     condition: np.ndarray
 
 
-def platform_poses(params: RobotParameters, lam, time=None) -> PlatformPoses:
+def platform_poses(params: RobotParameters, lam, time=None, position=None) -> PlatformPoses:
     """Forward kinematics of N samples at once: the platform centre G with the nuts at ``lam``
     (N, 3) [m] (legs A, B, C), on the working branch continuous with the central configuration
     (:meth:`ActuatorSpaceModel.forward_kinematics`, vectorized), and how near a singularity each
     leg is there. Nothing but the pose's existence is checked (no stroke, joint-angle or
     condition limit: a co-simulation reports those, :mod:`pupu3.cosim.summary`). Raises
     :class:`WorkspaceError` at the first sample (of ``time`` (N,) [s], if given) where no such
-    pose exists."""
+    pose exists. ``position`` (N, 3) [m]: the poses already found (the ensemble's mechanics, step
+    by step), which are then only checked against ``lam``, not solved for again."""
     from .kinematics import solve_motion
 
     lam = np.asarray(lam, dtype=float).reshape(-1, 3)
     time = np.arange(len(lam), dtype=float) if time is None else np.asarray(time, dtype=float)
-    position, _, found = _closure_poses(params, lam)
-    if not found.all():
-        _refuse(time, lam, int(np.argmax(~found)))
+    if position is None:
+        position, _, found = _closure_poses(params, lam)
+        if not found.all():
+            _refuse(time, lam, int(np.argmax(~found)))
+    position = np.asarray(position, dtype=float).reshape(-1, 3)
     rest = np.zeros_like(position)
     setup, motion = solve_motion(params, position, rest, rest, time, check=False)
     with np.errstate(invalid="ignore"):

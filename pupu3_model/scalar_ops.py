@@ -31,3 +31,26 @@ FLOAT_OPS = SimpleNamespace(
     all_of=lambda *conditions: all(conditions), any_of=lambda *conditions: any(conditions),
     negate=lambda condition: not condition, where=_where, branch=_branch, symbolic=False)
 """The operations on plain floats."""
+
+
+def _array_branch(condition, if_true, if_false, *args):
+    import numpy as np
+
+    with np.errstate(all="ignore"):  # the side not taken may divide by zero: it is masked
+        return np.where(condition, if_true(*args), if_false(*args))
+
+
+def _array_ops():
+    import numpy as np
+
+    return SimpleNamespace(
+        sqrt=np.sqrt, sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, atan2=np.arctan2, tanh=np.tanh,
+        exp=np.exp, log=np.log, ceil=np.ceil, fabs=np.abs, fmin=np.minimum, fmax=np.maximum,
+        all_of=lambda *conditions: np.logical_and.reduce(conditions),
+        any_of=lambda *conditions: np.logical_or.reduce(conditions),
+        negate=np.logical_not, where=np.where, branch=_array_branch, symbolic=False)
+
+
+ARRAY_OPS = _array_ops()
+"""The operations on numpy arrays, element by element (many cases at once: the ensemble's
+controllers); ``branch`` computes both sides and selects."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -74,6 +75,10 @@ def _native_fmu_cache(tmp_path_factory):
     environment), share one build instead of compiling once each."""
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("PUPU3_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        # the ensemble's kernels (fmu_src.native.vector): one build for the session's workers
+        base = tmp_path_factory.getbasetemp()
+        shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+        patch.setenv("PUPU3_KERNEL_DIR", str(shared / "ensemble-kernels"))
         yield
 
 

@@ -1,22 +1,50 @@
 """Many co-simulations that share a trajectory and a step, stepped together.
 
 ``run_ensemble(cases, trajectory)`` yields, case by case and in order, what
-``run_cosimulation(case.params, trajectory, case.config, backend="python")`` returns for each
-case, or the error (a :class:`pupu3_model.errors.Pupu3Error`, or a
-:class:`motor_models.control_design.DesignError`) that call would raise: one case that cannot
-be simulated does not stop the others.
+``run_cosimulation(case.params, trajectory, case.config)`` returns for each case, or the error (a
+:class:`pupu3_model.errors.Pupu3Error`, or a :class:`motor_models.control_design.DesignError`)
+that call would raise: one case that cannot be simulated does not stop the others.
+
+How: the cases step in lock-step, the master's loop (``master._loop``) run once for all of
+them on numpy arrays over cases and legs. The robot's mechanics and the drives are the native
+FMUs' very functions (traced by CasADi from ``pupu3_model`` and ``motor_models.Drive``:
+:mod:`fmu_src.native.models`), compiled as kernels over many cases
+(:mod:`fmu_src.native.vector`); the cascade's speed and position loops are
+``motor_models.cascade.CascadeController`` itself, on arrays (``pupu3_model.scalar_ops.ARRAY_OPS``);
+each case's reference, feedforward and loop design are those of its own run (``master._plan``),
+and its result is made as a single run's (``master._finish``). So no physics is written twice,
+and a case equals its own ``run_cosimulation`` to rounding.
+
+Cases the kernels do not cover (no C compiler here, a robot with its own inertia tensors, which
+the FMUs do not take, open-loop voltages, the voltage-mode PID) run one by one through
+``run_cosimulation`` with ``backend="python"``, in the same order.
 """
 
 from __future__ import annotations
 
+import functools
+import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-from motor_models.control_design import DesignError
-from pupu3_model import RobotParameters, Trajectory
-from pupu3_model.errors import Pupu3Error
+import numpy as np
 
-from .master import CosimConfig, CosimResult, run_cosimulation
+from motor_models import OUTPUTS as DRIVE_OUTPUTS
+from motor_models.cascade import CascadeController
+from motor_models.control_design import DesignError
+from motor_models.drive import Drive
+from motor_models.quantities import drive_parameters
+from pupu3_model import LEGS, RobotParameters, Trajectory, inverse_dynamics
+from pupu3_model.errors import DriveError, Pupu3Error, SingularityError, TrajectoryError, WorkspaceError
+from pupu3_model.scalar_ops import ARRAY_OPS
+
+from .master import PER_LEG_COLUMNS, CosimConfig, CosimResult, _finish, _plan, on_grid, run_cosimulation
+
+CHUNK = 512
+"""Cases stepped together at most (memory: a chunk's time series of every leg column)."""
+_INERTIAS = ("J1", "J2", "J3", "J4", "Jp")
+_ERRORS = {"DriveError": DriveError, "WorkspaceError": WorkspaceError, "SingularityError": SingularityError,
+           "TrajectoryError": TrajectoryError}
 
 
 @dataclass(frozen=True)
@@ -27,12 +55,308 @@ class EnsembleCase:
     config: CosimConfig
 
 
+@functools.lru_cache(maxsize=1)
+def _models():
+    from fmu_src.native.models import TRACERS
+
+    return TRACERS["LeadScrewDrive"](), TRACERS["PUPU3Mechanics"]()
+
+
+@functools.lru_cache(maxsize=1)
+def kernels():
+    """The ensemble's compiled kernels (built once into pupu3's cache folder), or None where
+    this machine cannot build them."""
+    from fmu_src.native.vector import KernelBuildError, build_kernels, kernels_available
+
+    if not kernels_available():
+        return None
+    drive, mechanics = _models()
+    try:
+        return build_kernels({"drive_inputs": drive.inputs, "step_start": drive.step_start,
+                              "step_end": drive.step_end, "drive_outputs": drive.evaluate,
+                              "coupling": drive.coupling, "mechanics": mechanics.evaluate},
+                             lanes={"piece": drive.piece})
+    except KernelBuildError:
+        return None
+
+
+def _kernel_case(case: EnsembleCase) -> bool:
+    """Whether the kernels run this case as its own run would (else it runs alone)."""
+    config, params = case.config, case.params
+    return (config.cascaded and config.load == "coupled"
+            and all(getattr(params, name) is None for name in _INERTIAS))
+
+
 def run_ensemble(cases: Sequence[EnsembleCase], trajectory: Trajectory, progress: bool | None = None,
-                 ) -> Iterator[CosimResult | Pupu3Error | DesignError]:
-    """Each case's co-simulation along ``trajectory`` (all cases must share its ``config.dt``),
-    in order; a case that cannot be simulated yields its error instead of a result."""
-    for case in cases:
+                 threads: int | None = None, chunk: int = CHUNK) -> Iterator[CosimResult | Pupu3Error | DesignError]:
+    """Each case's co-simulation along ``trajectory`` (all cases must share one ``config.dt``),
+    in order; a case that cannot be simulated yields its error instead of a result.
+
+    ``threads``: the kernels' threads (default: the cores this process may use); ``chunk``: the
+    most cases stepped at once."""
+    cases = list(cases)
+    if not cases:
+        return
+    steps = {case.config.dt for case in cases}
+    if len(steps) != 1:
+        raise ValueError(f"the cases of an ensemble share one step, got dt = {sorted(steps)}")
+    library = kernels()
+    if threads is None:
+        threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    motion = on_grid(trajectory, cases[0].config.dt)
+    start = 0
+    while start < len(cases):
+        if library is None or not _kernel_case(cases[start]):
+            yield _alone(cases[start], trajectory)
+            start += 1
+            continue
+        stop = start
+        while stop < len(cases) and stop - start < chunk and _kernel_case(cases[stop]):
+            stop += 1
+        library.threads = max(1, int(threads))
+        yield from _run_chunk(cases[start:stop], motion, library)
+        start = stop
+
+
+def _alone(case: EnsembleCase, trajectory: Trajectory):
+    try:
+        return run_cosimulation(case.params, trajectory, case.config, backend="python", progress=False)
+    except (Pupu3Error, DesignError) as error:
+        return error
+
+
+def _padded(count: int) -> int:
+    from fmu_src.native.vector import BLOCK
+
+    return -(-count // BLOCK) * BLOCK
+
+
+def _lanes(rows: list[list[float]], width: int) -> np.ndarray:
+    """(values, lanes) C-contiguous from one row of values per lane, padded to ``width`` lanes
+    with copies of the first (a valid case, so the padding computes nothing odd)."""
+    array = np.array(rows, dtype=float)
+    if len(array) < width:
+        array = np.concatenate([array, np.repeat(array[:1], width - len(array), axis=0)])
+    return np.ascontiguousarray(array.T)
+
+
+class _Failure:
+    """Why a case stopped, and when."""
+
+    def __init__(self, error: Exception):
+        self.error = error
+
+
+def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
+    n_cases = len(cases)
+    h = cases[0].config.dt
+    inputs = motion.samples().tolist()
+    times = motion.time
+    n = len(times)
+    results: list = [None] * n_cases
+    plans, references, feedforwards, controllers_of = [], [], [], []
+    reference_cache: dict = {}
+    designs: dict = {}
+    for index, case in enumerate(cases):
+        config = case.config
         try:
-            yield run_cosimulation(case.params, trajectory, case.config, backend="python", progress=False)
+            plan = _plan(case.params, motion, config, inputs, times, designs)
+            # the reference the controller follows and its feedforward: the believed robot's
+            # inverse dynamics along the whole motion at once (the plant's state does not enter it)
+            key = next((other for other, cached in reference_cache.items() if cached[0] == plan.believed), index)
+            if key not in reference_cache:
+                reference_cache[key] = (plan.believed, inverse_dynamics(plan.believed, motion))
+            forces = reference_cache[key][1]
         except (Pupu3Error, DesignError) as error:
-            yield error
+            results[index] = _Failure(error)
+            plans.append(None)
+            continue
+        plans.append(plan)
+        references.append(forces)
+        inverse = Drive(*config.believed_drive)
+        ff = inverse.torque_demand(forces.f10, forces.lambda_dot, forces.lambda_ddot) / inverse.motor.torque_constant
+        feedforwards.append(ff if config.feedforward else np.zeros_like(ff))
+        controllers_of.append(plan.controllers[0])
+    live = [k for k in range(n_cases) if plans[k] is not None]
+    if not live:
+        return [r.error for r in results]
+    count = len(live)
+    legs = count * 3
+    width_legs, width_cases = _padded(legs), _padded(count)
+
+    # the drives' parameters, per lane (case-major, legs A, B, C), as the drive FMU takes them
+    drive_rows, robot_rows = [], []
+    for k in live:
+        plan, config = plans[k], cases[k].config
+        for j in range(3):
+            values = drive_parameters(config.motor, config.screw, config.gear, plan.lambda0[j], h, *plan.stops,
+                                      plan.current_loop)
+            drive_rows.append([float(v) for v in values.values()])
+        robot_rows.append([float(v) for v in cases[k].params.scalars().values()])
+    p_drive = _lanes(drive_rows, width_legs)
+    p_robot = _lanes(robot_rows, width_cases)
+    carried = np.array([plans[k].carried for k in live], dtype=float)  # (count, 3)
+
+    # the controllers: CascadeController on arrays of every leg, each with its case's design
+    def lane_values(values):
+        return np.repeat(np.asarray(values, dtype=float), 3)
+
+    designs = [c.design for c in controllers_of]
+    gains = type("Gains", (), {})()
+    gains.position_gain = lane_values([d.position_gain for d in designs])
+    gains.speed_gain = lane_values([d.speed_gain for d in designs])
+    gains.integral = tuple(lane_values([d.integral[m] for d in designs]) for m in range(3))
+    controller = CascadeController(gains, lane_values([c.travel for c in controllers_of]),
+                                   lane_values([c.limit for c in controllers_of]), ops=ARRAY_OPS)
+    ref = np.stack([np.column_stack([r.lambda_, r.lambda_dot, r.f10]) for r in references])  # (count, n, 9)
+    ff = np.stack(feedforwards)  # (count, n, 3)
+
+    x_drive = np.zeros((9, width_legs))  # the drive's state (native models.DRIVE_STATE), at rest
+    u_drive = np.zeros((4, width_legs))  # u, f_load, load_mass, current_ref
+    u_drive[2, :legs] = carried.ravel()
+    u_drive[2, legs:] = u_drive[2, 0]
+    # the mechanics' state: the last pose, from the motion's first (as the Python mechanics)
+    x_robot = _lanes([list(motion.position[0])] * count, width_cases)
+    alive = np.ones(count, dtype=bool)
+    failures: dict[int, Exception] = {}
+
+    def fail(lanes_ok, message_of, legs_axis: bool, time: float):
+        """Stop the cases whose lanes failed a check, with its message."""
+        bad = np.flatnonzero(~lanes_ok[: legs if legs_axis else count])
+        for lane in bad:
+            case = lane // 3 if legs_axis else lane
+            if alive[case]:
+                alive[case] = False
+                failures[case] = message_of(lane, time)
+
+    def outputs_and_coupling():
+        (y,) = library.call("drive_outputs", p_drive, u_drive, x_drive)[:1]
+        end = _pieces(library, p_drive, u_drive, x_drive, p_drive[_COUPLING_STEP])
+        (coupling,) = library.call("coupling", p_drive, u_drive, x_drive, end)[:1]
+        return np.concatenate([y, coupling])
+
+    states = outputs_and_coupling()
+    columns = {name: np.zeros((n, count, 3)) for name in PER_LEG_COLUMNS}
+    poses = np.zeros((n, count, 3))  # the platform's, where the mechanics finds it at each row's nuts
+    applied = np.zeros(legs)
+    loads = np.zeros(legs)
+    lam_ddot = np.zeros(legs)
+    nxt = len(DRIVE_OUTPUTS)
+    per_command, per_newton_row = nxt + 3, nxt + 2
+    controller.reset()
+    for k in range(n):
+        t = float(times[k])
+        r = ref[:, k, :]  # (count, 9): lambda_ref, lambda_dot_ref, f10_ref
+        lam, lam_dot, speed = states[0, :legs], states[1, :legs], states[4, :legs]
+        commands = controller.update(r[:, 0:3].ravel(), r[:, 3:6].ravel(), lam, speed, ff[:, k, :].ravel())
+        free = states[nxt, :legs] + states[per_command, :legs] * (commands - applied) - states[per_newton_row,
+                                                                                               :legs] * loads
+        per_newton = states[per_newton_row, :legs]
+        u_robot = np.concatenate([lam.reshape(count, 3), lam_dot.reshape(count, 3), lam_ddot.reshape(count, 3),
+                                  free.reshape(count, 3), per_newton.reshape(count, 3), carried], axis=1)
+        y_robot, x_new, ok, values = library.call("mechanics", p_robot, _lanes(u_robot, width_cases), x_robot)
+        ok_robot = np.all(ok == 1.0, axis=0)
+        if not ok_robot[:count].all():
+            fail(ok_robot, lambda lane, time, ok=ok, values=values: _check_error(
+                _models()[1].checks, ok[:, lane], values[:, lane], time), False, t)
+        x_robot = np.where(ok_robot, x_new, x_robot)
+        forces = y_robot[9:24, :count]  # f10, f21, f32, f43, f54 of A, B, C
+        poses[k] = y_robot[0:3, :count].T
+        f_load = y_robot[36:39, :count].T.ravel()
+        for m, name in enumerate(("f10", "f21", "f32", "f43", "f54")):
+            columns[name][k] = forces[3 * m:3 * m + 3].T
+        columns["lambda_ref"][k] = r[:, 0:3]
+        columns["lambda"][k] = lam.reshape(count, 3)
+        columns["error"][k] = (r[:, 0:3].ravel() - lam).reshape(count, 3)
+        columns["u"][k] = states[8, :legs].reshape(count, 3)
+        for m, name in enumerate(("current", "torque", "speed", "power_electrical", "power_mechanical",
+                                  "temperature_winding")):
+            columns[name][k] = states[2 + m, :legs].reshape(count, 3)
+        columns["current_ref"][k] = commands.reshape(count, 3)
+        if k + 1 == n:
+            break
+        loads = f_load
+        u_drive[3, :legs] = commands
+        u_drive[1, :legs] = loads
+        u_drive[:, legs:] = u_drive[:, :1]
+        ok_in, values_in = library.call("drive_inputs", p_drive, u_drive)
+        ok_inputs = np.all(ok_in == 1.0, axis=0)
+        if not ok_inputs[:legs].all():
+            fail(ok_inputs, lambda lane, time, ok=ok_in, values=values_in: _check_error(
+                _models()[0].input_checks, ok[:, lane], values[:, lane], time, lane % 3), True, t)
+        step_h = np.full((1, width_legs), h)
+        end, totals = _pieces(library, p_drive, u_drive, x_drive, step_h, with_totals=True)
+        x_new, ok_step, values_step = library.call("step_end", p_drive, u_drive, x_drive, end, totals, step_h)
+        stepped = np.all(ok_step == 1.0, axis=0)
+        if not stepped[:legs].all():
+            fail(stepped, lambda lane, time, ok=ok_step, values=values_step: _check_error(
+                _models()[0].step_checks, ok[:, lane], values[:, lane], time, lane % 3), True, t)
+        x_drive = np.where(stepped, x_new, x_drive)
+        before = lam_dot
+        states = outputs_and_coupling()
+        lam_ddot = (states[1, :legs] - before) / h
+        applied = commands
+    for index, case_k in enumerate(live):
+        if not alive[index]:
+            results[case_k] = _Failure(failures[index])
+            continue
+        table = {name: columns[name][:, index, :] for name in PER_LEG_COLUMNS}
+        case = cases[case_k]
+        try:
+            results[case_k] = _finish(case.params, case.config, motion, plans[case_k], table,
+                                      "native models over an ensemble of cases", poses[:, index, :])
+        except (Pupu3Error, DesignError) as error:
+            results[case_k] = _Failure(error)
+    return [r.error if isinstance(r, _Failure) else r for r in results]
+
+
+def _pieces(library, p, u, x, step, with_totals: bool = False):
+    """A step of ``step`` [s] ((1, lanes) or a parameter row) from the state x: step_start's end,
+    or for the lanes it cuts, its sub-steps one after another (the native glue's p3_pieces)."""
+    step = np.ascontiguousarray(np.atleast_2d(step))
+    end, totals, pieces = library.call("step_start", p, u, x, step)
+    cut = np.flatnonzero(pieces[0] > 0.0)
+    if cut.size:
+        counts = pieces[0, cut].astype(int)
+        pp, uu, xx = (np.ascontiguousarray(a[:, cut]) for a in (p, u, x))
+        hh = np.ascontiguousarray(step[:, cut])
+        s = np.ascontiguousarray(xx[:3])
+        sums = np.zeros((totals.shape[0], cut.size))
+        piece_h = np.ascontiguousarray(hh / counts)
+        for m in range(int(counts.max())):
+            going = counts > m
+            s_new, part = library.call("piece", pp, uu, xx, s, piece_h, hh)
+            s = np.ascontiguousarray(np.where(going, s_new, s))
+            sums += np.where(going, part, 0.0)
+        end[:, cut] = s
+        totals[:, cut] = sums
+    return (end, totals) if with_totals else end
+
+
+def _check_error(checks, ok, values, time: float, leg: int | None = None) -> Exception:
+    """The error a failed check of a native model stands for, with its message and the time."""
+    for index, check in enumerate(checks):
+        if ok[index] != 1.0:
+            shown = tuple(float(v) for v in values[4 * index:4 * index + len(check.values)])
+            text = check.message % shown
+            kind, _, rest = text.partition(": ")
+            where = f"leg {LEGS[leg]}'s drive: " if leg is not None else ""
+            error = _ERRORS.get(kind, DriveError)
+            message = (rest if kind in _ERRORS else text)
+            return error(f"{where}{message} (at t = {time:.6g} s)")
+    return DriveError(f"a check failed at t = {time:.6g} s")
+
+
+def _coupling_step_row() -> int:
+    drive, _ = _models()
+    return drive.parameters.index("coupling_step")
+
+
+class _CouplingStep:
+    """The drive parameters' row of ``coupling_step`` (known once the drive is traced)."""
+
+    def __index__(self) -> int:
+        return _coupling_step_row()
+
+
+_COUPLING_STEP = _CouplingStep()

@@ -37,6 +37,7 @@ packages stepped directly (no FMI). They give the same numbers.
 from __future__ import annotations
 
 import dataclasses
+import pickle
 import sys
 import warnings
 from dataclasses import dataclass, field
@@ -390,36 +391,9 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                     fmu = "python"
     models = {"native": "native FMUs", "python": "pythonfmu FMUs"}[fmu] if backend == "fmu" else "Python, without FMI"
 
-    # the controller's robot has no end stops: a reference that runs into one is simulated, the
-    # plant's stops stopping its nut, and flagged (summary.end_stops), not refused
-    believed = dataclasses.replace(config.controller_params or params, stroke_min=-inf, stroke_max=inf)
-    coupled = config.load == "coupled"
-    first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
-    lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
-    design_drive = Drive(*config.believed_drive)
-    # the plant the controller believes in: with the robot in the loop, each drive carries its
-    # diagonal mass of M; designed at the start pose, checked at the middle and end poses
-    motor = config.believed_drive[0]
-    current_loop = config.current_loop()
-    pose_margins = None
-    if current_loop is not None:
-        design = design_cascade(design_drive, current_loop, _design_mass_matrices(believed, motion, coupled), h,
-                                config.crossover_hz, config.phase_margin_deg)
-        controllers = [CascadeController(design, design_drive.travel_per_radian, current_loop.peak_current)
-                       for _ in LEGS]
-    elif config.voltages is None:
-        design, pose_margins = _designed_loop(config, design_drive, believed, motion, coupled, h)
-        controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
-                                     motor.torque_constant) for _ in LEGS]
-    else:  # open loop: no controller runs, so none is designed (a drive no PID suits may still be driven)
-        design, controllers = None, None
-
-    if config.voltages is not None:
-        config.voltages.check(float(times[0]), motor.supply_voltage)
-    carried = (0.0, 0.0, 0.0)
-    if coupled:  # any split of M is exact; this one leaves little to exchange within a step (carried_masses)
-        carried = carried_masses(ActuatorSpaceModel(params).state(lambda0, (0.0, 0.0, 0.0)).mass_matrix)
-    stops = (params.stroke_min, params.stroke_max)  # the rails' end stops stop the nuts (Drive)
+    plan = _plan(params, motion, config, inputs, times)
+    believed, coupled, lambda0, controllers, current_loop, carried, stops = (
+        plan.believed, plan.coupled, plan.lambda0, plan.controllers, plan.current_loop, plan.carried, plan.stops)
     components = []
     try:
         plant = _ReferenceLoad()
@@ -450,10 +424,82 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
         for component in reversed(components):
             component.close()
 
+    return _finish(params, config, motion, plan, table, models)
+
+
+@dataclass
+class _Plan:
+    """What a run needs before it steps: the controller's robot, the start, the loops."""
+
+    believed: RobotParameters
+    coupled: bool
+    lambda0: tuple
+    design: PidDesign | CascadeDesign | None
+    controllers: list | None
+    pose_margins: list | None
+    current_loop: CurrentLoop | None
+    carried: tuple
+    stops: tuple
+
+
+def _plan(params: RobotParameters, motion: Trajectory, config: CosimConfig, inputs: list, times,
+          designs: dict | None = None) -> _Plan:
+    """The controller's robot and loops, the start at rest, the masses the drives carry.
+
+    ``designs``: loop designs already made along this ``motion``, by what they depend on (an
+    ensemble's cases under one commissioning share theirs); the new one is added."""
+    h = config.dt
+    # the controller's robot has no end stops: a reference that runs into one is simulated, the
+    # plant's stops stopping its nut, and flagged (summary.end_stops), not refused
+    believed = dataclasses.replace(config.controller_params or params, stroke_min=-inf, stroke_max=inf)
+    coupled = config.load == "coupled"
+    first = InverseDynamicsModel(params).evaluate(inputs[0][0:3], inputs[0][3:6], inputs[0][6:9], float(times[0]))
+    lambda0 = first[0:3]  # the robot starts at rest at the motion's first pose
+    design_drive = Drive(*config.believed_drive)
+    # the plant the controller believes in: with the robot in the loop, each drive carries its
+    # diagonal mass of M; designed at the start pose, checked at the middle and end poses
+    motor = config.believed_drive[0]
+    current_loop = config.current_loop()
+    pose_margins = None
+    key = None
+    if designs is not None:  # what a design depends on: the controller's beliefs and targets
+        key = pickle.dumps((believed, config.believed_drive, config.amplifier, config.crossover_hz,
+                            config.phase_margin_deg, config.current_limit, config.control, coupled, h))
+    if current_loop is not None:
+        design = designs.get(key) if key is not None else None
+        if design is None:
+            design = design_cascade(design_drive, current_loop, _design_mass_matrices(believed, motion, coupled), h,
+                                    config.crossover_hz, config.phase_margin_deg)
+            if key is not None:
+                designs[key] = design
+        controllers = [CascadeController(design, design_drive.travel_per_radian, current_loop.peak_current)
+                       for _ in LEGS]
+    elif config.voltages is None:
+        design, pose_margins = _designed_loop(config, design_drive, believed, motion, coupled, h)
+        controllers = [PidController(design, motor.supply_voltage, config.current_limit, motor.resistance,
+                                     motor.torque_constant) for _ in LEGS]
+    else:  # open loop: no controller runs, so none is designed (a drive no PID suits may still be driven)
+        design, controllers = None, None
+
+    if config.voltages is not None:
+        config.voltages.check(float(times[0]), motor.supply_voltage)
+    carried = (0.0, 0.0, 0.0)
+    if coupled:  # any split of M is exact; this one leaves little to exchange within a step (carried_masses)
+        carried = carried_masses(ActuatorSpaceModel(params).state(lambda0, (0.0, 0.0, 0.0)).mass_matrix)
+    stops = (params.stroke_min, params.stroke_max)  # the rails' end stops stop the nuts (Drive)
+    return _Plan(believed, coupled, lambda0, design, controllers, pose_margins, current_loop, carried, stops)
+
+
+def _finish(params: RobotParameters, config: CosimConfig, motion: Trajectory, plan: _Plan, table: dict,
+            models: str, position: np.ndarray | None = None) -> CosimResult:
+    """The run's time series and summary from the stepped ``table`` (per-leg columns, (N, 3) each);
+    ``position`` (N, 3) [m]: the platform's poses there if the run already found them."""
+    times, design, current_loop, stops = motion.time, plan.design, plan.current_loop, plan.stops
+    pose_margins = plan.pose_margins
     # the platform where the nuts put it: the same forward kinematics the mechanics runs, on the
     # nut positions of the time series (refused only where no pose has them)
     try:
-        actual = platform_poses(params, table["lambda"], times)
+        actual = platform_poses(params, table["lambda"], times, position)
     except WorkspaceError as error:  # only the reference load lets them go there: the mechanics refuses first
         raise WorkspaceError(f"the co-simulated nuts left the robot's workspace, so the run has no platform pose to"
                              f" write: {error}", time=error.time) from None
@@ -479,7 +525,6 @@ def run_cosimulation(params: RobotParameters, trajectory: Trajectory, config: Co
                              if current_loop is not None else {}),
                           fallback_label=f"{motion.name}: motor {config.motor.name}, screw {config.screw.name}"))
     return CosimResult(columns=columns, summary=summary, design=design, config=config)
-
 
 def _designed_loop(config: CosimConfig, drive: Drive, believed: RobotParameters, motion: Trajectory, coupled: bool,
                    h: float) -> tuple[PidDesign, list[LoopMargins]]:
