@@ -13,7 +13,8 @@ A sweep is the product of its axes (SWEEP.toml, section ``[sweep]``)::
                                             # motions, each time-scaled to each duration
     dt = 0.002                              # s, co-simulation step
     cosimulate = true                       # confirm by co-simulation (false: screening only)
-    backend = "python"                      # co-simulation through "fmu" or in "python"
+    backend = "ensemble"                    # cases of one motion stepped together (pupu3.cosim.ensemble),
+                                            # or each alone "python" (no FMI) or through the "fmu"s
     dwell = 0.0                             # s at the end pose between repetitions of a one-way motion
     params = "robot.toml"                   # optional robot parameters (relative to SWEEP.toml)
 
@@ -54,6 +55,13 @@ MAX_DURATION = 3600.0
 """[s] the longest motion or dwell a sweep takes."""
 MAX_DT = 0.1
 """[s] the longest co-simulation step a sweep takes (the drives' dynamics are milliseconds)."""
+BACKENDS = ("ensemble", "python", "fmu")
+"""How a sweep co-simulates: the cases that share a motion as one ensemble (the native models
+over many cases, :mod:`pupu3.cosim.ensemble`; each case as its own run would give), or each case
+alone in Python or through the FMUs."""
+ENSEMBLE_CHUNK = 64
+"""The most cases of one motion a Dask task co-simulates together: enough for the ensemble's
+speed, few enough that the cluster's workers share the sweep and its rows appear as it goes."""
 
 
 @dataclass(frozen=True)
@@ -132,7 +140,7 @@ _SWEEP_KEYS = {  # key: (a list or one value, the test of a value, what a good v
     "trajectories": ("list", _text, "a cycle or example name, or a cycle (.toml) or motion (.csv) path"),
     "dt": ("value", lambda v: _number(v) and 0.0 < v <= MAX_DT, f"a step in (0, {MAX_DT:g}] s"),
     "cosimulate": ("value", lambda v: isinstance(v, bool), "true or false"),
-    "backend": ("value", lambda v: v in ("python", "fmu"), '"python" or "fmu"'),
+    "backend": ("value", lambda v: v in BACKENDS, '"ensemble", "python" or "fmu"'),
     "dwell": ("value", lambda v: _number(v) and 0.0 <= v <= MAX_DURATION, f"a dwell in [0, {MAX_DURATION:g}] s"),
     "params": ("value", _text, "a path (a string)"),
     "catalog": ("value", _text, "a path (a string)"),
@@ -153,7 +161,7 @@ class SweepConfig:
     trajectories: tuple[str, ...] = CYCLES
     dt: float = 2e-3
     cosimulate: bool = True
-    backend: str = "python"
+    backend: str = "ensemble"
     dwell: float = 0.0
     params: dict = field(default_factory=dict)
     catalog: str | None = None  # a user's catalog file (resolved), on top of the built-in one
@@ -291,43 +299,117 @@ def own_duration(trajectory: str) -> float:
 
 def run_case(case: Case, config: SweepConfig) -> CaseResult:
     """Size one case; never raises for a case's own failure (the result carries it)."""
+    return run_cases([case], config)[0]
+
+
+def run_cases(cases: list[Case], config: SweepConfig, threads: int | None = None) -> list[CaseResult]:
+    """Size ``cases``, in order; never raises for a case's own failure (its result carries it).
+    With the ``"ensemble"`` backend the cases that share a motion co-simulate as one ensemble
+    (``threads``: its kernels', default the cores), each case's ``wall_time`` its share of it."""
+    from .cosim import CosimConfig
+    from .sizing import size_from_cosimulation
+
+    results: dict[int, CaseResult] = {}
+    prepared = {}
+    for index, case in enumerate(cases):
+        start = time.perf_counter()
+        try:
+            prepared[index] = (*_prepared(case, config), start)
+        except (Pupu3Error, ArithmeticError) as error:  # the case's own problem: record it, go on
+            results[index] = _failed(case, error, start)
+    if config.cosimulate:
+        groups: dict[bytes, list[int]] = {}  # the cases of one motion (the very samples, whatever made them)
+        for index, item in prepared.items():
+            motion = item[1]
+            key = hashlib.sha1(b"".join(a.tobytes() for a in (motion.time, motion.position, motion.velocity,
+                                                                motion.acceleration))).digest()
+            groups.setdefault(key, []).append(index)
+        for members in groups.values():
+            runs = _cosimulations([prepared[i] for i in members], config, threads, CosimConfig)
+            started = time.perf_counter()
+            for index, run in zip(members, runs, strict=True):
+                params, _, candidate, thresholds, screened, start = prepared[index]
+                try:
+                    if isinstance(run, Exception):
+                        raise run
+                    sizing = size_from_cosimulation(candidate, params, run[0].columns, thresholds)
+                    results[index] = _result(cases[index], sizing, screened, run[1] + time.perf_counter() - started)
+                except (Pupu3Error, ArithmeticError) as error:
+                    results[index] = _failed(cases[index], error, start)
+                started = time.perf_counter()
+    else:
+        for index, (_, _, _, _, screened, start) in prepared.items():
+            try:
+                results[index] = _result(cases[index], screened, screened, time.perf_counter() - start)
+            except ArithmeticError as error:
+                results[index] = _failed(cases[index], error, start)
+    return [results[index] for index in range(len(cases))]
+
+
+def _prepared(case: Case, config: SweepConfig) -> tuple:
+    """(the robot, the motion on the grid, the candidate, its thresholds, its screening) of a case."""
     from motor_models import load_catalog
     from pupu3_model import inverse_dynamics, named_motion
 
-    from .cosim import CosimConfig, on_grid, run_cosimulation
-    from .sizing import Candidate, Thresholds, screen, size_from_cosimulation
+    from .cosim import on_grid
+    from .sizing import Candidate, Thresholds, screen
 
-    start = time.perf_counter()
-    try:
-        base = RobotParameters(**config.params) if config.params else RobotParameters()
-        params = base.replace(mp=base.mp + case.payload)
-        duty = named_motion(case.trajectory, params, dt=config.dt, dwell=config.dwell, duration=case.duration)
-        motion = on_grid(duty.trajectory, config.dt)
-        catalog = load_catalog(config.catalog)
-        candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear,
-                              gearhead=catalog.gearhead(case.gearhead) if case.gearhead else None,
-                              amplifier=catalog.amplifier(case.amplifier) if case.amplifier else None)
-        thresholds = Thresholds(dwell=duty.dwell, repeat=duty.repeat)
-        screened = screen(candidate, params, inverse_dynamics(params, motion), thresholds)
-        sizing = screened
-        if config.cosimulate:
-            result = run_cosimulation(params, motion, CosimConfig(motor=candidate.motor, screw=candidate.screw,
-                                                                  gear=candidate.gear, dt=config.dt),
-                                      backend=config.backend, progress=False)
-            sizing = size_from_cosimulation(candidate, params, result.columns, thresholds)
-        worst = sizing.worst
-        figures = {"rms_torque": worst.rms_torque, "peak_torque": worst.peak_torque,
-                   "peak_voltage": worst.peak_voltage, "peak_speed": worst.peak_speed,
-                   "temperature_winding_peak": worst.temperature_winding_peak,
-                   "max_tracking_error_settled": worst.max_tracking_error_settled}
-        odd = [name for name, value in figures.items() if value is not None and not math.isfinite(value)]
-        if odd:  # never expected; a NaN row would pass for a result
-            raise ArithmeticError(f"{', '.join(odd)} not finite")
-        return CaseResult(case, passed=sizing.passed, screening_passed=screened.passed,
-                          failed_checks="; ".join(c.check for c in sizing.failed),
-                          wall_time=time.perf_counter() - start, **figures)
-    except (Pupu3Error, ArithmeticError) as error:  # the case's own problem: record it, go on
-        return CaseResult(case, failure=f"{type(error).__name__}: {error}", wall_time=time.perf_counter() - start)
+    base = RobotParameters(**config.params) if config.params else RobotParameters()
+    params = base.replace(mp=base.mp + case.payload)
+    duty = named_motion(case.trajectory, params, dt=config.dt, dwell=config.dwell, duration=case.duration)
+    motion = on_grid(duty.trajectory, config.dt)
+    catalog = load_catalog(config.catalog)
+    candidate = Candidate(catalog.motor(case.motor), catalog.screw(case.screw), case.gear,
+                          gearhead=catalog.gearhead(case.gearhead) if case.gearhead else None,
+                          amplifier=catalog.amplifier(case.amplifier) if case.amplifier else None)
+    thresholds = Thresholds(dwell=duty.dwell, repeat=duty.repeat)
+    return params, motion, candidate, thresholds, screen(candidate, params, inverse_dynamics(params, motion),
+                                                         thresholds)
+
+
+def _cosimulations(items: list[tuple], config: SweepConfig, threads: int | None, CosimConfig) -> list:
+    """Each prepared case's (co-simulation, wall time) or its error: as one ensemble, or one by one."""
+    from motor_models.control_design import DesignError
+
+    from .cosim import run_cosimulation
+    from .cosim.ensemble import EnsembleCase, run_ensemble
+
+    def setup(candidate):
+        return CosimConfig(motor=candidate.motor, screw=candidate.screw, gear=candidate.gear, dt=config.dt,
+                           amplifier=candidate.amplifier)
+
+    if config.backend == "ensemble":
+        start = time.perf_counter()
+        runs = list(run_ensemble([EnsembleCase(params, setup(candidate)) for params, _, candidate, *_ in items],
+                                 items[0][1], threads=threads))
+        share = (time.perf_counter() - start) / len(items)
+        return [run if isinstance(run, Exception) else (run, share) for run in runs]
+    out = []
+    for params, motion, candidate, *_ in items:
+        start = time.perf_counter()
+        try:
+            out.append((run_cosimulation(params, motion, setup(candidate), backend=config.backend, progress=False),
+                        time.perf_counter() - start))
+        except (Pupu3Error, DesignError) as error:
+            out.append(error)
+    return out
+
+
+def _result(case: Case, sizing, screened, wall_time: float) -> CaseResult:
+    worst = sizing.worst
+    figures = {"rms_torque": worst.rms_torque, "peak_torque": worst.peak_torque,
+               "peak_voltage": worst.peak_voltage, "peak_speed": worst.peak_speed,
+               "temperature_winding_peak": worst.temperature_winding_peak,
+               "max_tracking_error_settled": worst.max_tracking_error_settled}
+    odd = [name for name, value in figures.items() if value is not None and not math.isfinite(value)]
+    if odd:  # never expected; a NaN row would pass for a result
+        raise ArithmeticError(f"{', '.join(odd)} not finite")
+    return CaseResult(case, passed=sizing.passed, screening_passed=screened.passed,
+                      failed_checks="; ".join(c.check for c in sizing.failed), wall_time=wall_time, **figures)
+
+
+def _failed(case: Case, error: Exception, start: float) -> CaseResult:
+    return CaseResult(case, failure=f"{type(error).__name__}: {error}", wall_time=time.perf_counter() - start)
 
 
 # ---------------------------------------------------------------------- results on disk
@@ -427,10 +509,11 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
         bar = tqdm(total=len(pending), unit="case", desc="sweep")
     try:
         if serial:
-            for case in pending:
-                write_row(out_dir, run_case(case, config))
-                if bar is not None:
-                    bar.update()
+            for chunk in _chunks(pending, config):
+                for result in run_cases(chunk, config):
+                    write_row(out_dir, result)
+                    if bar is not None:
+                        bar.update()
         elif pending:
             _run_on_dask(config, out_dir, pending, scheduler, workers, bar, verbose)
     finally:
@@ -439,6 +522,17 @@ def run_sweep(config: SweepConfig, out_dir: str | Path, scheduler: str | None = 
     rows = read_results(out_dir)
     write_tables(out_dir, rows)
     return rows
+
+
+def _chunks(cases: list[Case], config: SweepConfig) -> list[list[Case]]:
+    """The cases as tasks: with the ensemble, those of one motion together, at most
+    :data:`ENSEMBLE_CHUNK` each; else one case each."""
+    if config.backend != "ensemble" or not config.cosimulate:
+        return [[case] for case in cases]
+    groups: dict[tuple, list[Case]] = {}
+    for case in cases:
+        groups.setdefault((case.trajectory, case.duration), []).append(case)
+    return [group[k:k + ENSEMBLE_CHUNK] for group in groups.values() for k in range(0, len(group), ENSEMBLE_CHUNK)]
 
 
 TABLE_FILES = ("results.parquet", "results.csv")
@@ -542,9 +636,11 @@ def _run_on_dask(config, out_dir, pending, scheduler, workers, bar, verbose) -> 
             stack.callback(client.close)
         else:
             client = stack.enter_context(local_client(workers or os.cpu_count() or 1, level))
-        futures = [client.submit(run_case, case, config, key=f"pupu3-case-{case.case}", pure=False)
-                   for case in pending]
+        # each task an ensemble of cases of one motion, on its single-threaded worker
+        futures = [client.submit(run_cases, chunk, config, 1, key=f"pupu3-cases-{chunk[0].case}-{len(chunk)}",
+                                 pure=False) for chunk in _chunks(pending, config)]
         for future in as_completed(futures):
-            write_row(out_dir, future.result())  # the row is on disk as soon as its case is done
-            if bar is not None:
-                bar.update()
+            for result in future.result():
+                write_row(out_dir, result)  # the rows are on disk as soon as their task is done
+                if bar is not None:
+                    bar.update()

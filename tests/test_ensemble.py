@@ -148,3 +148,22 @@ def test_kernels_compute_what_casadi_computes(role):
             got, want = got[:, lane], np.array(want, dtype=float).ravel()
             same = (got == want) | (np.isnan(got) & np.isnan(want))
             assert same.all(), f"{role}: lane {lane} differs at {np.flatnonzero(~same)}"
+
+
+def test_a_sweep_on_the_ensemble_gives_each_case_s_own_row():
+    """Cases of one motion co-simulated as one ensemble (the sweep's default) give the rows the
+    same cases give run one by one in Python, to rounding, in the grid's order; a motion apart
+    (another duration) is its own ensemble."""
+    from pupu3.sweep import SweepConfig, run_cases
+
+    grid = dict(motors=("RE30-268214-24V", "RE30-48V"), screws=("R12-05",), payloads=(0.0, 2.0),
+                trajectories=("vertical",), durations=(1.5, 2.0), dt=4e-3)
+    together = run_cases(SweepConfig(**grid).cases(), SweepConfig(**grid))
+    alone = run_cases(SweepConfig(**grid, backend="python").cases(), SweepConfig(**grid, backend="python"))
+    assert len(together) == len(alone) == 8
+    for a, b in zip(together, alone, strict=True):
+        assert dataclasses.replace(a.inputs, case="") == dataclasses.replace(b.inputs, case="")  # ids name the backend
+        assert a.failure == b.failure == ""
+        assert (a.passed, a.failed_checks) == (b.passed, b.failed_checks)
+        for name in ("rms_torque", "peak_torque", "peak_voltage", "peak_speed", "temperature_winding_peak"):
+            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9, abs=1e-12), name
