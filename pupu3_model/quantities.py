@@ -33,6 +33,23 @@ class Quantity:
     section: str = ""
 
 
+ODDS_FIGURES: tuple[str, ...] = (
+    "torque_constant", "resistance", "coulomb_friction", "viscous_friction", "r_th_winding_housing",
+    "r_th_housing_ambient", "screw_efficiency", "screw_friction_coefficient", "gear_efficiency", "ambient_temperature",
+    "payload",
+)
+"""The toleranced figures (``motor_models.tolerances.TOLERANCE_FIGURES``): each has a deviation
+column ``deviation_<figure>`` in the per-sample tables of ``pupu3 size --samples``."""
+ODDS_CHECK_KEYS: tuple[str, ...] = (
+    "rms_torque", "rms_current", "peak_torque", "peak_voltage", "peak_speed", "inertia_ratio", "screw_speed",
+    "buckling", "screw_life", "static_safety", "nut_sliding_speed", "nut_pressure", "nut_pv", "winding",
+    "gearhead_input_speed", "gearhead_continuous_torque", "gearhead_intermittent_torque", "gearhead_axial_load",
+    "amplifier_continuous_current", "amplifier_peak_current", "amplifier_output_voltage", "amplifier_peak_duration",
+    "bus_voltage", "tracking_error", "holding_brake", "voltage_supply_max", "voltage_supply_min", "end_stop_contacts",
+)
+"""The keys of the sizing checks (``pupu3.sizing.montecarlo.check_key``: a check's reserve key,
+or its quantity where it has no reserve): each has a margin column ``margin_<key>`` there."""
+
 _SECTIONS: dict[str, list[tuple]] = {
     "Platform motion (base frame O x0 y0 z0, z0 pointing down)": [
         ("t", "s", "time"),
@@ -445,6 +462,42 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("sizing", "", "a candidate's figures and checks"),
         ("summary", "", "a co-simulation's summary"),
         ("rank", "1", "place in the ranking, 1 first"),
+    ],
+    "Monte Carlo sizing (pupu3 size --samples: summary.json's odds, DIR/samples.csv and samples.parquet)": [
+        ("odds", "", "the verdict with its odds: the finalists co-simulated over sampled tolerances (docs/sizing.md)"),
+        ("tolerances", "", "the tolerances sampled, one entry per figure"),
+        ("figure", "", "the name of a toleranced figure (motor_models.tolerances.TOLERANCE_FIGURES)"),
+        ("distribution", "", "how a toleranced figure is spread about its catalog value"),
+        ("spread", "", "a tolerance's spread: a fraction of the figure (relative) or in the figure's unit"),
+        ("relative", "", "whether a tolerance's spread and deviations are fractions of the figure"),
+        ("samples", "1", "how many sampled cases each finalist is co-simulated over"),
+        ("seed", "1", "the seed the cases are drawn from (the same seed, the same cases)"),
+        ("sampling", "", "how the cases are drawn: lhs (Latin hypercube) or sobol (scipy.stats.qmc)"),
+        ("required", "1", "the probability of passing every check the recommendation requires (its lower bound)"),
+        ("confidence", "1", "the confidence level of every interval and lower bound of a probability"),
+        ("samples_needed", "1", "the fewest samples that can show the required probability at the confidence"),
+        ("finalists", "", "the co-simulated candidates over the samples, in rank order"),
+        ("check_key", "", "a check's key among a candidate's checks: its reserve's key, or its quantity"),
+        ("margin_nominal", "1", "a check's margin in the nominal co-simulation"),
+        ("passed_nominal", "", "whether the nominal co-simulation passed (the check, or every check)"),
+        ("probability", "1", "the fraction of the samples that passed (the check, or every check at once)"),
+        ("probability_low", "1", "the low end of its two-sided Clopper-Pearson interval at the confidence"),
+        ("probability_high", "1", "the high end of that interval"),
+        ("probability_lower_bound", "1", "its one-sided Clopper-Pearson lower bound at the confidence"),
+        ("margin_p5", "1", "the 5th percentile of a check's margin over the samples that ran"),
+        ("worst_case", "", "a check's worst sampled case: its sample, margin and value (null: it did not run)"),
+        ("worst_sample", "1", "the sample of a finalist's smallest margin over its graded checks"),
+        ("sample", "1", "index of a sampled case, 0 first (the same case for every finalist)"),
+        ("samples_run", "1", "how many of the samples could be co-simulated (the others fail every check)"),
+        ("sensitivity", "", "a check's margin's rank correlation (Spearman) with each toleranced figure"),
+        ("rank_correlation", "1", "Spearman's rank correlation over the samples, in [-1, 1]"),
+        ("reruns", "", "the worst sampled cases as pupu3 cosim runs: their files and command"),
+        ("rerun_files", "", "the files a rerun reads: the sampled and the catalog's parts, the sampled robot"),
+        ("rerun_command", "", "the pupu3 cosim command that reruns a sampled case, one string per argument"),
+        *((f"deviation_{figure}", "", f"a sample's deviation of {figure} from the catalog's figure (a fraction where"
+           " its tolerance is relative, else in the figure's unit)") for figure in ODDS_FIGURES),
+        *((f"margin_{key}", "1", f"a sample's margin of the check {key} (empty: the case did not run)")
+          for key in ODDS_CHECK_KEYS),
     ],
     "Sweep settings and counts (DIR/summary.json of pupu3 sweep; the [sweep] keys of SWEEP.toml)": [
         ("sweep", "", "the sweep's settings as read, its paths resolved"),
