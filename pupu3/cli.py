@@ -98,6 +98,39 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _samples(text: str) -> int:
+    from .sizing.montecarlo import MAX_SAMPLES
+
+    count = _positive_int(text)
+    if count > MAX_SAMPLES:  # each finalist's arrays and table rows grow with it
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_SAMPLES} samples, got {text}")
+    return count
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"must be a whole number in [0, 2^63), got {text}")
+    return value
+
+
+def _probability(text: str) -> float:
+    value = _number(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a probability in (0, 1), got {text}")
+    return value
+
+
+def _fraction(text: str) -> float:
+    value = _number(text)
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be a fraction in (0, 1], got {text}")
+    return value
+
+
 def _repeat(text: str) -> int | str:
     from pupu3_model.cycles import MAX_REPEAT
 
@@ -245,6 +278,20 @@ def build_parser() -> argparse.ArgumentParser:
     cosim.add_argument("--screw", default=None, metavar="ID", help="catalog screw (default R12-05)")
     cosim.add_argument("--gear", type=_positive_float, default=1.0, metavar="RATIO",
                        help="motor turns per screw turn (default 1: direct drive)")
+    cosim.add_argument("--gear-efficiency", type=_fraction, default=1.0, metavar="FRACTION",
+                       help="the gear's efficiency (default 1)")
+    cosim.add_argument("--gear-inertia", type=_non_negative_float, default=0.0, metavar="KGM2",
+                       help="the gear's inertia at the motor shaft (default 0)")
+    cosim.add_argument("--controller-motor", default=None, metavar="ID",
+                       help="the catalog motor the controller is commissioned on: its loops' design, current-loop"
+                            " tuning and feedforward (default: --motor's); a sampled case of pupu3 size --samples")
+    cosim.add_argument("--controller-screw", default=None, metavar="ID",
+                       help="the catalog screw the controller is commissioned on (default: --screw's)")
+    cosim.add_argument("--controller-gear-efficiency", type=_fraction, default=None, metavar="FRACTION",
+                       help="the gear efficiency the controller is commissioned on (default: --gear-efficiency);"
+                            " its ratio is --gear's")
+    cosim.add_argument("--controller-gear-inertia", type=_non_negative_float, default=None, metavar="KGM2",
+                       help="the gear inertia the controller is commissioned on (default: --gear-inertia)")
     cosim.add_argument("--dt", type=_positive_float, default=1e-3, metavar="SECONDS",
                        help="communication step and controller period (default 0.001 s)")
     cosim.add_argument("--backend", choices=("fmu", "python"), default="fmu",
@@ -396,9 +443,21 @@ def run_cosim(args: argparse.Namespace) -> None:
     believed = RobotParameters.from_toml(args.controller_params) if args.controller_params else None
     voltages = read_voltages(args.voltages) if args.voltages else None
     catalog = load_catalog(args.catalog)
-    config = CosimConfig(motor=catalog.motor(args.motor or DEFAULT_MOTOR),
-                         screw=catalog.screw(args.screw or DEFAULT_SCREW),
-                         gear=Gear(ratio=args.gear), dt=args.dt, load=args.load, controller_params=believed,
+    motor, screw = catalog.motor(args.motor or DEFAULT_MOTOR), catalog.screw(args.screw or DEFAULT_SCREW)
+    gear = Gear(ratio=args.gear, efficiency=args.gear_efficiency, inertia=args.gear_inertia)
+    controller_drive = None
+    commissioned = (args.controller_motor, args.controller_screw, args.controller_gear_efficiency,
+                    args.controller_gear_inertia)
+    if any(value is not None for value in commissioned):  # the loops of another drive than the plant's
+        controller_drive = (
+            catalog.motor(args.controller_motor) if args.controller_motor is not None else motor,
+            catalog.screw(args.controller_screw) if args.controller_screw is not None else screw,
+            Gear(ratio=args.gear, efficiency=(args.controller_gear_efficiency if args.controller_gear_efficiency
+                                              is not None else args.gear_efficiency),
+                 inertia=(args.controller_gear_inertia if args.controller_gear_inertia is not None
+                          else args.gear_inertia)))
+    config = CosimConfig(motor=motor, screw=screw, controller_drive=controller_drive,
+                         gear=gear, dt=args.dt, load=args.load, controller_params=believed,
                          voltages=voltages, crossover_hz=args.crossover_hz,
                          phase_margin_deg=args.phase_margin or CosimConfig.phase_margin_deg,
                          control=args.control, current_limit=args.current_limit,
@@ -407,6 +466,10 @@ def run_cosim(args: argparse.Namespace) -> None:
         raise UserError("--amplifier chooses the cascade's amplifier; --control voltage runs a PID without one")
     if args.voltages is not None:  # open loop: what configures a controller has nothing to configure
         given = [option for option, value in (("--controller-params", args.controller_params),
+                                              ("--controller-motor", args.controller_motor),
+                                              ("--controller-screw", args.controller_screw),
+                                              ("--controller-gear-efficiency", args.controller_gear_efficiency),
+                                              ("--controller-gear-inertia", args.controller_gear_inertia),
                                               ("--crossover-hz", args.crossover_hz),
                                               ("--phase-margin", args.phase_margin),
                                               ("--amplifier", args.amplifier), ("--current-limit", args.current_limit))
