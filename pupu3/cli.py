@@ -227,7 +227,8 @@ def load_motion(args: argparse.Namespace, dt: float) -> tuple[RobotParameters, T
     return params, duty.trajectory
 
 
-INPUT_FILE_OPTIONS = ("params", "controller_params", "trajectory", "cycle", "voltages", "catalog", "config")
+INPUT_FILE_OPTIONS = ("params", "controller_params", "trajectory", "cycle", "voltages", "catalog", "config",
+                      "tolerances")
 """The options that name an input file, by their destinations: each one given is recorded with
 its hash in the result's summary.json (:mod:`pupu3.record`)."""
 
@@ -381,6 +382,19 @@ def build_parser() -> argparse.ArgumentParser:
                       help="feasible first, then: size (smallest motor, then lowest energy per cycle; the default),"
                            " energy (lowest energy per cycle), margin (largest worst margin) (docs/sizing.md)")
     size.add_argument("--confirm", type=_positive_int, default=3, metavar="N", help="co-simulate at least N finalists")
+    size.add_argument("--samples", type=_samples, default=None, metavar="N",
+                      help="after the nominal verdict, co-simulate every finalist over N cases of its parts and the"
+                           " robot sampled within their tolerances, and recommend by the odds of passing every check"
+                           " (docs/sizing.md, pupu3 size --samples)")
+    size.add_argument("--seed", type=_seed, default=None, metavar="S",
+                      help="the seed the sampled cases are drawn from (default 0: the same cases on every run)")
+    size.add_argument("--tolerances", type=Path, default=None, metavar="FILE.toml",
+                      help="the figures' tolerances on top of pupu3's defaults (docs/sizing.md, Tolerances)")
+    size.add_argument("--confidence", type=_probability, default=None, metavar="P",
+                      help="the probability of passing every check the recommendation requires, as a lower bound at"
+                           " 95 %% confidence (default 0.99)")
+    size.add_argument("--sampling", choices=("lhs", "sobol"), default=None,
+                      help="how the cases are drawn: a Latin hypercube (lhs, default) or a scrambled Sobol sequence")
     _add_catalog_argument(size)
     size.add_argument("--out", type=_result_folder, required=True, metavar="DIR", help="result folder")
     size.set_defaults(run=run_size)
@@ -625,16 +639,26 @@ def run_size(args: argparse.Namespace) -> int:
     params, duty = load_duty(args, args.dt, DEFAULT_CYCLE, dwell=args.dwell or 0.0)
     if args.repeat is not None:
         duty = dataclasses.replace(duty, repeat=None if args.repeat == "continuous" else args.repeat)
+    odds_settings = size_odds_settings(args, duty)  # refused before any work, as every other input
     candidates, left_out = size_candidates(args, load_catalog(args.catalog))
     thresholds = Thresholds(limit_screw_life=args.life, bus_capacitance=args.bus_capacitance,
                             brake_resistor_fitted=args.brake_resistor_fitted, thrust_bearing=args.thrust_bearing,
                             reserves=size_reserves(args))
+    controller = size_controller(args)
     selection = select(params, duty, candidates, thresholds, dt=args.dt,
-                       confirm=args.confirm, objective=args.objective, left_out=left_out,
-                       **size_controller(args))
-    write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt))
+                       confirm=args.confirm, objective=args.objective, left_out=left_out, **controller)
+    odds = None
+    if odds_settings is not None:
+        from .sizing.montecarlo import run_odds
+
+        odds = run_odds(selection, params, dt=args.dt, motion_arguments=_motion_arguments(args), **controller,
+                        **odds_settings)
+    write_selection(selection, args.out, run_inputs(args.command_line, params, None, input_files(args), args.dt),
+                    odds)
     if (short := selection.short_run()) is not None:  # a verdict on a winding still climbing: said where a user looks
         print(f"pupu3: warning: {short}", file=sys.stderr)
+    if odds is not None:
+        return _odds_verdict(args, selection, odds, len(candidates))
     if selection.recommended is None:  # the study ran and its report is written: not an error, a verdict
         first, why = next(iter(selection.reasons().items()), ("no candidate", "none was given"))
         print(f"pupu3: no candidate passes every check; the best by {args.objective}, {first}, fails {why};"
@@ -646,6 +670,71 @@ def run_size(args: argparse.Namespace) -> int:
                if pick.unconfirmed else "recommended:")
     print(f"screened {len(candidates)} candidates{dropped}, co-simulated {len(selection.confirmed)}; {verdict}"
           f" {pick.label} (objective {args.objective}); wrote {args.out}/report.html, summary.json, candidates.csv")
+    return 0
+
+
+ODDS_OPTIONS = (("--seed", "seed"), ("--tolerances", "tolerances"), ("--confidence", "confidence"),
+                ("--sampling", "sampling"))
+"""The options of ``pupu3 size`` that only ``--samples`` uses."""
+
+
+def size_odds_settings(args: argparse.Namespace, duty: DutyCycle) -> dict | None:
+    """What ``--samples`` asks of ``pupu3 size`` as :func:`~pupu3.sizing.montecarlo.run_odds`
+    takes it (None without ``--samples``): the tolerances (pupu3's defaults, ``--tolerances`` on
+    top, a cycle file's ``payload_range``), the samples, seed, sampling and required
+    probability. Refuses, before any work, an option of the odds without ``--samples`` and too
+    few samples ever to show the required probability."""
+    from motor_models.tolerances import Tolerances
+
+    from .sizing.montecarlo import DEFAULT_SEED, check_samples
+    from .sizing.odds import DEFAULT_CONFIDENCE, DEFAULT_REQUIRED
+
+    if args.samples is None:
+        given = [option for option, dest in ODDS_OPTIONS if getattr(args, dest) is not None]
+        if given:
+            raise UserError(f"{', '.join(given)} {'is' if len(given) == 1 else 'are'} for --samples N (the verdict"
+                            " with its odds); give --samples, or leave them out")
+        return None
+    required = DEFAULT_REQUIRED if args.confidence is None else args.confidence
+    check_samples(args.samples, required, DEFAULT_CONFIDENCE)
+    tolerances = Tolerances.default()
+    if args.tolerances is not None:
+        tolerances = Tolerances.from_toml(args.tolerances, base=tolerances)
+    payload_range = getattr(duty, "payload_range", None)
+    if payload_range is not None:
+        tolerances = tolerances.with_payload_range(*payload_range)
+    return {"tolerances": tolerances, "samples": args.samples,
+            "seed": DEFAULT_SEED if args.seed is None else args.seed, "sampling": args.sampling or "lhs",
+            "required": required, "confidence": DEFAULT_CONFIDENCE}
+
+
+def _motion_arguments(args: argparse.Namespace) -> tuple[str, ...]:
+    """The motion of a ``pupu3 size`` as ``pupu3 cosim`` arguments (the reruns' commands)."""
+    if args.example:
+        return ("--example", args.example)
+    if args.trajectory:
+        return ("--trajectory", str(args.trajectory))
+    return ("--cycle", str(args.cycle or DEFAULT_CYCLE))
+
+
+def _odds_verdict(args: argparse.Namespace, selection, odds, screened: int) -> int:
+    """The verdict of ``pupu3 size --samples`` in one line: exit 0 with a recommendation by the
+    odds, 3 without (the files written all the same)."""
+    files = f"wrote {args.out}/report.html, summary.json, candidates.csv, samples.csv, samples.parquet"
+    how = (f"over {odds.samples} samples (seed {odds.seed}), a probability of passing every check of at least"
+           f" {odds.required:g} at {100 * odds.confidence:g} % confidence")
+    if odds.recommended is None:
+        best = max(odds.finalists, key=lambda f: f.odds.probability_lower_bound, default=None)
+        said = ("no finalist was co-simulated" if best is None else
+                f"the best, {best.candidate}, passes every check in {100 * best.odds.probability:.1f} % of them"
+                f" (lower bound {100 * best.odds.probability_lower_bound:.1f} %)")
+        print(f"pupu3: no finalist shows {how}; {said}; {files}", file=sys.stderr)
+        return EXIT_NO_CANDIDATE
+    pick = next(f for f in odds.finalists if f.recommended)
+    print(f"screened {screened} candidates, co-simulated {len(selection.confirmed)}; recommended by the odds:"
+          f" {pick.candidate}, passing every check in {100 * pick.odds.probability:.1f} % of {odds.samples} samples"
+          f" (lower bound {100 * pick.odds.probability_lower_bound:.1f} % at {100 * odds.confidence:g} %"
+          f" confidence, {odds.required:g} required); {files}")
     return 0
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import html
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from ..sizing.figures import LIFE_CAP, UNCONFIRMED
 from ..sizing.selection import SCREENING_ERROR, Confirmation, energy_per_cycle, runaway
 from .plots import FAMILY_TITLES, LEG_STYLES, plot_legs, png_data_uri
 from .units import number, shown
+
+if TYPE_CHECKING:
+    from ..sizing.montecarlo import Odds
 
 CANDIDATE_COLUMNS = ("rank", "candidate", "motor", "screw", "gear.ratio", "source", "check", "quantity", "value",
                      "limit", "unit", "margin", "passed", "recommended", "limit_maker", "reserve")
@@ -44,18 +48,28 @@ def candidate_rows(selection: Selection) -> list[list]:
     return rows
 
 
-def write_selection(selection: Selection, out_dir: str | Path, inputs: RunInputs | None = None) -> None:
+def write_selection(selection: Selection, out_dir: str | Path, inputs: RunInputs | None = None,
+                    odds: Odds | None = None) -> None:
     """DIR/report.html, DIR/summary.json, DIR/candidates.csv (each written atomically); the
-    run's ``inputs`` (:mod:`pupu3.record`) head the summary and the report."""
+    run's ``inputs`` (:mod:`pupu3.record`) head the summary and the report. With ``odds``
+    (``pupu3 size --samples``) also the per-sample tables and the worst cases' rerun files
+    (:func:`pupu3.report.odds_report.write_odds`), the summary's ``odds`` and the report's
+    section on them."""
     out_dir = Path(out_dir)
-    report = render_report(selection, inputs)
-    write_json(out_dir / "summary.json", {"inputs": inputs, **selection.to_json()})
+    extra = {}
+    if odds is not None:
+        from .odds_report import sample_columns, write_odds
+
+        odds = write_odds(odds, out_dir)
+        extra = {"odds": odds}
+    report = render_report(selection, inputs, odds)
+    write_json(out_dir / "summary.json", {"inputs": inputs, **selection.to_json(), **extra})
     check_names(CANDIDATE_COLUMNS, "candidates.csv")
     with atomic_open(out_dir / "candidates.csv") as handle:
         writer = csv.writer(handle)
         writer.writerow(CANDIDATE_COLUMNS)
         writer.writerows(candidate_rows(selection))
-    write_units(out_dir, CANDIDATE_COLUMNS)
+    write_units(out_dir, CANDIDATE_COLUMNS, *([sample_columns(odds)] if odds is not None else []))
     with atomic_open(out_dir / "report.html") as handle:
         handle.write(report)
 
@@ -568,11 +582,21 @@ def _controller_block(confirmation: Confirmation) -> str:
             "<th>worst mode</th></tr>" + "".join(rows) + "</table>")
 
 
-def render_report(selection: Selection, inputs: RunInputs | None = None) -> str:
+def _odds_section(odds: Odds | None) -> str:
+    """The section on the odds (``pupu3 size --samples``), or nothing."""
+    if odds is None:
+        return ""
+    from .odds_report import odds_section
+
+    return odds_section(odds)
+
+
+def render_report(selection: Selection, inputs: RunInputs | None = None, odds: Odds | None = None) -> str:
     """One self-contained HTML page (images embedded as data URIs) that reads on a 1366 px screen
     and prints: every figure at its own aspect ratio, every table's rows on the page (none in a
     scrolling box; long ones grouped by drive), nothing wider than the page, engineers' units.
-    ``inputs`` (:mod:`pupu3.record`) say, under the title, what produced it."""
+    ``inputs`` (:mod:`pupu3.record`) say, under the title, what produced it; ``odds``
+    (``pupu3 size --samples``) add the verdict with its odds after the nominal one."""
     thresholds = selection.thresholds
     recommended = selection.recommended
     objective = f"{html.escape(selection.objective)} ({html.escape(OBJECTIVES[selection.objective][0])})"
@@ -630,6 +654,7 @@ with its reserve (Settings).</p>
 <p>{_noise_text(selection)}</p>
 <h2>Recommendation</h2>{verdict}
 {"".join(finalists)}
+{_odds_section(odds)}
 {comparison}
 <h2>{"Why the candidates the objective prefers lost" if recommended is not None else "Why each candidate fails"}</h2>
 {_reasons_table(selection)}
