@@ -87,36 +87,60 @@ def _percent(value: float | None) -> str:
     return "&ndash;" if value is None else f"{100 * value:.1f} %"
 
 
+HISTOGRAMS = 8
+"""The most checks whose margins a finalist's histograms show: its tightest (least 5th-percentile
+margin) that vary over the samples."""
+
+
 def _figure_margins(odds: Odds, finalist: FinalistOdds) -> str | None:
-    """One histogram per graded check: its margin over the samples that ran, the limit (margin 0)
-    and the nominal margin marked."""
+    """A histogram of the margin over the samples that ran of each of the finalist's tightest
+    graded checks (:data:`HISTOGRAMS`), the limit (margin 0) and the nominal margin marked; a limit
+    far off the samples' range is named in the panel rather than squeezing the samples into a
+    spike."""
     import matplotlib.pyplot as plt
 
     ran = np.array([not failure for failure in finalist.failures])
-    columns = [j for j, c in enumerate(finalist.checks) if c.graded and np.isfinite(finalist.margins[ran, j]).any()]
+    candidates = [j for j, c in enumerate(finalist.checks) if c.graded and c.margin_p5 is not None]
+    varying = [j for j in candidates if np.ptp(finalist.margins[ran, j]) > 0 or finalist.checks[j].margin_p5 < 0]
+    columns = sorted(varying or candidates, key=lambda j: finalist.checks[j].margin_p5)[:HISTOGRAMS]
     if not columns:
         return None
-    ncols = 4
+    ncols = min(4, len(columns))
     nrows = -(-len(columns) // ncols)
-    figure, axes = plt.subplots(nrows, ncols, figsize=(12.2, 2.1 * nrows + 0.6), layout="constrained", squeeze=False)
+    figure, axes = plt.subplots(nrows, ncols, figsize=(3.05 * ncols, 2.2 * nrows + 0.7), layout="constrained",
+                                squeeze=False)
     for axis in axes.flat[len(columns):]:
         axis.set_visible(False)
     for axis, j in zip(axes.flat, columns, strict=False):
         check = finalist.checks[j]
         margins = 100.0 * finalist.margins[ran, j]
-        axis.hist(margins, bins=min(30, max(5, int(np.sqrt(margins.size)))), color="tab:blue", alpha=0.75)
-        axis.axvline(0.0, color="red", linewidth=1.2, label="limit (margin 0)")
-        axis.axvline(100.0 * check.margin_nominal, color="black", linewidth=1.0, linestyle="--", label="nominal")
-        low, high = min(margins.min(), 0.0), max(margins.max(), 100.0 * check.margin_nominal)
-        pad = 0.08 * (high - low or 1.0)
+        nominal = 100.0 * check.margin_nominal
+        low, high = min(margins.min(), nominal), max(margins.max(), nominal)
+        width = high - low or max(1.0, abs(high)) * 0.02
+        bins = np.linspace(low - 0.02 * width, high + 0.02 * width, min(30, max(5, int(np.sqrt(margins.size)))) + 1)
+        axis.hist(margins, bins=bins, color="tab:blue", alpha=0.75, label="samples")
+        axis.axvline(nominal, color="black", linewidth=1.0, linestyle="--", label="nominal")
+        if low - 3.0 * width <= 0.0 <= high + 3.0 * width:  # the limit is near: on the axis
+            axis.axvline(0.0, color="red", linewidth=1.2, label="limit (margin 0)")
+            low, high = min(low, 0.0), max(high, 0.0)
+        else:
+            axis.text(0.02 if low > 0 else 0.98, 0.92, f"limit {abs(low):.3g} points {'left' if low > 0 else 'right'}",
+                      transform=axis.transAxes, fontsize=7, color="red", ha="left" if low > 0 else "right")
+        pad = 0.06 * (high - low or width)
         axis.set_xlim(low - pad, high + pad)
-        axis.set_title(f"{check.check[:38]}: P(pass) {100 * check.odds.probability:.0f} %", fontsize=8)
+        axis.set_title(f"{check.check[:36]}\nP(pass) {100 * check.odds.probability:.1f} %,"
+                       f" 5th pct {100 * check.margin_p5:.2f} %", fontsize=7.5)
         axis.set_xlabel("margin [%]", fontsize=8)
         axis.tick_params(labelsize=7)
-    axes.flat[0].set_ylabel("samples", fontsize=8)
-    handles, labels = axes.flat[0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=8)
-    figure.suptitle(f"Margins over {finalist.samples_run} samples: {finalist.candidate}", fontsize=9)
+    for row in axes:
+        row[0].set_ylabel("samples", fontsize=8)
+    handles = {}
+    for axis in axes.flat:
+        for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    figure.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=3, fontsize=8)
+    figure.suptitle(f"Margins of the tightest checks over {finalist.samples_run} samples: {finalist.candidate}",
+                    fontsize=9)
     return png_data_uri(figure)
 
 
@@ -133,7 +157,7 @@ def _figure_sensitivity(odds: Odds, finalist: FinalistOdds) -> str | None:
     figures = list(spread)
     # the figure that moves the tightest check most on top
     figures.sort(key=lambda name: -max(abs(_rho(c, name)) for c in tight))
-    figure, axes = plt.subplots(figsize=(6.1, 0.45 * len(figures) * len(tight) / 2 + 1.6), layout="constrained")
+    figure, axes = plt.subplots(figsize=(6.1, 0.12 * len(figures) * len(tight) + 1.8), layout="constrained")
     height = 0.8 / len(tight)
     y = np.arange(len(figures))[::-1]
     for i, check in enumerate(tight):
@@ -153,13 +177,17 @@ def _rho(check, figure: str) -> float:
 
 
 def _tolerances_table(odds: Odds) -> str:
+    from motor_models.tolerances import TOLERANCE_FIGURES
+
     rows = []
     for e in odds.tolerances.entries:
         spread = f"&plusmn; {100 * e.spread:g} %" if e.relative else f"&plusmn; {e.spread:g}"
-        rows.append(f"<tr><td><code>{html.escape(e.figure)}</code></td><td>{html.escape(e.distribution)}</td>"
+        rows.append(f"<tr><td><code>{html.escape(e.figure)}</code></td>"
+                    f"<td>{html.escape(TOLERANCE_FIGURES.get(e.figure, ''))}</td><td>{html.escape(e.distribution)}</td>"
                     f"<td class='n'>{spread}</td><td>{'<b>assumed</b>' if e.assumed else 'sourced'}</td>"
                     f"<td>{html.escape(e.source)}</td></tr>")
-    return ("<table><tr><th>figure</th><th>distribution</th><th>spread</th><th></th><th>source</th></tr>"
+    return ("<table><tr><th>figure</th><th>unit and meaning</th><th>distribution</th><th>spread</th><th></th>"
+            "<th>source</th></tr>"
             + "".join(rows) + "</table>")
 
 
