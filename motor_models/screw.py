@@ -213,11 +213,37 @@ class LeadScrew:
         return dataclasses.replace(self, **changes)
 
 
+def lead_tangent(lead, diameter):
+    """tan(lambda) of a thread's lead angle lambda, ``lead / (pi (d - lead / 2))``: the pitch
+    diameter of a single-start thread taken as d - lead / 2 (``lead`` and ``diameter`` [m]; floats
+    or the native build's symbols)."""
+    return lead / (math.pi * (diameter - 0.5 * lead))
+
+
+def friction_angle(lead, diameter, efficiency, ops=FLOAT_OPS):
+    """[rad] the friction angle rho' a sliding thread's forward ``efficiency`` implies: the root of
+    ``efficiency = tan(lambda) / tan(lambda + rho')`` (:func:`lead_tangent`); rho' = atan(mu /
+    cos(alpha / 2)) for a friction coefficient mu on flanks of angle alpha."""
+    tan_lead = lead_tangent(lead, diameter)
+    return ops.atan(tan_lead / efficiency) - ops.atan(tan_lead)
+
+
+def thread_efficiencies(lead: float, diameter: float, friction: float) -> tuple[float, float]:
+    """A sliding thread's (forward, back-driving) efficiency at friction angle ``friction`` [rad]:
+    ``tan(lambda) / tan(lambda + rho')`` and ``tan(lambda - rho') / tan(lambda)``, the latter 0
+    when the thread is self-locking (rho' >= lambda; it then lowers a load at the negative
+    :func:`lowering_efficiency`)."""
+    tan_lead = lead_tangent(lead, diameter)
+    lead_angle = math.atan(tan_lead)
+    forward = tan_lead / math.tan(lead_angle + friction)
+    back = math.tan(lead_angle - friction) / tan_lead if friction < lead_angle else 0.0
+    return forward, back
+
+
 def _locked_lowering(lead, diameter, efficiency, back_efficiency, ops):
-    tan_lead = lead / (math.pi * (diameter - 0.5 * lead))
+    tan_lead = lead_tangent(lead, diameter)
     lead_angle = ops.atan(tan_lead)
-    friction_angle = ops.atan(tan_lead / efficiency) - lead_angle
-    return ops.tan(lead_angle - friction_angle) / tan_lead
+    return ops.tan(lead_angle - friction_angle(lead, diameter, efficiency, ops)) / tan_lead
 
 
 def _back_driven_lowering(lead, diameter, efficiency, back_efficiency, ops):
