@@ -30,7 +30,7 @@ import numpy as np
 
 from .errors import TrajectoryError
 from .files import finite_number, load_toml, number_problem, shown
-from .parameters import RobotParameters
+from .parameters import PLAUSIBLE, RobotParameters
 from .trajectories import (
     EXAMPLES,
     PAPER_DURATION,
@@ -77,12 +77,16 @@ class DutyCycle:
         the dwell ``dwell`` holding at its end pose between repetitions).
     dwell : [s] for a one-way cycle, the rest at its end pose between repetitions (a closed
         cycle's rests are its own dwell segments, and this is 0).
+    payload_range : (low, high) [kg], the masses the platform may carry on top of the robot's
+        ``mp`` in this duty (``payload_range`` in a cycle file), or None: a sizing over samples
+        draws the payload uniformly from it (:meth:`motor_models.tolerances.Tolerances.with_payload_range`).
     """
 
     trajectory: Trajectory
     repeat: int | None = None
     one_way: bool = False
     dwell: float = 0.0
+    payload_range: tuple[float, float] | None = None
 
     @property
     def name(self) -> str:
@@ -95,7 +99,8 @@ class DutyCycle:
 
     def time_scaled(self, duration: float) -> DutyCycle:
         """The same cycle run in ``duration`` [s] (every segment, dwells included, by one factor)."""
-        return DutyCycle(self.trajectory.time_scaled(duration), self.repeat, self.one_way, self.dwell)
+        return DutyCycle(self.trajectory.time_scaled(duration), self.repeat, self.one_way, self.dwell,
+                         self.payload_range)
 
 
 def reversed_motion(trajectory: Trajectory) -> Trajectory:
@@ -267,7 +272,9 @@ def read_cycle(path: str | Path, params: RobotParameters | None = None, dt: floa
 
     ``[cycle]`` has ``segment`` (an array of tables), and optionally ``name``, ``start`` (the pose
     [m] a first move or dwell starts from; default the robot's home (0, 0, h)), ``repeat`` (a
-    count, or ``"continuous"``, the default) and ``one_way`` (default false). Raises
+    count, or ``"continuous"``, the default), ``one_way`` (default false) and ``payload_range``
+    (``[low, high]`` kg added to the platform, 0 <= low <= high: the payloads a sizing over samples
+    draws from; every problem of it at once). Raises
     :class:`TrajectoryError` naming the file, the segment and the key of the first problem, and
     for a cycle that does not return to its start unless ``one_way = true``.
     """
@@ -289,10 +296,10 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
                               " [reserves] and [controller] (pupu3 size)"
                               + (f" (found {', '.join(unknown_tables)})" if unknown_tables else ""))
     cycle = data["cycle"]
-    unknown = sorted(set(cycle) - {"name", "start", "repeat", "one_way", "segment"})
+    unknown = sorted(set(cycle) - {"name", "start", "repeat", "one_way", "payload_range", "segment"})
     if unknown:
         raise TrajectoryError(f"[cycle]: unknown key(s) {', '.join(unknown)}"
-                              " (known: name, start, repeat, one_way, segment)")
+                              " (known: name, start, repeat, one_way, payload_range, segment)")
     name = cycle.get("name", path.stem)
     if not isinstance(name, str) or not name.strip():
         raise TrajectoryError(f"[cycle] name = {shown(name)} is not a text")
@@ -305,6 +312,7 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
     one_way_move = cycle.get("one_way", False)
     if not isinstance(one_way_move, bool):
         raise TrajectoryError(f"[cycle] one_way = {shown(one_way_move)} is not true or false")
+    payload_range = _payload_range(cycle["payload_range"]) if "payload_range" in cycle else None
     position = _pose_value("[cycle]", "start", cycle.get("start", [0.0, 0.0, params.h]))
     specs = cycle.get("segment")
     if not isinstance(specs, list) or not specs:
@@ -330,7 +338,30 @@ def _cycle(data: dict, path: Path, params: RobotParameters, dt: float) -> DutyCy
             f" {_pose(motion.position[0])}: add the way back, or say one_way = true for a one-way move")
     if not one_way_move and float(np.max(np.abs(motion.velocity[-1] - motion.velocity[0]))) > SPEED_TOLERANCE:
         raise TrajectoryError("the cycle ends at another speed than it starts: it cannot repeat without a jump")
-    return DutyCycle(motion, repeat=repeat, one_way=one_way_move)
+    return DutyCycle(motion, repeat=repeat, one_way=one_way_move, payload_range=payload_range)
+
+
+def _payload_range(value: object) -> tuple[float, float]:
+    """``[cycle] payload_range`` as (low, high) [kg], or a TrajectoryError listing every problem of
+    it: not two numbers, a bound that is not a finite number, a negative low, a low above high, a
+    high beyond the plausible mass."""
+    at = f"[cycle] payload_range = {shown(value)}"
+    if not (isinstance(value, list) and len(value) == 2):
+        raise TrajectoryError(f"{at} is not a range [low, high] of masses added to the platform, in kg")
+    problems = [problem for key, bound in zip(("low", "high"), value, strict=True)
+                if (problem := number_problem(key, bound, "a finite mass [kg]")) is not None]
+    if not problems:
+        low, high = float(value[0]), float(value[1])
+        most = PLAUSIBLE["mass"]
+        if low < 0.0:
+            problems.append(f"low must be at least 0 kg, got {low:g}")
+        if low > high:
+            problems.append(f"low must be at most high, got {low:g} and {high:g} kg")
+        if high > most:
+            problems.append(f"high must be at most {most:g} kg, got {high:g}")
+    if problems:
+        raise TrajectoryError(f"{at}: {'; '.join(problems)}")
+    return float(value[0]), float(value[1])
 
 
 def _segment_samples(spec: object, dt: float) -> float:
