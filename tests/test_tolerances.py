@@ -78,7 +78,7 @@ def test_a_spread_that_would_take_an_efficiency_past_one_is_refused_before_sampl
     motor, screw, _, params = _parts()
     with pytest.raises(ParameterError, match=r"gear_efficiency at \+5 %.*efficiency must lie in \(0, 1\]"):
         check_components(Tolerances.default(), motor, screw, Gear(ratio=3.0, efficiency=0.97), params)
-    with pytest.raises(ParameterError, match="payload at -5 kg.*mp must be a positive mass"):
+    with pytest.raises(ParameterError, match=r"payload at -5 kg.*mp must be a positive mass"):
         check_components(Tolerances((Tolerance("payload", "uniform", 5.0, False, "test", True),)), motor, screw,
                          Gear(), params)
 
@@ -193,7 +193,7 @@ def test_a_row_of_zeros_gives_the_very_parts_and_a_deviation_exactly_its_figure(
     tolerances = Tolerances.default()
     parts = _parts()
     assert apply(tolerances, np.zeros(len(tolerances.entries)), *parts) == parts
-    motor, screw, gear, params = parts
+    motor = parts[0]
     sampled = apply(tolerances, _row(tolerances, torque_constant=0.03, ambient_temperature=-2.5), *parts)[0]
     assert sampled.torque_constant == motor.torque_constant * 1.03
     assert sampled.ambient_temperature == motor.ambient_temperature - 2.5
