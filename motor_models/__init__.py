@@ -19,6 +19,7 @@ from .components import Amplifier, Gearhead
 from .drive import OUTPUTS, CurrentLoop, Drive, Energy
 from .motor import DCMotor
 from .screw import END_FIXITY, Gear, LeadScrew
+from .tolerances import TOLERANCE_FIGURES, Tolerance, Tolerances
 
 __all__ = [
     "DEFAULT_AMPLIFIER",
@@ -26,6 +27,7 @@ __all__ = [
     "DEFAULT_SCREW",
     "END_FIXITY",
     "OUTPUTS",
+    "TOLERANCE_FIGURES",
     "Amplifier",
     "Catalog",
     "CurrentLoop",
@@ -35,6 +37,8 @@ __all__ = [
     "Gear",
     "Gearhead",
     "LeadScrew",
+    "Tolerance",
+    "Tolerances",
     "load_amplifier",
     "load_catalog",
     "load_motor",

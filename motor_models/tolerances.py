@@ -43,8 +43,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
-from scipy.stats import qmc
 
 from pupu3_model.errors import ParameterError
 from pupu3_model.files import load_toml, number_problem, shown
@@ -210,6 +208,8 @@ class Tolerance:
             return np.full(u.shape, self.offset)
         if self.distribution == "uniform":
             return self.low + (self.high - self.low) * u
+        from scipy import stats  # here: scipy.stats takes a second to import, and the drive FMUs import this package
+
         if self.distribution == "triangular":
             return stats.triang.ppf(u, 0.5, loc=self.low, scale=2.0 * self.spread)
         sigma = self.spread / SIGMAS
@@ -247,7 +247,7 @@ class Tolerances:
     @classmethod
     def default(cls) -> Tolerances:
         """The built-in tolerances, ``motor_models/data/tolerances.toml``."""
-        return _from_tables(_default_tables(), None, "the built-in tolerances (motor_models/data/tolerances.toml)")
+        return _default()
 
     @classmethod
     def from_toml(cls, path: str | Path, base: Tolerances | None = None) -> Tolerances:
@@ -300,6 +300,11 @@ class Tolerances:
         """One dict per entry: its fields (``figure``, ``distribution``, ``spread``, ``relative``,
         ``source``, ``assumed``, ``offset``)."""
         return [dataclasses.asdict(entry) for entry in self.entries]
+
+
+@cache
+def _default() -> Tolerances:
+    return _from_tables(_default_tables(), None, "the built-in tolerances (motor_models/data/tolerances.toml)")
 
 
 def _from_tables(data: Mapping, base: Tolerances | None, where: str) -> Tolerances:
@@ -359,6 +364,8 @@ def draw(tolerances: Tolerances, samples: int, seed: int | None = None, method: 
     d = len(tolerances.entries)
     if d == 0:
         return np.zeros((int(samples), 0))
+    from scipy.stats import qmc  # as in Tolerance.ppf
+
     if method == "lhs":
         unit = qmc.LatinHypercube(d, seed=seed).random(int(samples))
     else:
