@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -135,10 +136,16 @@ def test_a_spread_no_part_survives_is_refused_when_the_file_is_read(tmp_path, fi
         Tolerances.from_toml(path)
 
 
-def test_the_example_file_reads_and_changes_what_it_says(tmp_path):
-    mine = Tolerances.from_toml(ROOT / "examples" / "tolerances.toml")
+def test_the_example_file_reads_is_the_one_the_docs_show_and_changes_what_it_says():
+    example = ROOT / "examples" / "tolerances.toml"
+    mine = Tolerances.from_toml(example)
     assert mine.figures == tuple(TOLERANCE_FIGURES)
-    assert mine != Tolerances.default()
+    docs = (ROOT / "docs" / "sizing.md").read_text()
+    shown_block = docs[docs.index("**Your own tolerances.**"):].split("```toml\n", 1)[1].split("```", 1)[0]
+    assert tomllib.loads(shown_block) == tomllib.loads(example.read_text())
+    assert mine.entry("torque_constant").spread == 0.03 and mine.entry("coulomb_friction").spread == 0.0
+    assert mine.entry("resistance").distribution == "normal" and mine.entry("resistance").source == str(example)
+    assert mine.entry("screw_friction_coefficient").assumed
 
 
 # ------------------------------------------------------------------------------------- draw
