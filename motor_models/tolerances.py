@@ -264,7 +264,7 @@ class Tolerances:
         """
         path = Path(path)
         data = load_toml(path, "tolerances file", ParameterError)
-        return _from_tables(data, base or cls.default(), str(path))
+        return _from_tables(data, cls.default() if base is None else base, str(path))
 
     def entry(self, figure: str) -> Tolerance | None:
         """The tolerance of ``figure``, or None when it has none."""
