@@ -470,6 +470,8 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("distribution", "", "how a toleranced figure is spread about its catalog value"),
         ("spread", "", "a tolerance's spread: a fraction of the figure (relative) or in the figure's unit"),
         ("relative", "", "whether a tolerance's spread and deviations are fractions of the figure"),
+        ("offset", "", "where a tolerance's distribution is centred from the catalog's figure, in the deviation's unit"
+         " (0 but for a duty cycle's payload_range)"),
         ("samples", "1", "how many sampled cases each finalist is co-simulated over"),
         ("seed", "1", "the seed the cases are drawn from (the same seed, the same cases)"),
         ("sampling", "", "how the cases are drawn: lhs (Latin hypercube) or sobol (scipy.stats.qmc)"),

@@ -33,9 +33,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motor_models.tolerances import Tolerances, apply, draw
+from motor_models.tolerances import Tolerances, apply, check_components, draw
 from pupu3_model import RobotParameters
-from pupu3_model.errors import Pupu3Error
+from pupu3_model.errors import ParameterError, Pupu3Error
 
 from ..cosim import CosimConfig
 from ..cosim.ensemble import EnsembleCase, run_ensemble
@@ -237,13 +237,21 @@ def run_odds(selection: Selection, params: RobotParameters, tolerances: Toleranc
     """Each finalist of ``selection`` (made with ``params``, ``dt``, ``crossover_hz`` and
     ``phase_margin_deg``) co-simulated over ``samples`` cases of ``tolerances`` drawn by
     ``sampling`` from ``seed``; the same cases for every finalist. Refuses too few samples to
-    show ``required`` (:func:`check_samples`). ``motion_arguments`` name the motion on a
+    show ``required`` (:func:`check_samples`), and tolerances that could draw a finalist's part
+    out of its range (``check_components``: a ParameterError naming the finalist, before any
+    sample runs). ``motion_arguments`` name the motion on a
     ``pupu3 cosim`` command line (``--cycle``, ``--example``, ``--trajectory``): the reruns'."""
     if sampling not in METHODS:
         raise ValueError(f"sampling must be one of {', '.join(METHODS)}, got {sampling!r}")
     if not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples must lie in [1, {MAX_SAMPLES}], got {samples}")
     check_samples(samples, required, confidence)
+    for candidate in finalists_of(selection):  # tolerances that could draw a part out of its range: refused
+        try:
+            check_components(tolerances, candidate.motor, candidate.screw, candidate.gear, params)
+        except ParameterError as error:
+            raise ParameterError([f"the tolerances on finalist {candidate.label}: {problem}"
+                                  for problem in error.problems]) from None
     deviations = np.asarray(draw(tolerances, samples, seed=seed, method=sampling), dtype=float)
     finalists = [_finalist(selection, params, tolerances, deviations, candidate, rank, confidence, dt, crossover_hz,
                            phase_margin_deg, progress)
