@@ -31,7 +31,7 @@ def test_every_example_input_is_used_by_the_tour_and_every_file_the_tour_names_e
     named = set(re.findall(r"examples/([\w.-]+)", tour))
     assert set(INPUTS) <= named, "an example the tour does not use"
     assert all((EXAMPLES / name).is_file() for name in named)
-    assert len(INPUTS) == 7
+    assert len(INPUTS) == 8
 
 
 def test_the_robot_file_is_the_papers_robot_with_full_inertia_tensors():
