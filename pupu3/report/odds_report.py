@@ -181,7 +181,12 @@ def _tolerances_table(odds: Odds) -> str:
 
     rows = []
     for e in odds.tolerances.entries:
-        spread = f"&plusmn; {100 * e.spread:g} %" if e.relative else f"&plusmn; {e.spread:g}"
+        if e.relative:
+            spread = f"&plusmn; {100 * e.spread:g} %"
+        elif e.offset:  # a duty cycle's payload range: centred off the nominal
+            spread = f"{e.low:g} to {e.high:g} {html.escape(e.unit)}"
+        else:
+            spread = f"&plusmn; {e.spread:g} {html.escape(e.unit)}"
         rows.append(f"<tr><td><code>{html.escape(e.figure)}</code></td>"
                     f"<td>{html.escape(TOLERANCE_FIGURES.get(e.figure, ''))}</td><td>{html.escape(e.distribution)}</td>"
                     f"<td class='n'>{spread}</td><td>{'<b>assumed</b>' if e.assumed else 'sourced'}</td>"
@@ -210,7 +215,8 @@ def _finalist_table(odds: Odds, finalist: FinalistOdds) -> str:
             f"<td class='n'>{_percent(c.margin_p5)}</td><td>{shown_worst}</td><td>{costs}</td></tr>")
     return ("<table><tr><th>check</th><th>nominal margin</th><th>P(pass)</th>"
             f"<th>{100 * odds.confidence:g} % interval</th><th>5th pct margin</th><th>worst sample</th>"
-            "<th>costs it most (rank corr.)</th></tr>" + "".join(rows) + "</table>")
+            "<th>moves it most (rank corr.; &minus;: a larger figure costs margin)</th></tr>" + "".join(rows)
+            + "</table>")
 
 
 def odds_section(odds: Odds) -> str:
