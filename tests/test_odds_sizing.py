@@ -103,6 +103,20 @@ def test_a_torque_constant_spread_moves_only_its_sensitivity_and_a_lower_one_dra
     assert finalist.checks[j].worst_case.sample == int(np.argmin(kt))
 
 
+def test_a_payload_range_is_carried_by_the_robot_of_each_sample(nominal):
+    params, selection = nominal
+    tolerances = Tolerances.default().zero().with_payload_range(0.0, 1.0)
+    odds = run_odds(selection, params, tolerances, 5, seed=2, required=0.5, dt=DT, progress=False)
+    (finalist,) = odds.finalists
+    payload = odds.deviations[:, odds.figures.index("payload")]
+    assert np.all((payload >= 0.0) & (payload <= 1.0)) and np.ptp(payload) > 0.3
+    assert [robot.mp for _, robot in finalist.sampled] == pytest.approx(params.mp + payload, rel=1e-15)
+    j = finalist.check_keys().index("inertia_ratio")
+    # the nut carries the heavier platform: its reflected inertia, and so the ratio, grow with the payload
+    rho = next(r.rank_correlation for r in finalist.checks[j].sensitivity if r.figure == "payload")
+    assert rho == pytest.approx(-1.0) and np.argmax(finalist.values[:, j]) == np.argmax(payload)
+
+
 def test_the_samples_are_reproducible_from_the_seed(nominal, torque_constant_odds):
     params, selection = nominal
     again = run_odds(selection, params, only("torque_constant", 0.1), 6, seed=11, required=0.5, dt=DT, progress=False)
