@@ -312,20 +312,21 @@ def _finalist(selection: Selection, params: RobotParameters, tolerances: Toleran
     ran = np.array([not failure for failure in failures])
     passed = np.all(check_passed, axis=1)
     graded_columns = [j for j, c in enumerate(nominal.checks) if graded(c)] or list(range(len(keys)))
-    if not ran.all():
-        worst_sample = int(np.flatnonzero(~ran)[0])
-    else:
-        worst_sample = int(np.argmin(np.min(margins[:, graded_columns], axis=1)))
+    least = np.min(np.where(np.isnan(margins[:, graded_columns]), np.inf, margins[:, graded_columns]), axis=1)
+    worst_sample = int(np.flatnonzero(~ran)[0]) if not ran.all() else int(np.argmin(least))
     checks = []
     for j, c in enumerate(nominal.checks):
-        column = margins[ran, j]
-        correlations = (sensitivity(deviations[ran], column) if column.size > 1 else np.zeros(deviations.shape[1]))
+        made = ran & ~np.isnan(margins[:, j])  # a check a sample lacks (never seen) has no margin there
+        column = margins[made, j]
+        correlations = (sensitivity(deviations[made], column) if column.size > 1 else np.zeros(deviations.shape[1]))
         if not ran.all():
             k = int(np.flatnonzero(~ran)[0])
             worst = WorstCase(k, None, None, failures[k])
-        else:
-            k = int(np.argmin(margins[:, j]))
+        elif column.size:
+            k = int(np.flatnonzero(made)[np.argmin(column)])
             worst = WorstCase(k, float(margins[k, j]), float(values[k, j]))
+        else:
+            worst = WorstCase(0, None, None, "no sample made this check")
         checks.append(CheckOdds(
             check_key=keys[j], check=c.check, quantity=c.quantity, unit=c.unit, bound=c.bound, limit=c.limit,
             margin_nominal=c.margin, passed_nominal=c.passed, odds=Interval.of(check_passed[:, j], confidence),
