@@ -222,7 +222,8 @@ def _finalist_table(odds: Odds, finalist: FinalistOdds) -> str:
 def odds_section(odds: Odds) -> str:
     """The report's section on the odds: the recommendation by them, each finalist's
     probabilities, margins, worst case and pictures, the tolerances (which are assumptions)."""
-    assumed = [e.figure for e in odds.tolerances.entries if e.assumed]
+    assumed = [e.figure for e in odds.tolerances.entries if e.assumed and e.spread > 0]
+    fixed = [e.figure for e in odds.tolerances.entries if e.spread == 0]
     if odds.recommended is None:
         verdict = (f"<p class='fail'><b>No finalist passes every check with a probability of at least"
                    f" {odds.required:g}</b> (lower bound at {100 * odds.confidence:g} % confidence).</p>")
@@ -252,7 +253,9 @@ def odds_section(odds: Odds) -> str:
         + "".join(summary) + "</table>",
         "<p><b>Tolerances.</b> "
         + (f"Assumed (no maker's figure found; set them with --tolerances FILE.toml):"
-           f" {html.escape(', '.join(assumed))}." if assumed else "Every spread has a source.") + "</p>",
+           f" {html.escape(', '.join(assumed))}." if assumed else "Every sampled spread has a source.")
+        + (f" Not sampled (spread 0, the catalog's figure in every case): {html.escape(', '.join(fixed))}."
+           if fixed else "") + "</p>",
         _tolerances_table(odds),
     ]
     for f in odds.finalists:
