@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import all_or_nothing, atomic_open, atomic_path, check_names
+from ..io import atomic_open, atomic_path, check_names
 from ..sizing.montecarlo import FinalistOdds, Odds, with_reruns
 from .plots import png_data_uri
 from .units import shown
@@ -53,7 +53,9 @@ def sample_rows(odds: Odds) -> list[dict]:
 
 def write_odds(odds: Odds, out_dir: str | Path) -> Odds:
     """``DIR/samples.parquet``, ``DIR/samples.csv`` (the same rows, from the same table) and
-    ``DIR/worst/`` (each file to a temporary name, then renamed, together); returns ``odds``
+    ``DIR/worst/`` (each file to a temporary name, then renamed: inside
+    :func:`pupu3.io.all_or_nothing`, as ``pupu3 size`` writes, at the end of that block with the
+    command's other files, or none of them); returns ``odds``
     with the reruns of its worst cases (their files and commands)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -67,18 +69,18 @@ def write_odds(odds: Odds, out_dir: str | Path) -> Odds:
     rows = sample_rows(odds)
     table = pa.table({name: [row[name] for row in rows] for name in columns}, schema=schema)
     parquet, text = (out_dir / name for name in TABLE_FILES)
-    with all_or_nothing():
-        with atomic_path(parquet) as temporary:
-            pq.write_table(table, temporary)
-        with atomic_open(text) as handle:
-            writer = csv.writer(handle, lineterminator="\n")
-            writer.writerow(columns)
-            # the Parquet's own values, so that the two files hold the same numbers; None is empty
-            writer.writerows([("" if row[name] is None else row[name]) for name in columns]
-                             for row in table.to_pylist())
-        for name, content in files.items():
-            with atomic_open(out_dir / WORST_DIR / name) as handle:
-                handle.write(content)
+    # each to a temporary name, renamed when done; under the command's all_or_nothing, with the rest
+    # of its files at its end (a failure after these, rendering the report, leaves none of them)
+    with atomic_path(parquet) as temporary:
+        pq.write_table(table, temporary)
+    with atomic_open(text) as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(columns)
+        # the Parquet's own values, so that the two files hold the same numbers; None is empty
+        writer.writerows([("" if row[name] is None else row[name]) for name in columns] for row in table.to_pylist())
+    for name, content in files.items():
+        with atomic_open(out_dir / WORST_DIR / name) as handle:
+            handle.write(content)
     return odds
 
 
