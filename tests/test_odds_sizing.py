@@ -181,6 +181,21 @@ def test_the_odds_options_refuse_mistakes_before_any_work(cycle_file, tmp_path, 
     assert not out.exists()
 
 
+def test_a_failure_after_the_samples_leaves_none_of_their_files(cycle_file, tmp_path, monkeypatch, capsys):
+    from pupu3.cli import main
+    from pupu3.report import sizing_report
+
+    def no_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device", str(tmp_path / "out" / "report.html"))
+
+    monkeypatch.setattr(sizing_report, "render_report", no_disk)  # after the tables and the rerun files
+    out = tmp_path / "out"
+    status = main(["size", "--cycle", str(cycle_file), *DRIVE, "--samples", "5", "--confidence", "0.5",
+                   "--out", str(out)])
+    assert status == 2 and "No space left on device" in capsys.readouterr().err
+    assert not out.exists()
+
+
 @pytest.fixture(scope="module")
 def cli_run(cycle_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("odds-cli") / "odds"
