@@ -196,6 +196,17 @@ def test_a_failure_after_the_samples_leaves_none_of_their_files(cycle_file, tmp_
     assert not out.exists()
 
 
+@pytest.mark.parametrize(("arguments", "words"), [
+    (("--gear-efficiency", "1.2"), "must be a fraction in (0, 1]"),
+    (("--controller-motor", "NOPE"), "unknown motor 'NOPE'"),
+])
+def test_cosim_refuses_a_bad_commissioned_drive(tmp_path, arguments, words):
+    out = tmp_path / "out"
+    done = pupu3("cosim", "--example", "vertical", "--backend", "python", *arguments, "--out", str(out))
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and words in done.stderr, done.stderr
+    assert not out.exists()
+
+
 @pytest.fixture(scope="module")
 def cli_run(cycle_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("odds-cli") / "odds"
