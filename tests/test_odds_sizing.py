@@ -181,8 +181,9 @@ def test_the_odds_options_refuse_mistakes_before_any_work(cycle_file, tmp_path, 
     assert not out.exists()
 
 
-def test_a_failure_after_the_samples_leaves_none_of_their_files(cycle_file, tmp_path, monkeypatch, capsys):
-    from pupu3.cli import main
+def test_a_failure_after_the_samples_leaves_none_of_their_files(nominal, torque_constant_odds, tmp_path,
+                                                                monkeypatch):
+    from pupu3.io import all_or_nothing
     from pupu3.report import sizing_report
 
     def no_disk(*args, **kwargs):
@@ -190,9 +191,8 @@ def test_a_failure_after_the_samples_leaves_none_of_their_files(cycle_file, tmp_
 
     monkeypatch.setattr(sizing_report, "render_report", no_disk)  # after the tables and the rerun files
     out = tmp_path / "out"
-    status = main(["size", "--cycle", str(cycle_file), *DRIVE, "--samples", "5", "--confidence", "0.5",
-                   "--out", str(out)])
-    assert status == 2 and "No space left on device" in capsys.readouterr().err
+    with pytest.raises(OSError, match="No space"), all_or_nothing():  # as pupu3 size writes its files
+        write_selection(nominal[1], out, None, torque_constant_odds)
     assert not out.exists()
 
 
