@@ -72,6 +72,25 @@ def test_each_case_equals_its_own_run(motion, sampled_cases):
     assert max(peaks) - min(peaks) > 0.01
 
 
+def test_each_case_is_the_native_fmus_run_to_the_last_bit(motion, sampled_cases):
+    """Through the native FMUs (pupu3 cosim's default path) a case gives the ensemble's numbers
+    exactly: the same functions on the same doubles. Only the platform's pose differs, in the
+    last bits: the ensemble keeps the one the mechanics found at each step, the run solves the
+    forward kinematics again afterwards."""
+    from pupu3.fmi import native_available
+
+    if not native_available():
+        pytest.skip("no native FMUs here")
+    case = sampled_cases[1]
+    result = next(run_ensemble([case], motion))
+    single = run_cosimulation(case.params, motion, case.config, backend="fmu", fmu="native", progress=False)
+    for name in single.columns:
+        if name in ("x", "y", "z"):
+            assert np.max(np.abs(result.columns[name] - single.columns[name])) < 1e-15
+        else:
+            assert np.array_equal(result.columns[name], single.columns[name]), name
+
+
 def test_cases_step_alike_in_any_grouping(motion, sampled_cases):
     """A case's result does not depend on the cases beside it, nor on the threads or the chunks."""
     together = list(run_ensemble(sampled_cases, motion, threads=2))
@@ -121,27 +140,26 @@ def test_cases_share_one_step(motion):
         list(run_ensemble(cases, motion))
 
 
-@pytest.mark.parametrize("role", ["step_start", "step_end", "coupling", "piece", "mechanics"])
+@pytest.mark.parametrize("role", ["step_start", "step_end", "coupling", "piece", "mechanics", "inverse_dynamics"])
 def test_kernels_compute_what_casadi_computes(role):
     """Each kernel gives, lane by lane, exactly CasADi's own evaluation of the native model's
     function (the same operations on the same doubles), on random arguments and a real screw."""
     from pupu3.cosim.ensemble import _models
 
-    drive, mechanics = _models()
-    function = mechanics.evaluate if role == "mechanics" else getattr(drive, role)
+    drive, mechanics, inverse = _models()
+    function = {"mechanics": mechanics.evaluate, "inverse_dynamics": inverse.evaluate}.get(role) or getattr(drive, role)
     library = kernels()
     rng = np.random.default_rng(7)
     lanes = 16
     arguments = [np.ascontiguousarray(rng.normal(size=(function.nnz_in(i), lanes))) for i in range(function.n_in())]
-    if role != "mechanics":  # a real drive's parameters, so the physics' branches are taken, not only NaNs
+    if role not in ("mechanics", "inverse_dynamics"):  # a real drive's figures: the physics' branches, not NaNs
         from motor_models import DEFAULT_MOTOR, Gear, load_motor
         from motor_models.quantities import drive_parameters
 
         values = drive_parameters(load_motor(DEFAULT_MOTOR), load_screw("R12-05"), Gear(), 0.01, DT)
         arguments[0] = np.ascontiguousarray(np.repeat(np.array(list(values.values()))[:, None], lanes, axis=1))
         arguments[2] = np.ascontiguousarray(np.abs(arguments[2]))
-    name = {"mechanics": "mechanics"}.get(role, role)
-    results = library.call(name, *arguments)
+    results = library.call(role, *arguments)
     for lane in range(lanes):
         expected = function.call([ca.DM(a[:, lane]) for a in arguments])
         for got, want in zip(results, expected, strict=True):

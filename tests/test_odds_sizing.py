@@ -49,12 +49,13 @@ def cycle_file(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def nominal(cycle_file):
-    """The nominal verdict of the one candidate, co-simulated in Python (as the ensemble is)."""
+    """The nominal verdict of the one candidate, co-simulated through the default path (the native
+    FMUs where there is a compiler: the ensemble's kernels are their very functions)."""
     catalog = load_catalog(None)
     params = RobotParameters()
     duty = named_motion(str(cycle_file), params, DT)
     candidate = Candidate(catalog.motor("RE30-48V"), catalog.screw("Tr12x3"), amplifier=catalog.amplifier("EPOS4-50-5"))
-    selection = select(params, duty, [candidate], dt=DT, confirm=1, backend="python", progress=False)
+    selection = select(params, duty, [candidate], dt=DT, confirm=1, progress=False)
     assert list(selection.confirmed) == [candidate.label] and selection.recommended is not None
     return params, selection
 

@@ -34,7 +34,7 @@ from motor_models.cascade import CascadeController
 from motor_models.control_design import DesignError
 from motor_models.drive import Drive
 from motor_models.quantities import drive_parameters
-from pupu3_model import LEGS, RobotParameters, Trajectory, inverse_dynamics
+from pupu3_model import LEGS, RobotParameters, Trajectory
 from pupu3_model.errors import DriveError, Pupu3Error, SingularityError, TrajectoryError, WorkspaceError
 from pupu3_model.scalar_ops import ARRAY_OPS
 
@@ -59,7 +59,7 @@ class EnsembleCase:
 def _models():
     from fmu_src.native.models import TRACERS
 
-    return TRACERS["LeadScrewDrive"](), TRACERS["PUPU3Mechanics"]()
+    return TRACERS["LeadScrewDrive"](), TRACERS["PUPU3Mechanics"](), TRACERS["PUPU3InverseDynamics"]()
 
 
 @functools.lru_cache(maxsize=1)
@@ -70,11 +70,12 @@ def kernels():
 
     if not kernels_available():
         return None
-    drive, mechanics = _models()
+    drive, mechanics, inverse = _models()
     try:
         return build_kernels({"drive_inputs": drive.inputs, "step_start": drive.step_start,
                               "step_end": drive.step_end, "drive_outputs": drive.evaluate,
-                              "coupling": drive.coupling, "mechanics": mechanics.evaluate},
+                              "coupling": drive.coupling, "mechanics": mechanics.evaluate,
+                              "inverse_dynamics": inverse.evaluate},
                              lanes={"piece": drive.piece})
     except KernelBuildError:
         return None
@@ -165,7 +166,7 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
             # inverse dynamics along the whole motion at once (the plant's state does not enter it)
             key = next((other for other, cached in reference_cache.items() if cached[0] == plan.believed), index)
             if key not in reference_cache:
-                reference_cache[key] = (plan.believed, inverse_dynamics(plan.believed, motion))
+                reference_cache[key] = (plan.believed, _reference(library, plan.believed, motion))
             forces = reference_cache[key][1]
         except (Pupu3Error, DesignError) as error:
             results[index] = _Failure(error)
@@ -174,7 +175,7 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
         plans.append(plan)
         references.append(forces)
         inverse = Drive(*config.believed_drive)
-        ff = inverse.torque_demand(forces.f10, forces.lambda_dot, forces.lambda_ddot) / inverse.motor.torque_constant
+        ff = inverse.torque_demand(forces[:, 9:12], forces[:, 3:6], forces[:, 6:9]) / inverse.motor.torque_constant
         feedforwards.append(ff if config.feedforward else np.zeros_like(ff))
         controllers_of.append(plan.controllers[0])
     live = [k for k in range(n_cases) if plans[k] is not None]
@@ -208,15 +209,13 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
     gains.integral = tuple(lane_values([d.integral[m] for d in designs]) for m in range(3))
     controller = CascadeController(gains, lane_values([c.travel for c in controllers_of]),
                                    lane_values([c.limit for c in controllers_of]), ops=ARRAY_OPS)
-    ref = np.stack([np.column_stack([r.lambda_, r.lambda_dot, r.f10]) for r in references])  # (count, n, 9)
+    ref = np.stack([r[:, [0, 1, 2, 3, 4, 5, 9, 10, 11]] for r in references])  # (count, n, 9)
     ff = np.stack(feedforwards)  # (count, n, 3)
 
     x_drive = np.zeros((9, width_legs))  # the drive's state (native models.DRIVE_STATE), at rest
     u_drive = np.zeros((4, width_legs))  # u, f_load, load_mass, current_ref
     u_drive[2, :legs] = carried.ravel()
     u_drive[2, legs:] = u_drive[2, 0]
-    # the mechanics' state: the last pose, from the motion's first (as the Python mechanics)
-    x_robot = _lanes([list(motion.position[0])] * count, width_cases)
     alive = np.ones(count, dtype=bool)
     failures: dict[int, Exception] = {}
 
@@ -236,6 +235,16 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
         return np.concatenate([y, coupling])
 
     states = outputs_and_coupling()
+    # the mechanics' state, the last pose: from the central configuration, moved to the start's
+    # pose as the FMU's initialization does (the nuts at rest at lambda0, nothing exchanged yet)
+    lam0 = np.array([plans[k].lambda0 for k in live], dtype=float)
+    u_start = np.concatenate([lam0, np.zeros((count, 12)), carried], axis=1)
+    x_robot = np.ascontiguousarray(np.vstack([np.zeros((2, width_cases)), p_robot[_ROBOT_H][None, :]]))
+    _, x_robot, ok, values = library.call("mechanics", p_robot, _lanes(u_start, width_cases), x_robot)
+    started = np.all(ok == 1.0, axis=0)
+    if not started[:count].all():
+        fail(started, lambda lane, time, ok=ok, values=values: _check_error(
+            _models()[1].checks, ok[:, lane], values[:, lane], time), False, float(times[0]))
     columns = {name: np.zeros((n, count, 3)) for name in PER_LEG_COLUMNS}
     poses = np.zeros((n, count, 3))  # the platform's, where the mechanics finds it at each row's nuts
     applied = np.zeros(legs)
@@ -347,8 +356,24 @@ def _check_error(checks, ok, values, time: float, leg: int | None = None) -> Exc
     return DriveError(f"a check failed at t = {time:.6g} s")
 
 
+def _reference(library, believed: RobotParameters, motion: Trajectory) -> np.ndarray:
+    """The reference's outputs (``pupu3_model.OUTPUT_COLUMNS``) at every sample of ``motion``
+    (n, 24): the inverse-dynamics FMU's function on the believed robot, the samples as lanes;
+    refused as that FMU (and the Python model) refuses the first sample it cannot take."""
+    samples = motion.samples()
+    n = len(samples)
+    width = _padded(n)
+    p = _lanes([[float(v) for v in believed.scalars().values()]], width)
+    outputs, _, ok, values = library.call("inverse_dynamics", p, _lanes(samples.tolist(), width), np.zeros((0, width)))
+    good = np.all(ok == 1.0, axis=0)[:n]
+    if not good.all():
+        k = int(np.argmax(~good))
+        raise _check_error(_models()[2].checks, ok[:, k], values[:, k], float(motion.time[k]))
+    return np.ascontiguousarray(outputs[:, :n].T)
+
+
 def _coupling_step_row() -> int:
-    drive, _ = _models()
+    drive = _models()[0]
     return drive.parameters.index("coupling_step")
 
 
@@ -360,3 +385,4 @@ class _CouplingStep:
 
 
 _COUPLING_STEP = _CouplingStep()
+_ROBOT_H = list(RobotParameters().scalars()).index("h")

@@ -410,7 +410,7 @@ def rerun_files(odds: Odds, finalist: FinalistOdds, sample: int, folder: str) ->
                "--gear-efficiency", repr(gear.efficiency), "--gear-inertia", repr(gear.inertia),
                "--controller-motor", nominal_motor, "--controller-screw", nominal_screw,
                "--controller-gear-efficiency", repr(believed.efficiency),
-               "--controller-gear-inertia", repr(believed.inertia), "--dt", repr(odds.dt), "--backend", "python"]
+               "--controller-gear-inertia", repr(believed.inertia), "--dt", repr(odds.dt)]
     if candidate.amplifier is not None:
         command += ["--amplifier", candidate.amplifier.name]
     if odds.crossover_hz is not None:
