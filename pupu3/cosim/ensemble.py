@@ -40,7 +40,7 @@ from pupu3_model.scalar_ops import ARRAY_OPS
 
 from .master import PER_LEG_COLUMNS, CosimConfig, CosimResult, _finish, _plan, on_grid, run_cosimulation
 
-CHUNK = 512
+CHUNK = 256
 """Cases stepped together at most (memory: a chunk's time series of every leg column)."""
 _INERTIAS = ("J1", "J2", "J3", "J4", "Jp")
 _ERRORS = {"DriveError": DriveError, "WorkspaceError": WorkspaceError, "SingularityError": SingularityError,
