@@ -188,8 +188,9 @@ class Kernels:
             self._entries[name] = entry
         self.threads = 1
 
-    def call(self, name: str, *arguments: np.ndarray) -> list[np.ndarray]:
-        """``name``'s results for ``arguments``, each a C-contiguous float64 array (nonzeros, n)."""
+    def call(self, name: str, *arguments: np.ndarray, threads: int | None = None) -> list[np.ndarray]:
+        """``name``'s results for ``arguments``, each a C-contiguous float64 array (nonzeros, n),
+        on ``threads`` OpenMP threads (default :attr:`threads`)."""
         sizes_in, sizes_out = self._shapes[name]
         n = arguments[0].shape[-1]
         if n % BLOCK and name not in self._lanes:
@@ -200,7 +201,7 @@ class Kernels:
         results = [np.zeros((size, n)) for size in sizes_out]
         arg = (ctypes.c_void_p * len(arguments))(*(a.ctypes.data for a in arguments))
         res = (ctypes.c_void_p * max(len(results), 1))(*(r.ctypes.data for r in results))
-        self._entries[name](n, self.threads, arg, res)
+        self._entries[name](n, self.threads if threads is None else threads, arg, res)
         return results
 
 

@@ -23,7 +23,6 @@ the FMUs do not take, open-loop voltages, the voltage-mode PID) run one by one t
 from __future__ import annotations
 
 import functools
-import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
@@ -89,12 +88,12 @@ def _kernel_case(case: EnsembleCase) -> bool:
 
 
 def run_ensemble(cases: Sequence[EnsembleCase], trajectory: Trajectory, progress: bool | None = None,
-                 threads: int | None = None, chunk: int = CHUNK) -> Iterator[CosimResult | Pupu3Error | DesignError]:
+                 threads: int = 1, chunk: int = CHUNK) -> Iterator[CosimResult | Pupu3Error | DesignError]:
     """Each case's co-simulation along ``trajectory`` (all cases must share one ``config.dt``),
     in order; a case that cannot be simulated yields its error instead of a result.
 
-    ``threads``: the kernels' threads (default: the cores this process may use); ``chunk``: the
-    most cases stepped at once."""
+    ``threads``: the kernels' OpenMP threads; ``chunk``: the most cases stepped at once.
+    ``progress``: a bar over the cases (default: when stderr is a terminal)."""
     cases = list(cases)
     if not cases:
         return
@@ -102,21 +101,51 @@ def run_ensemble(cases: Sequence[EnsembleCase], trajectory: Trajectory, progress
     if len(steps) != 1:
         raise ValueError(f"the cases of an ensemble share one step, got dt = {sorted(steps)}")
     library = kernels()
-    if threads is None:
-        threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     motion = on_grid(trajectory, cases[0].config.dt)
-    start = 0
+    threads = max(1, int(threads))  # measured: a second thread gains nothing on a chunk (benchmarks/)
+    # runs of cases: a chunk of the kernels' cases, or one case alone
+    runs, start = [], 0
     while start < len(cases):
-        if library is None or not _kernel_case(cases[start]):
-            yield _alone(cases[start], trajectory)
-            start += 1
-            continue
-        stop = start
-        while stop < len(cases) and stop - start < chunk and _kernel_case(cases[stop]):
-            stop += 1
-        library.threads = max(1, int(threads))
-        yield from _run_chunk(cases[start:stop], motion, library)
+        stop = start + 1
+        if library is not None and _kernel_case(cases[start]):
+            while stop < len(cases) and stop - start < chunk and _kernel_case(cases[stop]):
+                stop += 1
+        runs.append((start, stop))
         start = stop
+    bar = _progress(len(cases), progress)
+    try:
+        for start, stop in runs:
+            if stop - start == 1 and (library is None or not _kernel_case(cases[start])):
+                result = _alone(cases[start], trajectory)
+                if bar is not None:
+                    bar.update(1)
+                yield result
+            else:
+                yield from _run_chunk(cases[start:stop], motion, _Lanes(library, threads), bar)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _progress(total: int, wanted: bool | None):
+    import sys
+
+    if not (sys.stderr.isatty() if wanted is None else wanted):
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="case", desc="ensemble", leave=False,
+                bar_format="{l_bar}{bar}| {n:.0f}/{total} [{elapsed}<{remaining}]")
+
+
+class _Lanes:
+    """The kernels with a chunk's thread count."""
+
+    def __init__(self, library, threads: int):
+        self._library, self._threads = library, threads
+
+    def call(self, name: str, *arguments):
+        return self._library.call(name, *arguments, threads=self._threads)
 
 
 def _alone(case: EnsembleCase, trajectory: Trajectory):
@@ -148,7 +177,7 @@ class _Failure:
         self.error = error
 
 
-def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
+def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None) -> list:
     n_cases = len(cases)
     h = cases[0].config.dt
     inputs = motion.samples().tolist()
@@ -180,6 +209,8 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
         controllers_of.append(plan.controllers[0])
     live = [k for k in range(n_cases) if plans[k] is not None]
     if not live:
+        if bar is not None:
+            bar.update(n_cases)
         return [r.error for r in results]
     count = len(live)
     legs = count * 3
@@ -254,6 +285,8 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
     per_command, per_newton_row = nxt + 3, nxt + 2
     controller.reset()
     for k in range(n):
+        if bar is not None and k % 100 == 99:
+            bar.update(100 * n_cases / n)  # the chunk's cases, a step at a time
         t = float(times[k])
         r = ref[:, k, :]  # (count, 9): lambda_ref, lambda_dot_ref, f10_ref
         lam, lam_dot, speed = states[0, :legs], states[1, :legs], states[4, :legs]
@@ -305,6 +338,8 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library) -> list:
         states = outputs_and_coupling()
         lam_ddot = (states[1, :legs] - before) / h
         applied = commands
+    if bar is not None:
+        bar.update(n_cases - 100 * n_cases / n * (n // 100))  # the rest of the chunk's share
     for index, case_k in enumerate(live):
         if not alive[index]:
             results[case_k] = _Failure(failures[index])
