@@ -302,10 +302,10 @@ def run_case(case: Case, config: SweepConfig) -> CaseResult:
     return run_cases([case], config)[0]
 
 
-def run_cases(cases: list[Case], config: SweepConfig, threads: int | None = None) -> list[CaseResult]:
+def run_cases(cases: list[Case], config: SweepConfig, threads: int = 1) -> list[CaseResult]:
     """Size ``cases``, in order; never raises for a case's own failure (its result carries it).
     With the ``"ensemble"`` backend the cases that share a motion co-simulate as one ensemble
-    (``threads``: its kernels', default the cores), each case's ``wall_time`` its share of it."""
+    (``threads``: its kernels'), each case's ``wall_time`` its share of it."""
     from .cosim import CosimConfig
     from .sizing import size_from_cosimulation
 
@@ -367,7 +367,7 @@ def _prepared(case: Case, config: SweepConfig) -> tuple:
                                                          thresholds)
 
 
-def _cosimulations(items: list[tuple], config: SweepConfig, threads: int | None, CosimConfig) -> list:
+def _cosimulations(items: list[tuple], config: SweepConfig, threads: int, CosimConfig) -> list:
     """Each prepared case's (co-simulation, wall time) or its error: as one ensemble, or one by one."""
     from motor_models.control_design import DesignError
 
