@@ -307,7 +307,7 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("speed_impact", "m/s", "the nut's speed along its rail when it reached the stop"),
         ("warnings", "", "what the run did that nothing refused but a user should know, the first stretch of each"
          " kind and leg: a stalled nut, a leg near a singularity, the platform at or above the base plane"),
-        ("warning", "", "the kind of a warning: stall, near_singularity or above_base"),
+        ("warning", "", "the kind of a warning: stall, near_singularity, above_base or chatter"),
         ("time_warning", "s", "when the warned-of stretch starts"),
         ("duration_warning", "s", "how long it lasts"),
         ("message", "", "the warning as one line for a person (the line pupu3 cosim prints on stderr)"),
@@ -491,6 +491,10 @@ _SECTIONS: dict[str, list[tuple]] = {
         ("worst_sample", "1", "the sample of a finalist's smallest margin over its graded checks"),
         ("sample", "1", "index of a sampled case, 0 first (the same case for every finalist)"),
         ("samples_run", "1", "how many of the samples could be co-simulated (the others fail every check)"),
+        ("samples_chattering", "1", "how many of the samples' runs warned of chatter (their figures are the coupling"
+         " scheme's, not the machine's)"),
+        ("warning_kinds", "", "the kinds of the warnings a sample's run gave, comma-separated (stall,"
+         " near_singularity, above_base, chatter; empty: none)"),
         ("sensitivity", "", "a check's margin's rank correlation (Spearman) with each toleranced figure"),
         ("rank_correlation", "1", "Spearman's rank correlation over the samples, in [-1, 1]"),
         ("reruns", "", "the worst sampled cases as pupu3 cosim runs: their files and command"),

@@ -62,13 +62,13 @@ def test_the_cli_says_each_warning_on_stderr_and_writes_it_to_the_summary(tmp_pa
     assert (tmp_path / "run" / "timeseries.csv").exists()
 
 
-def _columns(n: int = 200, z=0.4) -> dict:
+def _columns(n: int = 200, z=0.4, **given) -> dict:
     t = np.arange(n) * 1e-3
     columns = {"t": t, "z": np.full(n, z) if np.isscalar(z) else z}
     for leg in LEGS:
         columns |= {f"speed_{leg}": np.full(n, 100.0), f"current_{leg}": np.zeros(n), f"u_{leg}": np.zeros(n),
-                    f"lambda_{leg}": np.zeros(n)}
-    return columns
+                    f"lambda_{leg}": np.zeros(n), f"f10_{leg}": np.full(n, 20.0)}
+    return columns | given
 
 
 def test_near_singularity_and_above_base_are_found_where_they_start():
@@ -100,3 +100,50 @@ def test_a_stall_needs_both_standing_still_and_pushing_for_long_enough(pushing):
     columns["speed_A"][100:170] = 0.0
     (stall,) = run_warnings(columns, motor, limit, np.ones((200, 3)))
     assert (stall.warning, stall.leg, stall.time_warning) == ("stall", "A", pytest.approx(0.100))
+
+
+def test_a_zig_zagging_nut_force_is_chatter_and_a_smooth_one_with_corners_is_not():
+    """A force that turns back at every step for 60 ms warns, from where it starts; a smooth force
+    with a few kinks (a trapezoidal profile's corners) and noise below the threshold does not."""
+    from pupu3.cosim.summary import CHATTER_REVERSALS, CHATTER_WINDOW
+
+    motor = load_motor(DEFAULT_MOTOR)
+    t = np.arange(200) * 1e-3
+    smooth = 20.0 + 5.0 * np.sin(2 * np.pi * t) + np.where(t > 0.05, 3.0, 0.0) - np.where(t > 0.15, 6.0, 0.0)
+    smooth += 1e-3 * (-1.0) ** np.arange(200)  # rounding-size wiggle, far below 1 % of the force
+    quiet = _columns(**{"f10_A": smooth})
+    assert run_warnings(quiet, motor, None, np.full((200, 3), 8.0)) == ()
+    chattering = smooth.copy()
+    chattering[100:160] += 15.0 * (-1.0) ** np.arange(60)
+    (found,) = run_warnings(_columns(**{"f10_A": chattering}), motor, None, np.full((200, 3), 8.0))
+    assert (found.warning, found.leg) == ("chatter", "A")
+    assert found.time_warning == pytest.approx(0.100, abs=2e-3) and found.duration_warning > 0.05
+    # fewer turns than the threshold in any window (an isolated spike turns back once): quiet
+    sparse = smooth.copy()
+    sparse[100:100 + 6 * (CHATTER_REVERSALS - 3):6] += 15.0
+    assert CHATTER_REVERSALS < CHATTER_WINDOW
+    assert all(w.warning != "chatter" for w in run_warnings(_columns(**{"f10_A": sparse}), motor, None,
+                                                             np.full((200, 3), 8.0)))
+
+
+def test_a_self_locking_screw_that_the_coupled_step_does_not_settle_warns_of_chatter():
+    """The lift-and-return cycle at 2 ms with RE30-268214-24V on a Tr12x3 of efficiency 0.30 under
+    the EPOS4 chatters (measured 37 to 43 turns in 50 steps, forces up to 1.5 kN); with the
+    catalog's 0.36 it settles and warns of nothing."""
+    import dataclasses
+
+    from motor_models import load_amplifier
+    from pupu3.cosim import on_grid
+    from pupu3_model import named_motion
+
+    params = RobotParameters()
+    motion = on_grid(named_motion("vertical-cycle", params, dt=2e-3).trajectory, 2e-3)
+    motor, screw = load_motor("RE30-268214-24V"), load_screw("Tr12x3")
+    kinds = {}
+    for efficiency in (screw.efficiency, 0.30):
+        config = CosimConfig(motor=motor, screw=dataclasses.replace(screw, efficiency=efficiency), dt=2e-3,
+                             amplifier=load_amplifier("EPOS4-50-5"),
+                             controller_drive=(motor, screw, CosimConfig().gear))
+        run = run_cosimulation(params, motion, config, backend="python", progress=False)
+        kinds[efficiency] = {w.warning for w in run.summary.warnings}
+    assert "chatter" not in kinds[screw.efficiency] and "chatter" in kinds[0.30]

@@ -242,6 +242,12 @@ STALL_DURATION = 0.05
 :data:`STALL_SPEED_FRACTION` of its no-load speed while it draws more than its nominal current
 or sits at its supply voltage or current limit."""
 STALL_SPEED_FRACTION = 0.01
+CHATTER_WINDOW = 50
+"""Steps over which a nut force's chatter is counted (:func:`run_warnings`)."""
+CHATTER_REVERSALS = 10
+"""A co-simulation warns of chatter where a leg's nut force turns back at this many steps (or
+more) within :data:`CHATTER_WINDOW`: measured, a run that settles has at most one there, a
+self-locking screw whose power flow the coupled step does not settle 25 to 43."""
 CONDITION_WARNING = 100.0
 """A co-simulation warns where a leg's condition number (that of its Q_i, eq. 6) exceeds this:
 a tenth of the level at which the inverse dynamics refuses a pose
@@ -281,7 +287,12 @@ def run_warnings(columns: Mapping[str, np.ndarray], motor, current_limit: float 
       voltage or at ``current_limit`` [A] (a nut pushing against something it cannot move);
     - ``near_singularity``: a leg's condition number above :data:`CONDITION_WARNING`;
     - ``above_base``: the platform centre at or above the base plane (z <= 0; z0 points down),
-      on the wrong side of the base for this robot.
+      on the wrong side of the base for this robot;
+    - ``chatter``: a leg's nut force f10 turning back (its change reversing sign, each change
+      above 1 % of the leg's peak force and 0.5 N) at :data:`CHATTER_REVERSALS` steps or more
+      within :data:`CHATTER_WINDOW`: the step's coupling does not settle the drive's power flow
+      (a self-locking screw near the edge of its holding band), so the forces, currents and
+      temperatures of that stretch are the scheme's, not the machine's.
     """
     t = np.asarray(columns["t"])
     found = []
@@ -300,6 +311,23 @@ def run_warnings(columns: Mapping[str, np.ndarray], motor, current_limit: float 
                     f" {columns[f'lambda_{leg}'][first]:.4g} m, drawing up to {current[first:after].max():.3g} A"
                     f" (nominal {motor.nominal_current:.3g} A)"))
                 break
+        force = np.asarray(columns[f"f10_{leg}"])
+        change = np.diff(force)
+        scale = max(0.5, 0.01 * float(np.max(np.abs(force), initial=0.0)))
+        turns = (change[1:] * change[:-1] < 0.0) & (np.abs(change[1:]) > scale) & (np.abs(change[:-1]) > scale)
+        if turns.size >= CHATTER_WINDOW:
+            counts = np.convolve(turns.astype(float), np.ones(CHATTER_WINDOW), "valid")
+            chattering = np.zeros(len(t), dtype=bool)
+            for start in np.flatnonzero(counts >= CHATTER_REVERSALS):  # from its first turn to its last
+                at = start + np.flatnonzero(turns[start:start + CHATTER_WINDOW])
+                chattering[at[0] + 1:at[-1] + 2] = True
+            for first, after, duration in _stretches(t, chattering)[:1]:
+                found.append(RunWarning(
+                    "chatter", leg, float(t[first]), duration,
+                    f"leg {leg}'s nut force chattered from t = {t[first]:.6g} s for {duration:.3g} s, turning back at"
+                    f" up to {int(counts.max())} of {CHATTER_WINDOW} steps (between {force[first:after].min():.4g}"
+                    f" and {force[first:after].max():.4g} N): the coupled step does not settle the screw's power"
+                    " flow there, so that stretch's figures are not the machine's (docs/drives.md)"))
         high = condition[:, j] > CONDITION_WARNING
         for first, after, duration in _stretches(t, high)[:1]:
             found.append(RunWarning(

@@ -30,7 +30,7 @@ def sample_columns(odds: Odds) -> list[str]:
     """The per-sample tables' columns, in order."""
     keys = list(dict.fromkeys(key for f in odds.finalists for key in f.check_keys()))
     return ["candidate", "sample", *(f"deviation_{figure}" for figure in odds.figures),
-            *(f"margin_{key}" for key in keys), "passed", "failure"]
+            *(f"margin_{key}" for key in keys), "passed", "failure", "warning_kinds"]
 
 
 def sample_rows(odds: Odds) -> list[dict]:
@@ -42,7 +42,7 @@ def sample_rows(odds: Odds) -> list[dict]:
         for k in range(odds.samples):
             row = dict.fromkeys(columns)
             row.update(candidate=finalist.candidate, sample=k, passed=bool(finalist.passed[k]),
-                       failure=finalist.failures[k])
+                       failure=finalist.failures[k], warning_kinds=finalist.warnings[k])
             for figure, value in zip(odds.figures, odds.deviations[k], strict=True):
                 row[f"deviation_{figure}"] = float(value)
             for key, margin in zip(keys, finalist.margins[k], strict=True):
@@ -64,7 +64,8 @@ def write_odds(odds: Odds, out_dir: str | Path) -> Odds:
     odds, files = with_reruns(odds, str(out_dir / WORST_DIR))
     columns = sample_columns(odds)
     check_names(columns, "samples.csv")
-    types = {"candidate": pa.string(), "sample": pa.int64(), "passed": pa.bool_(), "failure": pa.string()}
+    types = {"candidate": pa.string(), "sample": pa.int64(), "passed": pa.bool_(), "failure": pa.string(),
+             "warning_kinds": pa.string()}
     schema = pa.schema([(name, types.get(name, pa.float64())) for name in columns])
     rows = sample_rows(odds)
     table = pa.table({name: [row[name] for row in rows] for name in columns}, schema=schema)
@@ -262,6 +263,11 @@ def odds_section(odds: Odds) -> str:
     ]
     for f in odds.finalists:
         parts.append(f"<h3>{f.rank}. {html.escape(f.candidate)}</h3>" + _finalist_table(odds, f))
+        if f.samples_chattering:
+            parts.append(f"<p class='fail'><b>{f.samples_chattering} of {odds.samples} samples chattered</b>: the"
+                         " coupled step did not settle the screw's power flow (a self-locking screw at the edge of"
+                         " its holding band), so their figures are the scheme's, not the machine's; their odds are"
+                         " not to be signed (docs/drives.md, warnings; samples.csv, warning_kinds).</p>")
         images = [(alt, uri) for alt, uri in ((f"margins of {f.candidate}", _figure_margins(odds, f)),
                                               (f"what costs margin, {f.candidate}", _figure_sensitivity(odds, f)))
                   if uri is not None]

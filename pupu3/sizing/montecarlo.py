@@ -158,10 +158,12 @@ class FinalistOdds:
     checks: tuple[CheckOdds, ...]
     recommended: bool = False
     reruns: tuple[Rerun, ...] = ()
+    samples_chattering: int = 0  # samples whose run warned of chatter (pupu3.cosim.summary.run_warnings)
     margins: np.ndarray = field(default=None, repr=False, compare=False, metadata={"json": False})  # (N, checks)
     values: np.ndarray = field(default=None, repr=False, compare=False, metadata={"json": False})  # (N, checks)
     passed: np.ndarray = field(default=None, repr=False, compare=False, metadata={"json": False})  # (N,) every check
     failures: tuple[str, ...] = field(default=(), repr=False, compare=False, metadata={"json": False})  # "" ran
+    warnings: tuple[str, ...] = field(default=(), repr=False, compare=False, metadata={"json": False})  # kinds
     sampled: tuple = field(default=(), repr=False, compare=False, metadata={"json": False})  # (candidate, params)
     nominal: Candidate | None = field(default=None, repr=False, compare=False, metadata={"json": False})
 
@@ -296,10 +298,12 @@ def _finalist(selection: Selection, params: RobotParameters, tolerances: Toleran
         cases.append(EnsembleCase(robot, config))
         to_case.append(k)
     loads: dict[RobotParameters, RobotLoads] = {params: selection.loads}
+    warned = [""] * n
     for k, result in zip(to_case, run_ensemble(cases, selection.trajectory, progress=progress), strict=True):
         if isinstance(result, Exception):
             failures[k] = f"{type(result).__name__}: {result}"
             continue
+        warned[k] = ", ".join(sorted({w.warning for w in result.summary.warnings}))
         plant, robot = sampled[k]
         if robot not in loads:  # a sampled payload: its robot's reflected mass and static forces
             loads[robot] = RobotLoads.along(robot, selection.forces.lambda_)
@@ -337,7 +341,8 @@ def _finalist(selection: Selection, params: RobotParameters, tolerances: Toleran
     return FinalistOdds(candidate=candidate.label, rank=rank, passed_nominal=nominal.passed,
                         odds=Interval.of(passed, confidence), samples_run=int(ran.sum()), worst_sample=worst_sample,
                         checks=tuple(checks), margins=margins, values=values, passed=passed,
-                        failures=tuple(failures), sampled=tuple(sampled), nominal=candidate)
+                        samples_chattering=sum("chatter" in w for w in warned),
+                        failures=tuple(failures), warnings=tuple(warned), sampled=tuple(sampled), nominal=candidate)
 
 
 # ---------------------------------------------------------------------- rerunning a case
