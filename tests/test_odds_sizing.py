@@ -277,3 +277,21 @@ def test_the_odds_section_lays_out_at_1366_px(cli_run):
     for alt, natural_width, natural_height, width, height in odds_images:
         assert width / height == pytest.approx(natural_width / natural_height, rel=0.01), alt
         assert width <= natural_width + 1, alt
+
+
+def test_the_report_s_recommendation_is_the_odds_one_when_they_are_asked_for(nominal):
+    """With --samples the report's recommendation says what the odds decided: the finalist that
+    shows the required probability, or that none does, though the nominal verdict passes."""
+    from pupu3.report.sizing_report import render_report
+
+    params, selection = nominal
+    odds = run_odds(selection, params, Tolerances.default().zero(), 5, seed=3, required=0.5, dt=DT, progress=False)
+    shown = render_report(selection, None, odds)
+    head = shown[shown.index("<h2>Recommendation</h2>"):shown.index("The verdict with its odds")]
+    assert f"Recommended with its odds: {odds.recommended}" in head and "Not recommended" not in head
+    refused = render_report(selection, None, dataclasses.replace(odds, recommended=None))
+    head = refused[refused.index("<h2>Recommendation</h2>"):refused.index("The verdict with its odds")]
+    assert "Not recommended: no finalist passes every check with a probability of at least 0.5" in head
+    assert "<b>Recommended" not in head and "passes in 100.0 % of them" in head
+    plain = render_report(selection)  # without the odds: the nominal verdict's heading, as before
+    assert f"<b>Recommended: {selection.recommended.candidate.label}</b>" in plain

@@ -591,6 +591,23 @@ def _odds_section(odds: Odds | None) -> str:
     return odds_section(odds)
 
 
+def _odds_heading(odds: Odds, nominal: str) -> str:
+    """The recommendation's heading when the odds decide it (``pupu3 size --samples``): the odds'
+    recommendation, or that none shows the required probability though the nominal run passes."""
+    if odds.recommended is not None:
+        shown = ("" if odds.recommended == nominal else
+                 f" (the nominal verdict's {html.escape(nominal)} does not show it)")
+        return (f"<p class='pass'><b>Recommended with its odds: {html.escape(odds.recommended)}</b>: passes every"
+                f" check with a probability of at least {odds.required:g} at {100 * odds.confidence:g} % confidence"
+                f" over {odds.samples} samples{shown}.</p>")
+    best = max(odds.finalists, key=lambda f: f.odds.probability_lower_bound)
+    return (f"<p class='fail'><b>Not recommended: no finalist passes every check with a probability of at least"
+            f" {odds.required:g}</b> ({100 * odds.confidence:g} % confidence, {odds.samples} samples; the best,"
+            f" {html.escape(best.candidate)}, passes in {100 * best.odds.probability:.1f} % of them, lower bound"
+            f" {100 * best.odds.probability_lower_bound:.1f} %: the verdict with its odds, below). The nominal verdict,"
+            f" {html.escape(nominal)}, passes every check with the catalog's figures:</p>")
+
+
 def render_report(selection: Selection, inputs: RunInputs | None = None, odds: Odds | None = None) -> str:
     """One self-contained HTML page (images embedded as data URIs) that reads on a 1366 px screen
     and prints: every figure at its own aspect ratio, every table's rows on the page (none in a
@@ -612,7 +629,8 @@ def render_report(selection: Selection, inputs: RunInputs | None = None, odds: O
         if c.amplifier:
             parts.append(f"amplifier <b>{html.escape(c.amplifier.name)}</b>")
         tightest = _tightest(recommended)
-        heading = (f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p>" if not c.unconfirmed else
+        heading = (_odds_heading(odds, c.label) if odds is not None else
+                   f"<p class='pass'><b>Recommended: {html.escape(c.label)}</b></p>" if not c.unconfirmed else
                    f"<p class='fail'><b>Recommended, unconfirmed: {html.escape(c.label)}</b></p><p class='fail'>maxon's"
                    f" modular system does not list the {html.escape(c.gearhead.name)} with the"
                    f" {html.escape(c.motor.name)} (docs/sources.md): ask maxon whether the pair mounts before relying"
