@@ -185,3 +185,23 @@ def test_a_sweep_on_the_ensemble_gives_each_case_s_own_row():
         assert (a.passed, a.failed_checks) == (b.passed, b.failed_checks)
         for name in ("rms_torque", "peak_torque", "peak_voltage", "peak_speed", "temperature_winding_peak"):
             assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9, abs=1e-12), name
+
+
+def test_without_a_place_for_its_kernels_the_ensemble_runs_its_cases_alone(motion, sampled_cases, tmp_path,
+                                                                              monkeypatch):
+    """A kernel folder that cannot be made (here a file's name) is said once as a warning, not a
+    traceback, and the cases run one by one in Python, equal to their own runs."""
+    import pupu3.cosim.ensemble as ensemble
+
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    monkeypatch.setenv("PUPU3_KERNEL_DIR", str(blocker / "kernels"))
+    ensemble.kernels.cache_clear()
+    try:
+        with pytest.warns(UserWarning, match="cannot be kept in .*one by one in Python"):
+            (result,) = list(run_ensemble(sampled_cases[:1], motion))
+    finally:
+        ensemble.kernels.cache_clear()  # the session's kernels again for the tests after this one
+    case = sampled_cases[0]
+    single = run_cosimulation(case.params, motion, case.config, backend="python", progress=False)
+    assert _largest_difference(result, single)[0] == 0.0

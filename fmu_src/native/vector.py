@@ -232,12 +232,15 @@ def build_kernels(functions: dict[str, ca.Function], folder: Path | None = None,
     digest = hashlib.sha256("\n".join((*sources.values(), cc, march, *FLAGS)).encode()).hexdigest()[:20]
     folder = Path(folder) if folder is not None else kernel_folder()
     path = folder / f"kernels-{digest}.so"
-    folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / f"kernels-{digest}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # one build; the others wait for it and load it
-        if not path.exists():
-            _compile(cc, [march, *FLAGS], sources, path)
-    return Kernels(path, {**functions, **lanes}, frozenset(lanes))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / f"kernels-{digest}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # one build; the others wait for it and load it
+            if not path.exists():
+                _compile(cc, [march, *FLAGS], sources, path)
+        return Kernels(path, {**functions, **lanes}, frozenset(lanes))
+    except OSError as error:  # an unwritable cache folder, a library that does not load
+        raise KernelBuildError(f"the ensemble's kernels cannot be kept in {folder}: {error}") from None
 
 
 def _compile(cc: str, flags: list[str], sources: dict[str, str], path: Path) -> None:

@@ -76,7 +76,10 @@ def kernels():
                               "coupling": drive.coupling, "mechanics": mechanics.evaluate,
                               "inverse_dynamics": inverse.evaluate},
                              lanes={"piece": drive.piece})
-    except KernelBuildError:
+    except KernelBuildError as error:  # the same numbers case by case, only slower: said once
+        import warnings
+
+        warnings.warn(f"{error}; the ensemble runs its cases one by one in Python", stacklevel=3)
         return None
 
 
