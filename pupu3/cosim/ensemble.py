@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -109,16 +110,16 @@ def run_ensemble(cases: Sequence[EnsembleCase], trajectory: Trajectory, progress
     # runs of cases: a chunk of the kernels' cases, or one case alone
     runs, start = [], 0
     while start < len(cases):
-        stop = start + 1
-        if library is not None and _kernel_case(cases[start]):
+        stop, together = start + 1, library is not None and _kernel_case(cases[start])
+        if together:
             while stop < len(cases) and stop - start < chunk and _kernel_case(cases[stop]):
                 stop += 1
-        runs.append((start, stop))
+        runs.append((start, stop, together))
         start = stop
     bar = _progress(len(cases), progress)
     try:
-        for start, stop in runs:
-            if stop - start == 1 and (library is None or not _kernel_case(cases[start])):
+        for start, stop, together in runs:
+            if not together:
                 result = _alone(cases[start], trajectory)
                 if bar is not None:
                     bar.update(1)
@@ -173,20 +174,13 @@ def _lanes(rows: list[list[float]], width: int) -> np.ndarray:
     return np.ascontiguousarray(array.T)
 
 
-class _Failure:
-    """Why a case stopped, and when."""
-
-    def __init__(self, error: Exception):
-        self.error = error
-
-
 def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None) -> list:
     n_cases = len(cases)
     h = cases[0].config.dt
     inputs = motion.samples().tolist()
     times = motion.time
     n = len(times)
-    results: list = [None] * n_cases
+    results: list = [None] * n_cases  # each case's CosimResult, or the error that stopped it
     plans, references, feedforwards, controllers_of = [], [], [], []
     reference_cache: dict = {}
     designs: dict = {}
@@ -201,7 +195,7 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
                 reference_cache[key] = (plan.believed, _reference(library, plan.believed, motion))
             forces = reference_cache[key][1]
         except (Pupu3Error, DesignError) as error:
-            results[index] = _Failure(error)
+            results[index] = error
             plans.append(None)
             continue
         plans.append(plan)
@@ -214,7 +208,7 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
     if not live:
         if bar is not None:
             bar.update(n_cases)
-        return [r.error for r in results]
+        return results
     count = len(live)
     legs = count * 3
     width_legs, width_cases = _padded(legs), _padded(count)
@@ -237,10 +231,9 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
         return np.repeat(np.asarray(values, dtype=float), 3)
 
     designs = [c.design for c in controllers_of]
-    gains = type("Gains", (), {})()
-    gains.position_gain = lane_values([d.position_gain for d in designs])
-    gains.speed_gain = lane_values([d.speed_gain for d in designs])
-    gains.integral = tuple(lane_values([d.integral[m] for d in designs]) for m in range(3))
+    gains = SimpleNamespace(position_gain=lane_values([d.position_gain for d in designs]),
+                            speed_gain=lane_values([d.speed_gain for d in designs]),
+                            integral=tuple(lane_values([d.integral[m] for d in designs]) for m in range(3)))
     controller = CascadeController(gains, lane_values([c.travel for c in controllers_of]),
                                    lane_values([c.limit for c in controllers_of]), ops=ARRAY_OPS)
     ref = np.stack([r[:, [0, 1, 2, 3, 4, 5, 9, 10, 11]] for r in references])  # (count, n, 9)
@@ -253,18 +246,26 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
     alive = np.ones(count, dtype=bool)
     failures: dict[int, Exception] = {}
 
-    def fail(lanes_ok, message_of, legs_axis: bool, time: float):
-        """Stop the cases whose lanes failed a check, with its message."""
-        bad = np.flatnonzero(~lanes_ok[: legs if legs_axis else count])
-        for lane in bad:
-            case = lane // 3 if legs_axis else lane
+    drive_model, mechanics_model = _models()[:2]
+    row = drive_model.parameters.index("coupling_step")
+    coupling_step = np.ascontiguousarray(p_drive[row:row + 1])  # the interface Jacobian's step, per lane
+    step_h = np.full((1, width_legs), h)
+
+    def checked(ok, values, checks, time: float, of_legs: bool) -> np.ndarray:
+        """Which lanes passed every check; a case a lane of which failed stops, with the error
+        the failed check stands for (its leg's, for a drive)."""
+        passed = np.all(ok == 1.0, axis=0)
+        for lane in np.flatnonzero(~passed[:legs if of_legs else count]):
+            case = lane // 3 if of_legs else lane
             if alive[case]:
                 alive[case] = False
-                failures[case] = message_of(lane, time)
+                failures[case] = _check_error(checks, ok[:, lane], values[:, lane], time,
+                                              lane % 3 if of_legs else None)
+        return passed
 
     def outputs_and_coupling():
         (y,) = library.call("drive_outputs", p_drive, u_drive, x_drive)[:1]
-        end = _pieces(library, p_drive, u_drive, x_drive, p_drive[_COUPLING_STEP])
+        end = _pieces(library, p_drive, u_drive, x_drive, coupling_step)
         (coupling,) = library.call("coupling", p_drive, u_drive, x_drive, end)[:1]
         return np.concatenate([y, coupling])
 
@@ -273,12 +274,10 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
     # pose as the FMU's initialization does (the nuts at rest at lambda0, nothing exchanged yet)
     lam0 = np.array([plans[k].lambda0 for k in live], dtype=float)
     u_start = np.concatenate([lam0, np.zeros((count, 12)), carried], axis=1)
-    x_robot = np.ascontiguousarray(np.vstack([np.zeros((2, width_cases)), p_robot[_ROBOT_H][None, :]]))
+    row = mechanics_model.parameters.index("h")
+    x_robot = np.ascontiguousarray(np.vstack([np.zeros((2, width_cases)), p_robot[row:row + 1]]))
     _, x_robot, ok, values = library.call("mechanics", p_robot, _lanes(u_start, width_cases), x_robot)
-    started = np.all(ok == 1.0, axis=0)
-    if not started[:count].all():
-        fail(started, lambda lane, time, ok=ok, values=values: _check_error(
-            _models()[1].checks, ok[:, lane], values[:, lane], time), False, float(times[0]))
+    checked(ok, values, mechanics_model.checks, float(times[0]), of_legs=False)
     columns = {name: np.zeros((n, count, 3)) for name in PER_LEG_COLUMNS}
     poses = np.zeros((n, count, 3))  # the platform's, where the mechanics finds it at each row's nuts
     applied = np.zeros(legs)
@@ -300,11 +299,7 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
         u_robot = np.concatenate([lam.reshape(count, 3), lam_dot.reshape(count, 3), lam_ddot.reshape(count, 3),
                                   free.reshape(count, 3), per_newton.reshape(count, 3), carried], axis=1)
         y_robot, x_new, ok, values = library.call("mechanics", p_robot, _lanes(u_robot, width_cases), x_robot)
-        ok_robot = np.all(ok == 1.0, axis=0)
-        if not ok_robot[:count].all():
-            fail(ok_robot, lambda lane, time, ok=ok, values=values: _check_error(
-                _models()[1].checks, ok[:, lane], values[:, lane], time), False, t)
-        x_robot = np.where(ok_robot, x_new, x_robot)
+        x_robot = np.where(checked(ok, values, mechanics_model.checks, t, of_legs=False), x_new, x_robot)
         forces = y_robot[9:24, :count]  # f10, f21, f32, f43, f54 of A, B, C
         poses[k] = y_robot[0:3, :count].T
         f_load = y_robot[36:39, :count].T.ravel()
@@ -324,19 +319,10 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
         u_drive[3, :legs] = commands
         u_drive[1, :legs] = loads
         u_drive[:, legs:] = u_drive[:, :1]
-        ok_in, values_in = library.call("drive_inputs", p_drive, u_drive)
-        ok_inputs = np.all(ok_in == 1.0, axis=0)
-        if not ok_inputs[:legs].all():
-            fail(ok_inputs, lambda lane, time, ok=ok_in, values=values_in: _check_error(
-                _models()[0].input_checks, ok[:, lane], values[:, lane], time, lane % 3), True, t)
-        step_h = np.full((1, width_legs), h)
+        checked(*library.call("drive_inputs", p_drive, u_drive), drive_model.input_checks, t, of_legs=True)
         end, totals = _pieces(library, p_drive, u_drive, x_drive, step_h, with_totals=True)
-        x_new, ok_step, values_step = library.call("step_end", p_drive, u_drive, x_drive, end, totals, step_h)
-        stepped = np.all(ok_step == 1.0, axis=0)
-        if not stepped[:legs].all():
-            fail(stepped, lambda lane, time, ok=ok_step, values=values_step: _check_error(
-                _models()[0].step_checks, ok[:, lane], values[:, lane], time, lane % 3), True, t)
-        x_drive = np.where(stepped, x_new, x_drive)
+        x_new, ok, values = library.call("step_end", p_drive, u_drive, x_drive, end, totals, step_h)
+        x_drive = np.where(checked(ok, values, drive_model.step_checks, t, of_legs=True), x_new, x_drive)
         before = lam_dot
         states = outputs_and_coupling()
         lam_ddot = (states[1, :legs] - before) / h
@@ -345,7 +331,7 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
         bar.update(n_cases - 100 * n_cases / n * (n // 100))  # the rest of the chunk's share
     for index, case_k in enumerate(live):
         if not alive[index]:
-            results[case_k] = _Failure(failures[index])
+            results[case_k] = failures[index]
             continue
         table = {name: columns[name][:, index, :] for name in PER_LEG_COLUMNS}
         case = cases[case_k]
@@ -353,14 +339,13 @@ def _run_chunk(cases: list[EnsembleCase], motion: Trajectory, library, bar=None)
             results[case_k] = _finish(case.params, case.config, motion, plans[case_k], table,
                                       "native models over an ensemble of cases", poses[:, index, :])
         except (Pupu3Error, DesignError) as error:
-            results[case_k] = _Failure(error)
-    return [r.error if isinstance(r, _Failure) else r for r in results]
+            results[case_k] = error
+    return results
 
 
 def _pieces(library, p, u, x, step, with_totals: bool = False):
-    """A step of ``step`` [s] ((1, lanes) or a parameter row) from the state x: step_start's end,
+    """A step of ``step`` [s] ((1, lanes)) from the state x: step_start's end,
     or for the lanes it cuts, its sub-steps one after another (the native glue's p3_pieces)."""
-    step = np.ascontiguousarray(np.atleast_2d(step))
     end, totals, pieces = library.call("step_start", p, u, x, step)
     cut = np.flatnonzero(pieces[0] > 0.0)
     if cut.size:
@@ -408,19 +393,3 @@ def _reference(library, believed: RobotParameters, motion: Trajectory) -> np.nda
         k = int(np.argmax(~good))
         raise _check_error(_models()[2].checks, ok[:, k], values[:, k], float(motion.time[k]))
     return np.ascontiguousarray(outputs[:, :n].T)
-
-
-def _coupling_step_row() -> int:
-    drive = _models()[0]
-    return drive.parameters.index("coupling_step")
-
-
-class _CouplingStep:
-    """The drive parameters' row of ``coupling_step`` (known once the drive is traced)."""
-
-    def __index__(self) -> int:
-        return _coupling_step_row()
-
-
-_COUPLING_STEP = _CouplingStep()
-_ROBOT_H = list(RobotParameters().scalars()).index("h")
