@@ -306,7 +306,6 @@ def run_cases(cases: list[Case], config: SweepConfig, threads: int = 1) -> list[
     """Size ``cases``, in order; never raises for a case's own failure (its result carries it).
     With the ``"ensemble"`` backend the cases that share a motion co-simulate as one ensemble
     (``threads``: its kernels'), each case's ``wall_time`` its share of it."""
-    from .cosim import CosimConfig
     from .sizing import size_from_cosimulation
 
     results: dict[int, CaseResult] = {}
@@ -325,7 +324,7 @@ def run_cases(cases: list[Case], config: SweepConfig, threads: int = 1) -> list[
                                                                 motion.acceleration))).digest()
             groups.setdefault(key, []).append(index)
         for members in groups.values():
-            runs = _cosimulations([prepared[i] for i in members], config, threads, CosimConfig)
+            runs = _cosimulations([prepared[i] for i in members], config, threads)
             started = time.perf_counter()
             for index, run in zip(members, runs, strict=True):
                 params, _, candidate, thresholds, screened, start = prepared[index]
@@ -367,11 +366,11 @@ def _prepared(case: Case, config: SweepConfig) -> tuple:
                                                          thresholds)
 
 
-def _cosimulations(items: list[tuple], config: SweepConfig, threads: int, CosimConfig) -> list:
+def _cosimulations(items: list[tuple], config: SweepConfig, threads: int) -> list:
     """Each prepared case's (co-simulation, wall time) or its error: as one ensemble, or one by one."""
     from motor_models.control_design import DesignError
 
-    from .cosim import run_cosimulation
+    from .cosim import CosimConfig, run_cosimulation
     from .cosim.ensemble import EnsembleCase, run_ensemble
 
     def setup(candidate):

@@ -20,7 +20,6 @@ import ctypes
 import hashlib
 import os
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
@@ -47,7 +46,7 @@ _BINARY = {ca.OP_ADD: "({0}+{1})", ca.OP_SUB: "({0}-{1})", ca.OP_MUL: "({0}*{1})
            ca.OP_ATAN2: "atan2({0},{1})", ca.OP_HYPOT: "hypot({0},{1})"}
 """CasADi's scalar operations as C (casadi/core/calculus.hpp's printing of each, for doubles)."""
 
-FLAGS = tuple(os.environ.get("PUPU3_KFLAGS", "-O2 -fopenmp -ffp-contract=off -fno-math-errno -fPIC -shared").split())
+FLAGS = ("-O2", "-fopenmp", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")
 """The kernels' compiler flags: vector instructions of this machine, IEEE arithmetic as the
 FMUs' (no contraction into fused multiply-adds; -fno-math-errno only lets sqrt be a vector
 instruction, the same correctly rounded result)."""
@@ -278,15 +277,3 @@ def _finished(process: subprocess.Popen) -> None:
         raise KernelBuildError("the ensemble's kernels could not be compiled: the compiler took over 15 min") from None
     if process.returncode != 0:
         raise KernelBuildError(f"the ensemble's kernels could not be compiled: {stderr.strip()[-300:]}")
-
-
-if __name__ == "__main__":  # pragma: no cover - a developer's check of the compile time
-    import time
-
-    from .models import TRACERS
-
-    drive = TRACERS["LeadScrewDrive"]()
-    started = time.perf_counter()
-    build_kernels({"step_start": drive.step_start}, Path(sys.argv[1]) if len(sys.argv) > 1 else None,
-                  lanes={"piece": drive.piece})
-    print(f"{time.perf_counter() - started:.1f} s")
